@@ -1,0 +1,46 @@
+#pragma once
+// Value checks shared by both scene codecs. Each returns an empty string when
+// the value is acceptable, or the reason it is not; the codec adds the place.
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+#include <glm/vec3.hpp>
+
+#include "core/limits.h"
+
+namespace rt::api::checks {
+
+inline constexpr double kFloatMax = 3.4028234663852886e38;
+
+// A number the float model can hold exactly enough: finite and within float range.
+[[nodiscard]] inline std::string finite_float(double v) {
+  if (std::isnan(v)) return "is NaN";
+  if (std::isinf(v)) return "is infinite";
+  if (std::fabs(v) > kFloatMax) return "is out of the range of a 32-bit float";
+  return {};
+}
+
+[[nodiscard]] inline std::string positive(double v) {
+  return v > 0.0 ? std::string{} : "must be greater than 0";
+}
+
+[[nodiscard]] inline bool nonzero(const glm::vec3& v) {
+  return v.x != 0.0f || v.y != 0.0f || v.z != 0.0f;
+}
+
+// An integer in [lo, hi] (limit values come from SceneLimits).
+[[nodiscard]] inline std::string integer_in(double v, std::int64_t lo, std::int64_t hi) {
+  if (v != std::floor(v)) return "must be a whole number";
+  if (v < static_cast<double>(lo)) return "must be at least " + std::to_string(lo);
+  if (v > static_cast<double>(hi)) return "exceeds the limit of " + std::to_string(hi);
+  return {};
+}
+
+[[nodiscard]] inline std::string fov(double v) {
+  if (!(v > 0.0 && v < 3.14159265358979323846)) return "must be between 0 and pi radians (exclusive)";
+  return {};
+}
+
+}  // namespace rt::api::checks

@@ -1,0 +1,37 @@
+#pragma once
+// What the scene codecs return: a scene, or the errors that name where the
+// input is wrong; warnings for what lenient reading skipped.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/limits.h"
+#include "core/scene.h"
+
+namespace rt::api {
+
+struct SceneIssue {
+  int line = 0;          // text scenes: 1-based line; 0 for JSON
+  std::string pointer;   // JSON scenes: RFC 6901 pointer of the value
+  std::string message;
+};
+
+struct DecodeOptions {
+  bool strict = false;  // text: unknown commands and extra arguments are errors, not warnings
+  SceneLimits limits;
+};
+
+struct SceneDecode {
+  std::optional<Scene> scene;          // set when errors is empty
+  std::vector<SceneIssue> errors;
+  std::vector<SceneIssue> warnings;
+  bool over_limit = false;             // an error is a size/count limit (HTTP 413, not 400)
+
+  [[nodiscard]] bool ok() const { return scene.has_value(); }
+};
+
+// "line 12: ..." / "/objects/3/radii: ..." for logs and the CLI.
+[[nodiscard]] std::string describe(const SceneIssue& issue);
+
+}  // namespace rt::api

@@ -1,0 +1,422 @@
+#include "api/scene_text.h"
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <optional>
+#include <string>
+
+#include <glm/geometric.hpp>
+
+#include "api/number_format.h"
+#include "api/scene_checks.h"
+
+namespace rt::api {
+
+std::string describe(const SceneIssue& issue) {
+  if (!issue.pointer.empty() || issue.line == 0) {
+    return (issue.pointer.empty() ? std::string("(root)") : issue.pointer) + ": " + issue.message;
+  }
+  return "line " + std::to_string(issue.line) + ": " + issue.message;
+}
+
+namespace {
+
+constexpr std::size_t kMaxArgs = 8;  // more than any command takes; the rest only counts
+constexpr std::size_t kMaxErrors = 50;
+
+struct Line {
+  int number = 0;
+  std::string_view command;
+  std::array<std::string_view, kMaxArgs> args{};
+  std::size_t argc = 0;  // may exceed kMaxArgs: extra arguments are counted, not kept
+};
+
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+
+Line split(std::string_view s, int number) {
+  Line l;
+  l.number = number;
+  std::size_t i = 0;
+  bool first = true;
+  while (i < s.size()) {
+    while (i < s.size() && is_space(s[i])) ++i;
+    if (i >= s.size()) break;
+    const std::size_t b = i;
+    while (i < s.size() && !is_space(s[i])) ++i;
+    const std::string_view tok = s.substr(b, i - b);
+    if (first) {
+      l.command = tok;
+      first = false;
+    } else {
+      if (l.argc < kMaxArgs) l.args[l.argc] = tok;
+      ++l.argc;
+    }
+  }
+  return l;
+}
+
+class TextDecoder {
+ public:
+  TextDecoder(std::string_view text, const DecodeOptions& o) : text_(text), opt_(o) {}
+
+  SceneDecode run() {
+    int number = 0;
+    std::size_t pos = 0;
+    while (pos <= text_.size() && !stop_) {
+      std::size_t nl = text_.find('\n', pos);
+      if (nl == std::string_view::npos) nl = text_.size();
+      ++number;
+      const Line line = split(text_.substr(pos, nl - pos), number);
+      if (!line.command.empty()) command(line);
+      if (nl == text_.size()) break;
+      pos = nl + 1;
+    }
+    last_line_ = number;
+    if (!stop_) finish();
+    if (out_.errors.empty()) out_.scene = std::move(scene_);
+    return std::move(out_);
+  }
+
+ private:
+  void error(int line, std::string msg, bool limit = false) {
+    if (limit) {
+      out_.over_limit = true;
+      stop_ = true;  // counts over a limit stop reading: nothing more is allocated
+    }
+    out_.errors.push_back({line, {}, std::move(msg)});
+    if (out_.errors.size() >= kMaxErrors) stop_ = true;
+  }
+  void warn(int line, std::string msg) { out_.warnings.push_back({line, {}, std::move(msg)}); }
+
+  // A skippable problem: a warning when lenient, an error when strict.
+  void lenient(int line, std::string msg, std::string_view what_skipped = "skipped") {
+    if (opt_.strict) error(line, std::move(msg));
+    else warn(line, std::move(msg) + " (" + std::string(what_skipped) + ")");
+  }
+
+  std::optional<double> number(const Line& l, std::size_t i) {
+    std::string_view s = l.args[i];
+    if (!s.empty() && s[0] == '+') s.remove_prefix(1);
+    double v = 0.0;
+    const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    const std::string what = std::string(l.command) + " argument " + std::to_string(i + 1) + " '" +
+                             std::string(l.args[i]) + "'";
+    if (ec == std::errc::result_out_of_range) {
+      error(l.number, what + " is out of range");
+      return std::nullopt;
+    }
+    if (ec != std::errc() || ptr != s.data() + s.size() || s.empty()) {
+      error(l.number, what + " is not a number");
+      return std::nullopt;
+    }
+    if (std::string why = checks::finite_float(v); !why.empty()) {
+      error(l.number, what + " " + why);
+      return std::nullopt;
+    }
+    return v;
+  }
+
+  // Parses exactly n numbers; false (with an error reported) if any is bad.
+  template <std::size_t N>
+  bool numbers(const Line& l, std::array<double, N>& out) {
+    if (l.argc < N) {
+      error(l.number, std::string(l.command) + " needs " + std::to_string(N) + " argument" +
+                          (N == 1 ? "" : "s") + ", got " + std::to_string(l.argc));
+      return false;
+    }
+    if (l.argc > N) {
+      lenient(l.number, std::string(l.command) + " takes " + std::to_string(N) + " argument" +
+                            (N == 1 ? "" : "s") + ", got " + std::to_string(l.argc),
+              "the extra skipped");
+      if (opt_.strict) return false;
+    }
+    bool ok = true;
+    for (std::size_t i = 0; i < N; ++i) {
+      const auto v = number(l, i);
+      if (!v) ok = false;
+      else out[i] = *v;
+    }
+    return ok;
+  }
+
+  bool vec3(const Line& l, glm::vec3& v) {
+    std::array<double, 3> a{};
+    if (!numbers(l, a)) return false;
+    v = glm::vec3(static_cast<float>(a[0]), static_cast<float>(a[1]), static_cast<float>(a[2]));
+    return true;
+  }
+
+  bool nonzero_vec3(const Line& l, glm::vec3& v) {
+    glm::vec3 t;
+    if (!vec3(l, t)) return false;
+    if (!checks::nonzero(t)) {
+      error(l.number, std::string(l.command) + " must not be a zero-length vector");
+      return false;
+    }
+    v = t;
+    return true;
+  }
+
+  bool positive_vec3(const Line& l, glm::vec3& v) {
+    glm::vec3 t;
+    if (!vec3(l, t)) return false;
+    if (!(t.x > 0.0f && t.y > 0.0f && t.z > 0.0f)) {
+      error(l.number, std::string(l.command) + " sizes must all be greater than 0");
+      return false;
+    }
+    v = t;
+    return true;
+  }
+
+  Object* object(const Line& l) {
+    if (scene_.objects.empty()) {
+      error(l.number, std::string(l.command) + " before any NEW_PRIMITIVE");
+      return nullptr;
+    }
+    return &scene_.objects.back();
+  }
+
+  Light* light(const Line& l) {
+    if (scene_.lights.empty()) {
+      error(l.number, std::string(l.command) + " before any NEW_LIGHT");
+      return nullptr;
+    }
+    return &scene_.lights.back();
+  }
+
+  void shape(const Line& l, ShapeType type) {
+    Object* o = object(l);
+    if (o == nullptr) return;
+    glm::vec3 v;
+    const bool ok = type == ShapeType::plane ? nonzero_vec3(l, v) : positive_vec3(l, v);
+    if (!ok) return;
+    if (object_shape_line_.back() != 0) {
+      warn(l.number, "a second shape for the primitive of line " +
+                         std::to_string(object_line_.back()) + " replaces the first");
+    }
+    o->shape = type;
+    o->size = v;  // a plane's normal is normalised when the render is prepared
+    object_shape_line_.back() = l.number;
+  }
+
+  void command(const Line& l) {
+    const std::string_view c = l.command;
+    if (c == "DIMENSIONS") {
+      std::array<double, 2> a{};
+      if (!numbers(l, a)) return;
+      const std::string ew = checks::integer_in(a[0], 1, opt_.limits.max_width);
+      const std::string eh = checks::integer_in(a[1], 1, opt_.limits.max_height);
+      if (!ew.empty()) return error(l.number, "DIMENSIONS width " + ew, ew.find("limit") != std::string::npos);
+      if (!eh.empty()) return error(l.number, "DIMENSIONS height " + eh, eh.find("limit") != std::string::npos);
+      if (a[0] * a[1] > static_cast<double>(opt_.limits.max_pixels)) {
+        return error(l.number, "DIMENSIONS " + std::to_string(static_cast<long long>(a[0])) + "x" +
+                                   std::to_string(static_cast<long long>(a[1])) +
+                                   " exceeds the limit of " + std::to_string(opt_.limits.max_pixels) +
+                                   " pixels",
+                     true);
+      }
+      scene_.width = static_cast<int>(a[0]);
+      scene_.height = static_cast<int>(a[1]);
+      have_dimensions_ = true;
+    } else if (c == "BG_COLOR") {
+      vec3(l, scene_.background);
+    } else if (c == "RAY_DEPTH") {
+      whitted_hint_ = true;
+      std::array<double, 1> a{};
+      if (!numbers(l, a)) return;
+      const std::string e = checks::integer_in(a[0], 1, opt_.limits.max_ray_depth);
+      if (!e.empty()) return error(l.number, "RAY_DEPTH " + e, e.find("limit") != std::string::npos);
+      scene_.ray_depth = static_cast<int>(a[0]);
+    } else if (c == "AMBIENT_LIGHT") {
+      whitted_hint_ = true;
+      vec3(l, scene_.ambient);
+    } else if (c == "CAMERA_POSITION") {
+      if (vec3(l, scene_.camera.position)) cam_[0] = true;
+    } else if (c == "CAMERA_RIGHT") {
+      if (nonzero_vec3(l, scene_.camera.right)) cam_[1] = true;
+    } else if (c == "CAMERA_UP") {
+      if (nonzero_vec3(l, scene_.camera.up)) cam_[2] = true;
+    } else if (c == "CAMERA_FORWARD") {
+      if (nonzero_vec3(l, scene_.camera.forward)) cam_[3] = true;
+    } else if (c == "CAMERA_FOV_X") {
+      std::array<double, 1> a{};
+      if (!numbers(l, a)) return;
+      if (std::string e = checks::fov(a[0]); !e.empty()) return error(l.number, "CAMERA_FOV_X " + e);
+      scene_.camera.fov_x = static_cast<float>(a[0]);
+      cam_[4] = true;
+    } else if (c == "NEW_PRIMITIVE") {
+      if (l.argc > 0) lenient(l.number, "NEW_PRIMITIVE takes no arguments", "the extra skipped");
+      close_object();
+      if (static_cast<std::int64_t>(scene_.objects.size()) >= opt_.limits.max_objects) {
+        return error(l.number, "more than " + std::to_string(opt_.limits.max_objects) + " primitives (the limit)", true);
+      }
+      scene_.objects.emplace_back();
+      object_line_.push_back(l.number);
+      object_shape_line_.push_back(0);
+    } else if (c == "PLANE") {
+      shape(l, ShapeType::plane);
+    } else if (c == "ELLIPSOID") {
+      shape(l, ShapeType::ellipsoid);
+    } else if (c == "BOX") {
+      shape(l, ShapeType::box);
+    } else if (c == "POSITION") {
+      if (Object* o = object(l)) vec3(l, o->position);
+    } else if (c == "ROTATION") {
+      Object* o = object(l);
+      if (o == nullptr) return;
+      std::array<double, 4> a{};
+      if (!numbers(l, a)) return;
+      const glm::quat q(static_cast<float>(a[3]), static_cast<float>(a[0]), static_cast<float>(a[1]),
+                        static_cast<float>(a[2]));
+      if (q.x == 0.0f && q.y == 0.0f && q.z == 0.0f && q.w == 0.0f) {
+        return error(l.number, "ROTATION must not be a zero quaternion");
+      }
+      o->rotation = q;  // normalised when the render is prepared
+    } else if (c == "COLOR") {
+      if (Object* o = object(l)) vec3(l, o->color);
+    } else if (c == "METALLIC" || c == "DIELECTRIC") {
+      Object* o = object(l);
+      if (o == nullptr) return;
+      if (l.argc > 0) lenient(l.number, std::string(c) + " takes no arguments", "the extra skipped");
+      o->material = c == "METALLIC" ? Material::metallic : Material::dielectric;
+    } else if (c == "IOR") {
+      Object* o = object(l);
+      if (o == nullptr) return;
+      std::array<double, 1> a{};
+      if (!numbers(l, a)) return;
+      if (std::string e = checks::positive(a[0]); !e.empty()) return error(l.number, "IOR " + e);
+      o->ior = static_cast<float>(a[0]);
+    } else if (c == "NEW_LIGHT") {
+      whitted_hint_ = true;
+      if (l.argc > 0) lenient(l.number, "NEW_LIGHT takes no arguments", "the extra skipped");
+      close_light();
+      if (static_cast<std::int64_t>(scene_.lights.size()) >= opt_.limits.max_lights) {
+        return error(l.number, "more than " + std::to_string(opt_.limits.max_lights) + " lights (the limit)", true);
+      }
+      scene_.lights.emplace_back();
+      light_line_ = l.number;
+      light_kind_ = false;
+      light_intensity_ = false;
+    } else if (c == "LIGHT_INTENSITY") {
+      if (Light* li = light(l)) light_intensity_ = vec3(l, li->intensity) || light_intensity_;
+    } else if (c == "LIGHT_DIRECTION") {
+      Light* li = light(l);
+      if (li == nullptr) return;
+      glm::vec3 d;
+      if (!nonzero_vec3(l, d)) return;
+      li->type = LightType::directional;
+      li->direction = d;  // normalised when the render is prepared
+      light_kind_ = true;
+    } else if (c == "LIGHT_POSITION") {
+      Light* li = light(l);
+      if (li == nullptr) return;
+      if (!vec3(l, li->position)) return;
+      li->type = LightType::point;
+      light_kind_ = true;
+    } else if (c == "LIGHT_ATTENUATION") {
+      Light* li = light(l);
+      if (li == nullptr) return;
+      glm::vec3 a;
+      if (!vec3(l, a)) return;
+      if (a.x < 0.0f || a.y < 0.0f || a.z < 0.0f || !checks::nonzero(a)) {
+        return error(l.number, "LIGHT_ATTENUATION must be non-negative and not all zero");
+      }
+      li->attenuation = a;
+    } else {
+      lenient(l.number, "unknown command '" + std::string(c.substr(0, 64)) + "'");
+    }
+  }
+
+  void close_object() {
+    if (!scene_.objects.empty() && object_shape_line_.back() == 0) {
+      error(object_line_.back(), "NEW_PRIMITIVE has no shape (PLANE, ELLIPSOID or BOX)");
+    }
+  }
+
+  void close_light() {
+    if (scene_.lights.empty()) return;
+    if (!light_kind_) error(light_line_, "NEW_LIGHT has neither LIGHT_DIRECTION nor LIGHT_POSITION");
+    if (!light_intensity_) error(light_line_, "NEW_LIGHT has no LIGHT_INTENSITY");
+  }
+
+  void finish() {
+    close_object();
+    close_light();
+    const int end = last_line_;
+    if (!have_dimensions_) error(end, "the scene has no DIMENSIONS");
+    static constexpr const char* kCam[] = {"CAMERA_POSITION", "CAMERA_RIGHT", "CAMERA_UP",
+                                           "CAMERA_FORWARD", "CAMERA_FOV_X"};
+    for (int i = 0; i < 5; ++i) {
+      if (!cam_[i]) error(end, std::string("the scene has no ") + kCam[i]);
+    }
+    scene_.integrator = whitted_hint_ ? Integrator::whitted : Integrator::flat;
+  }
+
+  std::string_view text_;
+  const DecodeOptions& opt_;
+  Scene scene_;
+  SceneDecode out_;
+  bool stop_ = false;
+  int last_line_ = 0;
+  bool have_dimensions_ = false;
+  bool whitted_hint_ = false;  // RAY_DEPTH, AMBIENT_LIGHT or NEW_LIGHT seen
+  std::array<bool, 5> cam_{};
+  std::vector<int> object_line_;        // NEW_PRIMITIVE line of each object
+  std::vector<int> object_shape_line_;  // its shape command's line, 0 = none yet
+  int light_line_ = 0;
+  bool light_kind_ = false;
+  bool light_intensity_ = false;
+};
+
+}  // namespace
+
+SceneDecode decode_text_scene(std::string_view text, const DecodeOptions& options) {
+  return TextDecoder(text, options).run();
+}
+
+namespace {
+std::string v3(const glm::vec3& v) {
+  return format_float(v.x) + " " + format_float(v.y) + " " + format_float(v.z);
+}
+}  // namespace
+
+std::string encode_text_scene(const Scene& s) {
+  std::string o;
+  o += "DIMENSIONS " + std::to_string(s.width) + " " + std::to_string(s.height) + "\n";
+  o += "BG_COLOR " + v3(s.background) + "\n";
+  if (s.integrator == Integrator::whitted) {
+    o += "RAY_DEPTH " + std::to_string(s.ray_depth) + "\n";
+    o += "AMBIENT_LIGHT " + v3(s.ambient) + "\n";
+  }
+  o += "CAMERA_POSITION " + v3(s.camera.position) + "\n";
+  o += "CAMERA_RIGHT " + v3(s.camera.right) + "\n";
+  o += "CAMERA_UP " + v3(s.camera.up) + "\n";
+  o += "CAMERA_FORWARD " + v3(s.camera.forward) + "\n";
+  o += "CAMERA_FOV_X " + format_float(s.camera.fov_x) + "\n";
+  for (const Light& l : s.lights) {
+    o += "\nNEW_LIGHT\n";
+    o += "LIGHT_INTENSITY " + v3(l.intensity) + "\n";
+    if (l.type == LightType::directional) {
+      o += "LIGHT_DIRECTION " + v3(l.direction) + "\n";
+    } else {
+      o += "LIGHT_POSITION " + v3(l.position) + "\n";
+      o += "LIGHT_ATTENUATION " + v3(l.attenuation) + "\n";
+    }
+  }
+  for (const Object& ob : s.objects) {
+    o += "\nNEW_PRIMITIVE\n";
+    o += (ob.shape == ShapeType::plane ? "PLANE " : ob.shape == ShapeType::ellipsoid ? "ELLIPSOID " : "BOX ") +
+         v3(ob.size) + "\n";
+    o += "POSITION " + v3(ob.position) + "\n";
+    const glm::quat& q = ob.rotation;
+    o += "ROTATION " + format_float(q.x) + " " + format_float(q.y) + " " + format_float(q.z) + " " +
+         format_float(q.w) + "\n";
+    o += "COLOR " + v3(ob.color) + "\n";
+    if (ob.material == Material::metallic) o += "METALLIC\n";
+    if (ob.material == Material::dielectric) o += "DIELECTRIC\nIOR " + format_float(ob.ior) + "\n";
+  }
+  return o;
+}
+
+}  // namespace rt::api

@@ -1,0 +1,17 @@
+# The renderer as a library: scene model, geometry, integrators, images.
+# No HTTP and no JSON here.
+add_library(rt_core STATIC
+  image.cpp
+  image_compare.cpp
+  image_io.cpp
+  integrator.cpp
+  renderer.cpp
+  world.cpp
+)
+target_include_directories(rt_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(rt_core
+  PUBLIC glm::glm Threads::Threads
+  PRIVATE rt_warnings PkgConfig::STB PkgConfig::DEFLATE)
+if(RT_NATIVE)
+  target_compile_options(rt_core PRIVATE -march=native)
+endif()

@@ -1,0 +1,30 @@
+#include "core/image.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rt {
+
+float aces(float x) {
+  constexpr float a = 2.51f, b = 0.03f, c = 2.43f, d = 0.59f, e = 0.14f;
+  return std::clamp((x * (a * x + b)) / (x * (c * x + d) + e), 0.0f, 1.0f);
+}
+
+std::uint8_t encode_channel(float v, Integrator integrator) {
+  if (integrator == Integrator::whitted) v = std::pow(aces(v), 1.0f / 2.2f);
+  if (!(v > 0.0f)) v = 0.0f;  // also maps NaN to 0
+  if (v > 1.0f) v = 1.0f;
+  return static_cast<std::uint8_t>(std::lround(v * 255.0f));
+}
+
+Image8 to_8bit(const HdrImage& hdr, Integrator integrator) {
+  Image8 out;
+  out.width = hdr.width;
+  out.height = hdr.height;
+  out.rgb.resize(hdr.rgb.size());
+  std::transform(hdr.rgb.begin(), hdr.rgb.end(), out.rgb.begin(),
+                 [integrator](float v) { return encode_channel(v, integrator); });
+  return out;
+}
+
+}  // namespace rt

@@ -1,0 +1,53 @@
+#include "core/image_compare.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+
+namespace rt {
+
+CompareResult compare_images(const Image8& a, const Image8& b, int threshold) {
+  CompareResult r;
+  r.threshold = threshold;
+  r.pixels = static_cast<std::int64_t>(a.width) * a.height;
+  std::uint64_t sum_abs = 0, sum_sq = 0;
+  for (std::int64_t i = 0; i < r.pixels; ++i) {
+    int worst = 0;
+    for (int c = 0; c < 3; ++c) {
+      const int d = std::abs(int(a.rgb[i * 3 + c]) - int(b.rgb[i * 3 + c]));
+      sum_abs += static_cast<std::uint64_t>(d);
+      sum_sq += static_cast<std::uint64_t>(d * d);
+      worst = std::max(worst, d);
+    }
+    r.max_abs_diff = std::max(r.max_abs_diff, worst);
+    if (worst > threshold) ++r.pixels_over;
+    if (worst == 0) ++r.pixels_exact;
+  }
+  const double n = static_cast<double>(std::max<std::int64_t>(1, r.pixels * 3));
+  r.mean_abs_diff = static_cast<double>(sum_abs) / n;
+  r.rmse = std::sqrt(static_cast<double>(sum_sq) / n);
+  r.psnr_db = r.rmse == 0.0 ? std::numeric_limits<double>::infinity() : 20.0 * std::log10(255.0 / r.rmse);
+  return r;
+}
+
+Image8 diff_image(const Image8& a, const Image8& b, int threshold) {
+  Image8 out;
+  out.width = a.width;
+  out.height = a.height;
+  out.rgb.assign(a.rgb.size(), 0);
+  const std::size_t pixels = static_cast<std::size_t>(a.width) * a.height;
+  for (std::size_t i = 0; i < pixels; ++i) {
+    int worst = 0;
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(int(a.rgb[i * 3 + c]) - int(b.rgb[i * 3 + c])));
+    if (worst == 0) continue;
+    if (worst <= threshold) {
+      out.rgb[i * 3 + 2] = 96;
+    } else {
+      out.rgb[i * 3 + 0] = static_cast<std::uint8_t>(std::min(255, 128 + worst));
+    }
+  }
+  return out;
+}
+
+}  // namespace rt

@@ -1,0 +1,179 @@
+#include "core/image_io.h"
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+
+#include <libdeflate.h>
+#include <stb_image.h>
+
+namespace rt {
+
+std::optional<ImageFormat> image_format_from_name(std::string_view name) {
+  if (name == "png") return ImageFormat::png;
+  if (name == "ppm") return ImageFormat::ppm;
+  if (name == "pfm") return ImageFormat::pfm;
+  if (name == "f32") return ImageFormat::f32;
+  return std::nullopt;
+}
+
+std::string_view image_format_name(ImageFormat f) {
+  switch (f) {
+    case ImageFormat::png: return "png";
+    case ImageFormat::ppm: return "ppm";
+    case ImageFormat::pfm: return "pfm";
+    case ImageFormat::f32: return "f32";
+  }
+  return "png";
+}
+
+std::string_view image_format_mime(ImageFormat f) {
+  switch (f) {
+    case ImageFormat::png: return "image/png";
+    case ImageFormat::ppm: return "image/x-portable-pixmap";
+    case ImageFormat::pfm: return "image/x-portable-floatmap";
+    case ImageFormat::f32: return "application/octet-stream";
+  }
+  return "application/octet-stream";
+}
+
+namespace {
+
+void put_be32(std::string& out, std::uint32_t v) {
+  const char b[4] = {static_cast<char>(v >> 24), static_cast<char>(v >> 16),
+                     static_cast<char>(v >> 8), static_cast<char>(v)};
+  out.append(b, 4);
+}
+
+void put_chunk(std::string& out, const char type[4], const void* data, std::size_t len) {
+  put_be32(out, static_cast<std::uint32_t>(len));
+  const std::size_t start = out.size();
+  out.append(type, 4);
+  out.append(static_cast<const char*>(data), len);
+  const std::uint32_t crc =
+      libdeflate_crc32(0, out.data() + start, len + 4);
+  put_be32(out, crc);
+}
+
+struct CompressorDeleter {
+  void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
+};
+
+}  // namespace
+
+std::string encode_png(const Image8& img) {
+  const std::size_t stride = static_cast<std::size_t>(img.width) * 3;
+  // Filtered scanlines: one filter byte, then the row.
+  std::string raw((stride + 1) * img.height, '\0');
+  for (int y = 0; y < img.height; ++y) {
+    const std::uint8_t* row = img.rgb.data() + y * stride;
+    const std::uint8_t* prev = y > 0 ? row - stride : nullptr;
+    auto* out = reinterpret_cast<std::uint8_t*>(raw.data()) + y * (stride + 1);
+    // Choose Sub or Up by the sum of absolute residuals, the usual PNG heuristic.
+    unsigned long sub_cost = 0, up_cost = 0;
+    for (std::size_t i = 0; i < stride; ++i) {
+      const auto s = static_cast<std::int8_t>(row[i] - (i >= 3 ? row[i - 3] : 0));
+      sub_cost += static_cast<unsigned long>(std::abs(static_cast<int>(s)));
+      if (prev != nullptr) {
+        const auto u = static_cast<std::int8_t>(row[i] - prev[i]);
+        up_cost += static_cast<unsigned long>(std::abs(static_cast<int>(u)));
+      }
+    }
+    const bool up = prev != nullptr && up_cost < sub_cost;
+    out[0] = up ? 2 : 1;
+    for (std::size_t i = 0; i < stride; ++i) {
+      out[1 + i] = static_cast<std::uint8_t>(row[i] - (up ? prev[i] : (i >= 3 ? row[i - 3] : 0)));
+    }
+  }
+
+  std::unique_ptr<libdeflate_compressor, CompressorDeleter> comp(libdeflate_alloc_compressor(3));
+  std::string z(libdeflate_zlib_compress_bound(comp.get(), raw.size()), '\0');
+  const std::size_t zlen = libdeflate_zlib_compress(comp.get(), raw.data(), raw.size(), z.data(), z.size());
+  z.resize(zlen);
+
+  std::string png;
+  png.reserve(zlen + 64);
+  png.append("\x89PNG\r\n\x1a\n", 8);
+  std::array<std::uint8_t, 13> ihdr{};
+  const auto w = static_cast<std::uint32_t>(img.width), h = static_cast<std::uint32_t>(img.height);
+  for (int i = 0; i < 4; ++i) {
+    ihdr[i] = static_cast<std::uint8_t>(w >> (24 - 8 * i));
+    ihdr[4 + i] = static_cast<std::uint8_t>(h >> (24 - 8 * i));
+  }
+  ihdr[8] = 8;  // bit depth
+  ihdr[9] = 2;  // colour type RGB
+  put_chunk(png, "IHDR", ihdr.data(), ihdr.size());
+  put_chunk(png, "IDAT", z.data(), z.size());
+  put_chunk(png, "IEND", nullptr, 0);
+  return png;
+}
+
+std::string encode_ppm(const Image8& img) {
+  std::string out = "P6\n" + std::to_string(img.width) + " " + std::to_string(img.height) + "\n255\n";
+  out.append(reinterpret_cast<const char*>(img.rgb.data()), img.rgb.size());
+  return out;
+}
+
+namespace {
+void append_le_floats(std::string& out, const float* v, std::size_t n) {
+  static_assert(std::endian::native == std::endian::little, "big-endian hosts need a byte swap here");
+  out.append(reinterpret_cast<const char*>(v), n * sizeof(float));
+}
+}  // namespace
+
+std::string encode_pfm(const HdrImage& img) {
+  std::string out = "PF\n" + std::to_string(img.width) + " " + std::to_string(img.height) + "\n-1.0\n";
+  const std::size_t row = static_cast<std::size_t>(img.width) * 3;
+  out.reserve(out.size() + img.rgb.size() * sizeof(float));
+  for (int y = img.height - 1; y >= 0; --y) append_le_floats(out, img.rgb.data() + y * row, row);
+  return out;
+}
+
+std::string encode_f32(const HdrImage& img) {
+  std::string out;
+  append_le_floats(out, img.rgb.data(), img.rgb.size());
+  return out;
+}
+
+DecodeResult decode_image(std::string_view bytes, std::int64_t max_pixels) {
+  DecodeResult r;
+  if (bytes.size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
+    r.error = "image too large";
+    return r;
+  }
+  const auto* data = reinterpret_cast<const stbi_uc*>(bytes.data());
+  const int len = static_cast<int>(bytes.size());
+  const bool is_png = bytes.size() >= 8 && std::memcmp(bytes.data(), "\x89PNG\r\n\x1a\n", 8) == 0;
+  const bool is_ppm = bytes.size() >= 2 && bytes[0] == 'P' && (bytes[1] == '6' || bytes[1] == '3');
+  if (!is_png && !is_ppm) {
+    r.error = "not a PNG or binary PPM image";
+    return r;
+  }
+  int w = 0, h = 0, comp = 0;
+  if (stbi_info_from_memory(data, len, &w, &h, &comp) == 0) {
+    r.error = std::string("cannot read the image header: ") + stbi_failure_reason();
+    return r;
+  }
+  if (w <= 0 || h <= 0 || static_cast<std::int64_t>(w) * h > max_pixels) {
+    r.error = "image of " + std::to_string(w) + "x" + std::to_string(h) + " exceeds the limit of " +
+              std::to_string(max_pixels) + " pixels";
+    return r;
+  }
+  stbi_uc* px = stbi_load_from_memory(data, len, &w, &h, &comp, 3);
+  if (px == nullptr) {
+    r.error = std::string("cannot decode the image: ") + stbi_failure_reason();
+    return r;
+  }
+  Image8 img;
+  img.width = w;
+  img.height = h;
+  img.rgb.assign(px, px + static_cast<std::size_t>(w) * h * 3);
+  stbi_image_free(px);
+  r.image = std::move(img);
+  return r;
+}
+
+}  // namespace rt

@@ -1,0 +1,38 @@
+#pragma once
+// Radiance along one ray: lecture 2's Whitted recursion, or lecture 1's flat
+// colour. Per-ray code: no allocation, no locks, no virtual calls.
+
+#include <cstdint>
+
+#include <glm/vec3.hpp>
+
+#include "core/ray.h"
+#include "core/render_options.h"
+#include "core/world.h"
+
+namespace rt {
+
+class WhittedIntegrator {
+ public:
+  WhittedIntegrator(const World& world, const RenderOptions& options);
+
+  // Radiance arriving along a camera ray (linear, unbounded).
+  [[nodiscard]] glm::vec3 li(const Ray& ray) { return trace(ray, 1); }
+  // Rays traced so far (camera, reflected, refracted and shadow rays).
+  [[nodiscard]] std::uint64_t rays() const { return rays_; }
+
+ private:
+  // `depth` counts the rays on the path so far, this one included.
+  glm::vec3 trace(const Ray& ray, int depth);
+  glm::vec3 direct(const Hit& hit);
+
+  const World& world_;
+  const Scene& scene_;
+  glm::vec3 limit_color_;
+  std::uint64_t rays_ = 0;
+};
+
+// Lecture 1: the colour of the nearest object, or the background.
+[[nodiscard]] glm::vec3 flat_color(const World& world, const Ray& ray);
+
+}  // namespace rt

@@ -1,0 +1,18 @@
+#pragma once
+// Bounds on the numbers in a scene that size memory or time. The codecs check
+// them before anything is allocated; the server makes them configurable.
+
+#include <cstdint>
+
+namespace rt {
+
+struct SceneLimits {
+  std::int64_t max_width = 16384;          // pixels
+  std::int64_t max_height = 16384;         // pixels
+  std::int64_t max_pixels = 4096LL * 4096; // width x height; 16.7 M pixels = 200 MB of float RGB
+  std::int64_t max_ray_depth = 64;         // rays on a path
+  std::int64_t max_objects = 100000;
+  std::int64_t max_lights = 1024;
+};
+
+}  // namespace rt

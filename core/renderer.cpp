@@ -1,0 +1,96 @@
+#include "core/renderer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <thread>
+#include <vector>
+
+#include "core/camera_rays.h"
+#include "core/integrator.h"
+#include "core/world.h"
+
+namespace rt {
+namespace {
+
+struct TileGrid {
+  int size, cols, rows;
+  [[nodiscard]] int count() const { return cols * rows; }
+};
+
+}  // namespace
+
+HdrImage render(const Scene& scene, const RenderOptions& options, const ProgressFn& progress,
+                const std::atomic<bool>* cancel, RenderStats* stats) {
+  const auto start = std::chrono::steady_clock::now();
+  HdrImage img;
+  img.width = scene.width;
+  img.height = scene.height;
+  img.rgb.assign(static_cast<std::size_t>(scene.width) * scene.height * 3, 0.0f);
+
+  const World world(scene);
+  const CameraRays camera(scene);
+  const int tile = std::max(1, options.tile_size);
+  const TileGrid grid{tile, (scene.width + tile - 1) / tile, (scene.height + tile - 1) / tile};
+
+  int threads = options.threads > 0 ? options.threads
+                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  threads = std::clamp(threads, 1, std::max(1, grid.count()));
+
+  std::atomic<int> next{0};
+  std::atomic<int> done{0};
+  std::atomic<std::uint64_t> rays{0};
+  std::atomic<bool> stopped{false};
+
+  auto worker = [&] {
+    WhittedIntegrator whitted(world, options);
+    std::uint64_t flat_rays = 0;
+    for (;;) {
+      const int t = next.fetch_add(1, std::memory_order_relaxed);
+      if (t >= grid.count()) break;
+      const int x0 = (t % grid.cols) * tile, y0 = (t / grid.cols) * tile;
+      const int x1 = std::min(x0 + tile, scene.width), y1 = std::min(y0 + tile, scene.height);
+      for (int y = y0; y < y1; ++y) {
+        for (int x = x0; x < x1; ++x) {
+          if (cancel != nullptr && cancel->load(std::memory_order_relaxed)) {
+            stopped.store(true, std::memory_order_relaxed);
+            goto out;
+          }
+          const Ray r = camera.at(x, y);
+          glm::vec3 c;
+          if (scene.integrator == Integrator::flat) {
+            c = flat_color(world, r);
+            ++flat_rays;
+          } else {
+            c = whitted.li(r);
+          }
+          float* p = &img.rgb[(static_cast<std::size_t>(y) * scene.width + x) * 3];
+          p[0] = c.r;
+          p[1] = c.g;
+          p[2] = c.b;
+        }
+      }
+      {
+        const int d = done.fetch_add(1, std::memory_order_acq_rel) + 1;
+        if (progress) progress(d, grid.count());
+      }
+    }
+  out:
+    rays.fetch_add(whitted.rays() + flat_rays, std::memory_order_relaxed);
+  };
+
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(threads - 1));
+  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& th : pool) th.join();
+
+  if (stats != nullptr) {
+    stats->rays = rays.load();
+    stats->cancelled = stopped.load();
+    stats->render_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  }
+  return img;
+}
+
+}  // namespace rt

@@ -1,0 +1,33 @@
+#pragma once
+// Renders a scene into a linear HDR framebuffer in square tiles on a set of
+// threads. Every pixel is computed independently of the schedule, so output
+// is byte-identical for any thread count.
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+
+#include "core/image.h"
+#include "core/render_options.h"
+#include "core/scene.h"
+
+namespace rt {
+
+// Called after each finished tile with (tiles done, tiles in all), from the
+// render threads, possibly concurrently: it must be thread-safe and quick.
+using ProgressFn = std::function<void(int done, int total)>;
+
+struct RenderStats {
+  std::uint64_t rays = 0;   // camera + secondary + shadow rays traced
+  double render_ms = 0.0;   // wall time of the render
+  bool cancelled = false;   // stopped by the cancel token; the image is incomplete
+};
+
+// `cancel` (optional) is polled per pixel, so a set token stops the render
+// within one pixel's time on every thread.
+[[nodiscard]] HdrImage render(const Scene& scene, const RenderOptions& options,
+                              const ProgressFn& progress = {},
+                              const std::atomic<bool>* cancel = nullptr,
+                              RenderStats* stats = nullptr);
+
+}  // namespace rt

@@ -1,0 +1,59 @@
+#pragma once
+// The scene model of SCENE.md §1: what both encodings decode to and what the
+// renderer consumes. Plain data, no behaviour; validation lives in the codecs.
+// Values are kept as written (so encodings round-trip exactly); the renderer
+// normalises directions and quaternions when it prepares a World.
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/gtc/quaternion.hpp>
+#include <glm/vec3.hpp>
+
+namespace rt {
+
+enum class Integrator : std::uint8_t { whitted, flat };
+enum class ShapeType : std::uint8_t { plane, ellipsoid, box };
+enum class Material : std::uint8_t { diffuse, metallic, dielectric };
+enum class LightType : std::uint8_t { directional, point };
+
+struct Camera {
+  glm::vec3 position{0.0f};            // world units
+  glm::vec3 right{1.0f, 0.0f, 0.0f};   // used as given (not normalised), as the course does
+  glm::vec3 up{0.0f, 1.0f, 0.0f};
+  glm::vec3 forward{0.0f, 0.0f, -1.0f};
+  float fov_x = 1.5708f;               // horizontal field of view, radians, 0 < fov_x < pi
+};
+
+struct Light {
+  LightType type = LightType::directional;
+  glm::vec3 intensity{0.0f};               // unbounded RGB amount of light
+  glm::vec3 direction{0.0f, 1.0f, 0.0f};   // directional: towards the light (any length > 0)
+  glm::vec3 position{0.0f};                // point: world position
+  glm::vec3 attenuation{1.0f, 0.0f, 0.0f}; // point: c0 + c1 R + c2 R^2
+};
+
+struct Object {
+  ShapeType shape = ShapeType::ellipsoid;
+  // plane: normal (any length > 0); ellipsoid: radii; box: half sizes (|x| <= sx, ...).
+  glm::vec3 size{1.0f};
+  glm::vec3 position{0.0f};
+  glm::quat rotation{1.0f, 0.0f, 0.0f, 0.0f};  // (w, x, y, z) in glm order; any length > 0
+  glm::vec3 color{1.0f};
+  Material material = Material::diffuse;
+  float ior = 1.5f;  // dielectric only
+};
+
+struct Scene {
+  int width = 0;   // pixels, >= 1
+  int height = 0;  // pixels, >= 1
+  glm::vec3 background{0.0f};
+  Camera camera;
+  int ray_depth = 8;  // at most this many rays on a path (camera ray included)
+  glm::vec3 ambient{0.0f};
+  std::vector<Light> lights;
+  std::vector<Object> objects;
+  Integrator integrator = Integrator::whitted;
+};
+
+}  // namespace rt
