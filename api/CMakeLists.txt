@@ -1,5 +1,6 @@
-# Scene codecs (course text, JSON), and the HTTP-facing pieces of the service.
+# Scene codecs (course text, JSON) and their schema/OpenAPI description.
 add_library(rt_scene_codecs STATIC
+  openapi.cpp
   scene_codec.cpp
   scene_json.cpp
   scene_text.cpp
@@ -7,3 +8,16 @@ add_library(rt_scene_codecs STATIC
 target_link_libraries(rt_scene_codecs
   PUBLIC rt_core nlohmann_json::nlohmann_json
   PRIVATE rt_warnings)
+
+find_package(OpenSSL REQUIRED)
+
+# The HTTP API: routes, problem details, job status JSON, metrics.
+add_library(rt_api STATIC
+  http_api.cpp
+  job_json.cpp
+  metrics.cpp
+  problem.cpp
+)
+target_link_libraries(rt_api
+  PUBLIC rt_scene_codecs rt_core nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
+  PRIVATE rt_warnings OpenSSL::Crypto)

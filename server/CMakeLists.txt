@@ -3,3 +3,16 @@ target_link_libraries(rt-render PRIVATE rt_scene_codecs rt_core rt_warnings)
 
 add_executable(rt-compare rt_compare.cpp)
 target_link_libraries(rt-compare PRIVATE rt_core rt_warnings)
+
+add_library(rt_server_lib STATIC
+  config.cpp
+  local_job_service.cpp
+  log.cpp
+)
+target_link_libraries(rt_server_lib
+  PUBLIC rt_api rt_core nlohmann_json::nlohmann_json
+  PRIVATE rt_warnings)
+target_compile_definitions(rt_server_lib PRIVATE RT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(rt-server rt_server.cpp)
+target_link_libraries(rt-server PRIVATE rt_server_lib rt_api PkgConfig::HTTPLIB rt_warnings)

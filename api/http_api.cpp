@@ -1,0 +1,679 @@
+#include "api/http_api.h"
+
+#include <httplib.h>
+
+#include <algorithm>
+#include <atomic>
+#include <charconv>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <regex>
+#include <string_view>
+#include <vector>
+
+#include "api/job_json.h"
+#include "api/openapi.h"
+#include "api/problem.h"
+#include "api/route_table.h"
+#include "api/scene_codec.h"
+#include "core/image_compare.h"
+#include "core/image_io.h"
+
+namespace rt::api {
+
+namespace {
+
+using httplib::Request;
+using httplib::Response;
+using Steady = std::chrono::steady_clock;
+
+thread_local Steady::time_point t_request_start{};
+
+constexpr std::string_view kMethods[] = {"GET", "POST", "PUT", "PATCH", "DELETE"};
+
+std::string lower(std::string_view s) {
+  std::string o(s);
+  std::transform(o.begin(), o.end(), o.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return o;
+}
+
+// The media type of a Content-Type header, without parameters, lower case.
+std::string media_type(const Request& req) {
+  std::string ct = req.get_header_value("Content-Type");
+  if (auto p = ct.find(';'); p != std::string::npos) ct.resize(p);
+  while (!ct.empty() && (ct.back() == ' ' || ct.back() == '\t')) ct.pop_back();
+  return lower(ct);
+}
+
+bool constant_time_equal(std::string_view a, std::string_view b) {
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (std::size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned char>(a[i] ^ b[i % std::max<std::size_t>(1, b.size())]);
+  return diff == 0;
+}
+
+std::optional<std::int64_t> parse_int(std::string_view s) {
+  std::int64_t v = 0;
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || p != s.data() + s.size()) return std::nullopt;
+  return v;
+}
+
+Problem problem(ErrorKind kind, std::string detail) { return Problem{kind, std::move(detail), nlohmann::json::object()}; }
+
+void send_json(Response& res, int status, const nlohmann::json& j) {
+  res.status = status;
+  res.set_content(dump_json(j), "application/json");
+}
+
+// If-None-Match matches the strong ETag (weak comparison, as RFC 9110 asks for this header).
+bool etag_matches(const Request& req, const std::string& etag) {
+  const std::string inm = req.get_header_value("If-None-Match");
+  if (inm.empty()) return false;
+  std::size_t pos = 0;
+  while (pos < inm.size()) {
+    std::size_t end = inm.find(',', pos);
+    if (end == std::string::npos) end = inm.size();
+    std::string_view tag(inm.data() + pos, end - pos);
+    while (!tag.empty() && tag.front() == ' ') tag.remove_prefix(1);
+    while (!tag.empty() && tag.back() == ' ') tag.remove_suffix(1);
+    if (tag.substr(0, 2) == "W/") tag.remove_prefix(2);
+    if (tag == "*" || tag == etag) return true;
+    pos = end + 1;
+  }
+  return false;
+}
+
+std::string sse_event(std::string_view event, std::uint64_t id, const nlohmann::json& data) {
+  return "id: " + std::to_string(id) + "\nevent: " + std::string(event) + "\ndata: " + dump_json(data) + "\n\n";
+}
+
+}  // namespace
+
+struct HttpApi::Impl {
+  httplib::Server& svr;
+  JobService& jobs;
+  ApiConfig cfg;
+  HttpMetrics metrics;
+  std::vector<std::regex> route_regex;
+  std::atomic<int> streams{0};
+
+  Impl(httplib::Server& s, JobService& j, ApiConfig c) : svr(s), jobs(j), cfg(std::move(c)) {
+    for (const auto& r : kRoutes) route_regex.emplace_back(std::string(r.pattern));
+  }
+
+  std::string route_label(const std::string& path) const {
+    for (std::size_t i = 0; i < kRoutes.size(); ++i) {
+      if (std::regex_match(path, route_regex[i])) return std::string(kRoutes[i].name);
+    }
+    if (path.rfind("/v1/", 0) == 0) return "other";
+    return "static";
+  }
+
+  void log(nlohmann::json record) const {
+    if (cfg.log) cfg.log(record);
+  }
+
+  // Wraps a handler so that nothing it throws escapes into cpp-httplib.
+  httplib::Server::Handler guard(std::function<void(const Request&, Response&)> fn) {
+    return [fn = std::move(fn)](const Request& req, Response& res) {
+      try {
+        fn(req, res);
+      } catch (const std::exception& e) {
+        res = Response{};
+        write_problem(res, problem(ErrorKind::internal, e.what()));
+      } catch (...) {
+        res = Response{};
+        write_problem(res, problem(ErrorKind::internal, "unknown error"));
+      }
+    };
+  }
+
+  void register_all() {
+    svr.set_pre_routing_handler([this](const Request& req, Response& res) {
+      t_request_start = Steady::now();
+      if (!cfg.token.empty() && req.path.rfind("/v1/", 0) == 0) {
+        const std::string auth = req.get_header_value("Authorization");
+        const std::string_view prefix = "Bearer ";
+        if (auth.size() <= prefix.size() || lower(auth.substr(0, prefix.size())) != "bearer " ||
+            !constant_time_equal(std::string_view(auth).substr(prefix.size()), cfg.token)) {
+          res.set_header("WWW-Authenticate", "Bearer realm=\"rt\"");
+          write_problem(res, problem(ErrorKind::unauthorized, auth.empty() ? "this server needs Authorization: Bearer <token>"
+                                                                            : "the bearer token is wrong"));
+          return httplib::Server::HandlerResponse::Handled;
+        }
+      }
+      return httplib::Server::HandlerResponse::Unhandled;
+    });
+
+    // cpp-httplib calls this for every status >= 400, including the ones our
+    // handlers answered: keep a body that is already there.
+    svr.set_error_handler(httplib::Server::HandlerWithResponse([this](const Request& req, Response& res) {
+      if (!res.body.empty() || res.content_length_ > 0) return httplib::Server::HandlerResponse::Unhandled;
+      ErrorKind kind = ErrorKind::bad_request;
+      std::string detail = "the request could not be read";
+      switch (res.status) {
+        case 404: kind = ErrorKind::not_found; detail = "no resource at " + req.path.substr(0, 200); break;
+        case 413: kind = ErrorKind::payload_too_large; detail = "the body exceeds the limit of " + std::to_string(cfg.max_body_bytes) + " bytes"; break;
+        case 414: kind = ErrorKind::bad_request; detail = "the request URI is too long"; break;
+        case 416: kind = ErrorKind::bad_request; detail = "the requested range cannot be satisfied"; break;
+        case 500: kind = ErrorKind::internal; detail = "internal error"; break;
+        case 503: kind = ErrorKind::unavailable; detail = "the service is unavailable"; break;
+        default: break;
+      }
+      const int status = res.status;
+      write_problem(res, problem(kind, detail));
+      if (res.status != status && status >= 400) {
+        // Keep cpp-httplib's status (e.g. 414, 416) with a problem body of the nearest kind.
+        nlohmann::json body = problem(kind, detail).to_json();
+        body["status"] = status;
+        res.status = status;
+        res.set_content(dump_json(body), "application/problem+json");
+      }
+      return httplib::Server::HandlerResponse::Handled;
+    }));
+
+    svr.set_logger([this](const Request& req, const Response& res) {
+      const std::string route = route_label(req.path);
+      metrics.count(route, req.method, res.status);
+      double ms = 0.0;
+      if (t_request_start != Steady::time_point{}) {
+        ms = std::chrono::duration<double, std::milli>(Steady::now() - t_request_start).count();
+      }
+      t_request_start = {};
+      log({{"event", "request"}, {"method", req.method}, {"path", req.path.substr(0, 200)}, {"route", route},
+           {"status", res.status}, {"ms", ms}, {"bytes", res.body.size() + res.content_length_},
+           {"remote", req.remote_addr}});
+    });
+
+    if (!cfg.web_dir.empty()) {
+      svr.set_mount_point("/", cfg.web_dir);
+      svr.set_file_extension_and_mimetype_mapping("js", "text/javascript");
+      svr.set_file_extension_and_mimetype_mapping("mjs", "text/javascript");
+      svr.set_file_request_handler([](const Request&, Response& res) {
+        res.set_header("X-Content-Type-Options", "nosniff");
+        res.set_header("Content-Security-Policy",
+                       "default-src 'self'; img-src 'self' blob: data:; style-src 'self' 'unsafe-inline'; connect-src 'self'");
+        res.set_header("Cache-Control", "no-cache");
+      });
+    }
+
+    on("/healthz", "GET", [](const Request&, Response& res) { send_json(res, 200, {{"status", "ok"}}); });
+    on("/readyz", "GET", [this](const Request& req, Response& res) { readyz(req, res); });
+    on("/metrics", "GET", [this](const Request&, Response& res) {
+      res.set_content(metrics.exposition(jobs.stats()), "text/plain; version=0.0.4; charset=utf-8");
+    });
+    on("/v1/openapi.json", "GET", [](const Request&, Response& res) {
+      res.set_content(dump_json(openapi_document()), "application/json");
+    });
+    on("/v1/scene.schema.json", "GET", [](const Request&, Response& res) {
+      res.set_content(dump_json(scene_json_schema()), "application/schema+json");
+    });
+    on("/v1/examples", "GET", [this](const Request& req, Response& res) { list_examples(req, res); });
+    on("/v1/examples/{name}", "GET", [this](const Request& req, Response& res) { get_example(req, res); });
+    on("/v1/jobs", "POST", [this](const Request& req, Response& res) { post_job(req, res); });
+    on("/v1/jobs", "GET", [this](const Request& req, Response& res) { list_jobs(req, res); });
+    on("/v1/jobs/{id}", "GET", [this](const Request& req, Response& res) { get_job(req, res); });
+    on("/v1/jobs/{id}", "DELETE", [this](const Request& req, Response& res) { delete_job(req, res); });
+    on("/v1/jobs/{id}/image.png", "GET", [this](const Request& req, Response& res) { get_image(req, res, ImageFormat::png); });
+    on("/v1/jobs/{id}/image.ppm", "GET", [this](const Request& req, Response& res) { get_image(req, res, ImageFormat::ppm); });
+    on("/v1/jobs/{id}/image.pfm", "GET", [this](const Request& req, Response& res) { get_image(req, res, ImageFormat::pfm); });
+    on("/v1/jobs/{id}/image.f32", "GET", [this](const Request& req, Response& res) { get_image(req, res, ImageFormat::f32); });
+    on("/v1/jobs/{id}/events", "GET", [this](const Request& req, Response& res) { events(req, res); });
+    on("/v1/jobs/{id}/compare", "POST", [this](const Request& req, Response& res) { compare(req, res); });
+    on("/v1/jobs/{id}/diff.png", "GET", [this](const Request& req, Response& res) { get_diff(req, res); });
+    on("/v1/render", "POST", [this](const Request& req, Response& res) { post_render(req, res); });
+
+    // A known path with a method it does not allow: 405 with Allow, as API.md asks
+    // (cpp-httplib would answer 404); OPTIONS answers with Allow.
+    for (const auto& r : kRoutes) {
+      const std::string allow = std::string(r.methods) + (r.methods.find("GET") != std::string_view::npos ? ",HEAD" : "") + ",OPTIONS";
+      const std::string pattern(r.pattern);
+      for (std::string_view m : kMethods) {
+        if (r.methods.find(m) != std::string_view::npos) continue;
+        auto h = [allow, m](const Request&, Response& res) {
+          res.set_header("Allow", allow);
+          write_problem(res, problem(ErrorKind::method_not_allowed, std::string(m) + " is not allowed here; allowed: " + allow));
+        };
+        if (m == "GET") svr.Get(pattern, h);
+        else if (m == "POST") svr.Post(pattern, h);
+        else if (m == "PUT") svr.Put(pattern, h);
+        else if (m == "PATCH") svr.Patch(pattern, h);
+        else if (m == "DELETE") svr.Delete(pattern, h);
+      }
+      svr.Options(pattern, [allow](const Request&, Response& res) {
+        res.status = 204;
+        res.set_header("Allow", allow);
+      });
+    }
+  }
+
+  void on(std::string_view name, std::string_view method, std::function<void(const Request&, Response&)> fn) {
+    const auto it = std::find_if(kRoutes.begin(), kRoutes.end(), [&](const RouteSpec& r) { return r.name == name; });
+    const std::string pattern(it->pattern);
+    auto h = guard(std::move(fn));
+    if (method == "GET") svr.Get(pattern, h);
+    else if (method == "POST") svr.Post(pattern, h);
+    else if (method == "DELETE") svr.Delete(pattern, h);
+  }
+
+  void readyz(const Request&, Response& res) {
+    if (jobs.draining()) return write_problem(res, problem(ErrorKind::unavailable, "the server is draining"));
+    const QueueStats q = jobs.stats();
+    if (q.queue_depth >= q.queue_capacity) {
+      res.set_header("Retry-After", "1");
+      return write_problem(res, problem(ErrorKind::unavailable, "the render queue is full"));
+    }
+    send_json(res, 200, {{"status", "ready"}, {"queue_depth", q.queue_depth}, {"queue_capacity", q.queue_capacity}});
+  }
+
+  struct Submission {
+    std::optional<Problem> problem;
+    SubmitRequest request;
+    std::vector<SceneIssue> warnings;
+  };
+
+  Submission parse_submission(const Request& req) {
+    Submission s;
+    const std::string mt = media_type(req);
+    SceneEncoding enc;
+    if (mt == "application/json") enc = SceneEncoding::json;
+    else if (mt == "text/plain") enc = SceneEncoding::text;
+    else {
+      s.problem = problem(ErrorKind::unsupported_media_type,
+                          "Content-Type must be application/json (JSON scene) or text/plain (course text scene), not '" +
+                              mt.substr(0, 100) + "'");
+      return s;
+    }
+    DecodeOptions opt;
+    opt.limits = cfg.limits;
+    if (req.has_param("strict")) {
+      const std::string v = req.get_param_value("strict");
+      if (v == "true" || v == "1") opt.strict = true;
+      else if (v == "false" || v == "0") opt.strict = false;
+      else {
+        s.problem = problem(ErrorKind::bad_request, "strict must be true or false");
+        return s;
+      }
+    }
+    RenderOptions ro;
+    if (req.has_param("depth_limit_color")) {
+      const std::string v = req.get_param_value("depth_limit_color");
+      if (v == "background") ro.depth_limit_color = DepthLimitColor::background;
+      else if (v == "black") ro.depth_limit_color = DepthLimitColor::black;
+      else {
+        s.problem = problem(ErrorKind::bad_request, "depth_limit_color must be background or black");
+        return s;
+      }
+    }
+    SceneDecode d = decode_scene(req.body, enc, opt);
+    if (!d.ok()) {
+      s.problem = scene_problem(d);
+      return s;
+    }
+    s.request.key = scene_key(*d.scene, ro);
+    s.request.scene = std::move(*d.scene);
+    s.request.options = ro;
+    s.request.warnings = std::move(d.warnings);
+    return s;
+  }
+
+  // Submits; on refusal writes the problem and returns nullopt.
+  std::optional<JobStatus> submit(const Request& req, Response& res) {
+    if (jobs.draining()) {
+      metrics.count_rejected("shutting_down");
+      write_problem(res, problem(ErrorKind::unavailable, "the server is shutting down and accepts no new jobs"));
+      return std::nullopt;
+    }
+    Submission s = parse_submission(req);
+    if (s.problem) {
+      metrics.count_rejected(s.problem->kind == ErrorKind::payload_too_large ? "too_large" : "invalid");
+      write_problem(res, *s.problem);
+      return std::nullopt;
+    }
+    SubmitResult r = jobs.submit(std::move(s.request));
+    switch (r.outcome) {
+      case SubmitOutcome::accepted: metrics.count_accepted(); return r.status;
+      case SubmitOutcome::queue_full:
+        metrics.count_rejected("queue_full");
+        res.set_header("Retry-After", std::to_string(r.retry_after_s));
+        write_problem(res, problem(ErrorKind::too_many_requests, "the render queue is full; retry after " +
+                                                                     std::to_string(r.retry_after_s) + " s"));
+        return std::nullopt;
+      case SubmitOutcome::shutting_down:
+        metrics.count_rejected("shutting_down");
+        write_problem(res, problem(ErrorKind::unavailable, "the server is shutting down and accepts no new jobs"));
+        return std::nullopt;
+    }
+    return std::nullopt;
+  }
+
+  void post_job(const Request& req, Response& res) {
+    const auto st = submit(req, res);
+    if (!st) return;
+    res.set_header("Location", "/v1/jobs/" + st->id);
+    send_json(res, 202, job_to_json(*st));
+  }
+
+  void list_jobs(const Request& req, Response& res) {
+    std::size_t limit = 50;
+    if (req.has_param("limit")) {
+      const auto v = parse_int(req.get_param_value("limit"));
+      if (!v || *v < 1 || *v > 1000) return write_problem(res, problem(ErrorKind::bad_request, "limit must be an integer from 1 to 1000"));
+      limit = static_cast<std::size_t>(*v);
+    }
+    std::optional<JobState> state;
+    if (req.has_param("state")) {
+      state = job_state_from(req.get_param_value("state"));
+      if (!state) return write_problem(res, problem(ErrorKind::bad_request, "state must be queued, running, succeeded, failed or cancelled"));
+    }
+    nlohmann::json arr = nlohmann::json::array();
+    for (const auto& s : jobs.list(limit, state)) arr.push_back(job_to_json(s));
+    send_json(res, 200, {{"jobs", std::move(arr)}});
+  }
+
+  // 404 / 410 for a lookup that found no live job; true when it wrote one.
+  static bool missing(Response& res, Lookup l, const std::string& id) {
+    if (l == Lookup::unknown) {
+      write_problem(res, problem(ErrorKind::not_found, "no job " + id));
+      return true;
+    }
+    if (l == Lookup::gone) {
+      write_problem(res, problem(ErrorKind::gone, "job " + id + " was deleted or its result evicted"));
+      return true;
+    }
+    return false;
+  }
+
+  void get_job(const Request& req, Response& res) {
+    const std::string id = req.matches[1];
+    const StatusLookup l = jobs.status(id);
+    if (missing(res, l.lookup, id)) return;
+    send_json(res, 200, job_to_json(*l.status));
+  }
+
+  void delete_job(const Request& req, Response& res) {
+    const std::string id = req.matches[1];
+    const StatusLookup l = jobs.cancel(id);
+    if (missing(res, l.lookup, id)) return;
+    send_json(res, 200, job_to_json(*l.status));
+  }
+
+  // The job's result, or the problem written (404, 410, 409 with state).
+  std::shared_ptr<const RenderResult> result_or_problem(const std::string& id, Response& res, JobStatus* status) {
+    ResultLookup l = jobs.result(id);
+    if (missing(res, l.lookup, id)) return nullptr;
+    if (l.lookup == Lookup::not_ready) {
+      Problem p = problem(ErrorKind::conflict, "job " + id + " is " + to_string(l.status->state) + ", not succeeded");
+      p.extra["state"] = to_string(l.status->state);
+      write_problem(res, p);
+      return nullptr;
+    }
+    if (status != nullptr) *status = *l.status;
+    return l.result;
+  }
+
+  void send_image(const Request& req, Response& res, const JobStatus& st, std::shared_ptr<const RenderResult> r,
+                  ImageFormat f) {
+    const std::string etag = "\"" + st.key.substr(0, 32) + "." + std::string(image_format_name(f)) + "\"";
+    res.set_header("ETag", etag);
+    res.set_header("Cache-Control", "no-cache");
+    res.set_header("X-Image-Width", std::to_string(r->hdr.width));
+    res.set_header("X-Image-Height", std::to_string(r->hdr.height));
+    res.set_header("X-Image-Channels", "3");
+    res.set_header("Content-Disposition",
+                   "inline; filename=\"" + st.id + "." + std::string(image_format_name(f)) + "\"");
+    if (etag_matches(req, etag)) {
+      res.status = 304;
+      return;
+    }
+    std::shared_ptr<const std::string> bytes;
+    if (f == ImageFormat::png) {
+      bytes = std::shared_ptr<const std::string>(r, &r->png);  // aliases the retained result: no copy
+    } else if (f == ImageFormat::ppm) {
+      bytes = std::make_shared<const std::string>(encode_ppm(r->ldr));
+    } else if (f == ImageFormat::pfm) {
+      bytes = std::make_shared<const std::string>(encode_pfm(r->hdr));
+    } else {
+      bytes = std::make_shared<const std::string>(encode_f32(r->hdr));
+    }
+    res.status = 200;
+    res.set_content_provider(bytes->size(), std::string(image_format_mime(f)),
+                             [bytes](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                               return sink.write(bytes->data() + offset, std::min(length, bytes->size() - offset));
+                             });
+  }
+
+  void get_image(const Request& req, Response& res, ImageFormat f) {
+    const std::string id = req.matches[1];
+    JobStatus st;
+    auto r = result_or_problem(id, res, &st);
+    if (!r) return;
+    send_image(req, res, st, std::move(r), f);
+  }
+
+  void events(const Request& req, Response& res) {
+    const std::string id = req.matches[1];
+    const StatusLookup l = jobs.status(id);
+    if (missing(res, l.lookup, id)) return;
+    if (streams.fetch_add(1) >= cfg.max_streams) {
+      streams.fetch_sub(1);
+      res.set_header("Retry-After", "2");
+      return write_problem(res, problem(ErrorKind::unavailable, "too many open event streams (limit " +
+                                                                    std::to_string(cfg.max_streams) + ")"));
+    }
+    struct Stream {
+      std::uint64_t seen = 0;          // version last sent (or the client's Last-Event-ID)
+      bool started = false, finished = false;
+      std::optional<JobState> state;
+      double progress = -1.0;
+      Steady::time_point last_write = Steady::now();
+    };
+    auto s = std::make_shared<Stream>();
+    if (const auto last = parse_int(req.get_header_value("Last-Event-ID")); last && *last > 0) {
+      s->seen = static_cast<std::uint64_t>(*last);
+    }
+    res.set_header("Cache-Control", "no-cache");
+    res.set_header("X-Accel-Buffering", "no");
+    res.set_chunked_content_provider(
+        "text/event-stream",
+        [this, id, s](std::size_t, httplib::DataSink& sink) {
+          if (s->finished) {
+            sink.done();
+            return true;
+          }
+          if (!sink.is_writable()) return false;
+          std::string out;
+          StatusLookup now;
+          if (!s->started) {
+            s->started = true;
+            out += "retry: 2000\n\n";
+            now = jobs.status(id);
+          } else {
+            // Short waits keep the stream responsive to shutdown and disconnects.
+            now = jobs.wait_for_change(id, s->seen, std::min<std::chrono::milliseconds>(cfg.heartbeat, std::chrono::milliseconds(500)));
+          }
+          if (now.lookup != Lookup::found || !now.status) {
+            out += sse_event("done", s->seen + 1, {{"id", id}, {"state", "gone"}});
+            s->finished = true;
+          } else {
+            const JobStatus& st = *now.status;
+            if (st.version > s->seen) {
+              if (!s->state || *s->state != st.state) {
+                out += sse_event("state", st.version, job_to_json(st));
+              } else if (st.progress != s->progress) {
+                out += sse_event("progress", st.version, {{"progress", st.progress}, {"state", to_string(st.state)}});
+              }
+              s->state = st.state;
+              s->progress = st.progress;
+              s->seen = st.version;
+              if (is_terminal(st.state)) {
+                out += sse_event("done", st.version, job_to_json(st));
+                s->finished = true;
+              }
+            } else if (!s->state) {
+              s->state = st.state;  // resumed at the current version: nothing new to say
+              s->progress = st.progress;
+              if (is_terminal(st.state)) {
+                out += sse_event("done", st.version, job_to_json(st));
+                s->finished = true;
+              }
+            }
+          }
+          if (out.empty() && Steady::now() - s->last_write >= cfg.heartbeat) out = ": heartbeat\n\n";
+          if (!out.empty()) {
+            if (!sink.write(out.data(), out.size())) return false;
+            s->last_write = Steady::now();
+          }
+          return true;
+        },
+        [this](bool) { streams.fetch_sub(1); });
+  }
+
+  void compare(const Request& req, Response& res) {
+    const std::string id = req.matches[1];
+    int threshold = 8;
+    if (req.has_param("threshold")) {
+      const auto v = parse_int(req.get_param_value("threshold"));
+      if (!v || *v < 0 || *v > 255) return write_problem(res, problem(ErrorKind::bad_request, "threshold must be an integer from 0 to 255"));
+      threshold = static_cast<int>(*v);
+    }
+    JobStatus st;
+    auto r = result_or_problem(id, res, &st);
+    if (!r) return;
+    const std::string mt = media_type(req);
+    if (mt != "image/png" && mt != "image/x-portable-pixmap" && mt != "application/octet-stream" && !mt.empty()) {
+      return write_problem(res, problem(ErrorKind::unsupported_media_type,
+                                        "the reference must be image/png or image/x-portable-pixmap, not '" + mt.substr(0, 100) + "'"));
+    }
+    DecodeResult ref = decode_image(req.body, cfg.max_compare_pixels);
+    if (!ref.image) {
+      const bool too_big = ref.error.find("exceeds the limit") != std::string::npos;
+      return write_problem(res, problem(too_big ? ErrorKind::payload_too_large : ErrorKind::bad_request,
+                                        "reference image: " + ref.error));
+    }
+    if (ref.image->width != r->ldr.width || ref.image->height != r->ldr.height) {
+      Problem p = problem(ErrorKind::unprocessable,
+                          "the reference is " + std::to_string(ref.image->width) + "x" + std::to_string(ref.image->height) +
+                              " but the render is " + std::to_string(r->ldr.width) + "x" + std::to_string(r->ldr.height));
+      p.extra["reference_size"] = {ref.image->width, ref.image->height};
+      p.extra["render_size"] = {r->ldr.width, r->ldr.height};
+      return write_problem(res, p);
+    }
+    const CompareResult c = compare_images(r->ldr, *ref.image, threshold);
+    jobs.set_diff(id, encode_png(diff_image(r->ldr, *ref.image, threshold)));
+    nlohmann::json j = {{"mean_abs_diff", c.mean_abs_diff},
+                        {"max_abs_diff", c.max_abs_diff},
+                        {"rmse", c.rmse},
+                        {"psnr_db", std::isfinite(c.psnr_db) ? nlohmann::json(c.psnr_db) : nlohmann::json(nullptr)},
+                        {"exact_share", c.share_exact()},
+                        {"width", r->ldr.width},
+                        {"height", r->ldr.height},
+                        {"pixels_over", {{"threshold", threshold}, {"count", c.pixels_over}, {"share", c.share_over()}}},
+                        {"diff", "/v1/jobs/" + id + "/diff.png"}};
+    send_json(res, 200, j);
+  }
+
+  void get_diff(const Request& req, Response& res) {
+    const std::string id = req.matches[1];
+    const StatusLookup l = jobs.status(id);
+    if (missing(res, l.lookup, id)) return;
+    auto png = jobs.diff(id);
+    if (!png) return write_problem(res, problem(ErrorKind::not_found, "job " + id + " has not been compared yet"));
+    res.set_header("Cache-Control", "no-cache");
+    res.set_content(std::move(*png), "image/png");
+  }
+
+  void post_render(const Request& req, Response& res) {
+    std::optional<ImageFormat> fmt = ImageFormat::png;
+    if (req.has_param("format")) {
+      fmt = image_format_from_name(req.get_param_value("format"));
+      if (!fmt) return write_problem(res, problem(ErrorKind::bad_request, "format must be png, ppm, pfm or f32"));
+    }
+    auto timeout = cfg.sync_timeout;
+    if (req.has_param("timeout_ms")) {
+      const auto v = parse_int(req.get_param_value("timeout_ms"));
+      if (!v || *v < 0 || *v > cfg.max_sync_timeout.count()) {
+        return write_problem(res, problem(ErrorKind::bad_request, "timeout_ms must be an integer from 0 to " +
+                                                                      std::to_string(cfg.max_sync_timeout.count())));
+      }
+      timeout = std::chrono::milliseconds(*v);
+    }
+    auto st = submit(req, res);
+    if (!st) return;
+    const std::string id = st->id;
+    const auto deadline = Steady::now() + timeout;
+    while (!is_terminal(st->state)) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Steady::now());
+      if (left.count() <= 0) break;
+      const StatusLookup l = jobs.wait_for_change(id, st->version, left);
+      if (l.lookup != Lookup::found || !l.status) break;
+      st = l.status;
+    }
+    res.set_header("X-Job-Id", id);
+    res.set_header("Location", "/v1/jobs/" + id);
+    if (st->state == JobState::succeeded) {
+      JobStatus final_status;
+      auto r = result_or_problem(id, res, &final_status);
+      if (r) send_image(req, res, final_status, std::move(r), *fmt);
+      return;
+    }
+    if (st->state == JobState::failed) {
+      Problem p = problem(ErrorKind::internal, st->error ? st->error->detail : "the render failed");
+      p.extra["job"] = job_to_json(*st);
+      return write_problem(res, p);
+    }
+    Problem p = problem(ErrorKind::unavailable,
+                        st->state == JobState::cancelled
+                            ? "the render was cancelled"
+                            : "the render did not finish within " + std::to_string(timeout.count()) + " ms; poll " +
+                                  "/v1/jobs/" + id);
+    p.extra["job"] = job_to_json(*st);
+    res.set_header("Retry-After", "1");
+    write_problem(res, p);
+  }
+
+  void list_examples(const Request&, Response& res) {
+    nlohmann::json arr = nlohmann::json::array();
+    std::vector<std::string> names;
+    std::error_code ec;
+    if (!cfg.examples_dir.empty()) {
+      for (const auto& e : std::filesystem::directory_iterator(cfg.examples_dir, ec)) {
+        const std::string n = e.path().filename().string();
+        const std::string ext = e.path().extension().string();
+        if (e.is_regular_file(ec) && (ext == ".txt" || ext == ".json") && n[0] != '.') names.push_back(n);
+      }
+    }
+    std::sort(names.begin(), names.end());
+    for (const auto& n : names) {
+      arr.push_back({{"name", n},
+                     {"encoding", n.size() > 5 && n.substr(n.size() - 5) == ".json" ? "json" : "text"},
+                     {"url", "/v1/examples/" + n}});
+    }
+    send_json(res, 200, {{"examples", std::move(arr)}});
+  }
+
+  void get_example(const Request& req, Response& res) {
+    const std::string name = req.matches[1];
+    const bool json = name.size() > 5 && name.substr(name.size() - 5) == ".json";
+    const bool text = name.size() > 4 && name.substr(name.size() - 4) == ".txt";
+    if (cfg.examples_dir.empty() || name[0] == '.' || (!json && !text)) {
+      return write_problem(res, problem(ErrorKind::not_found, "no example " + name));
+    }
+    std::ifstream in(std::filesystem::path(cfg.examples_dir) / name, std::ios::binary);
+    if (!in) return write_problem(res, problem(ErrorKind::not_found, "no example " + name));
+    std::string body((std::istreambuf_iterator<char>(in)), {});
+    res.set_content(std::move(body), json ? "application/json" : "text/plain; charset=utf-8");
+  }
+};
+
+HttpApi::HttpApi(httplib::Server& server, JobService& jobs, ApiConfig config)
+    : impl_(std::make_unique<Impl>(server, jobs, std::move(config))) {
+  impl_->register_all();
+}
+
+HttpApi::~HttpApi() = default;
+
+HttpMetrics& HttpApi::metrics() { return impl_->metrics; }
+
+}  // namespace rt::api

@@ -1,0 +1,52 @@
+#pragma once
+// The HTTP face of the service (API.md): registers every route of kRoutes on
+// a cpp-httplib server over a JobService. Handlers never throw: every failure
+// becomes a problem+json answer through write_problem().
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "api/job_service.h"
+#include "api/metrics.h"
+#include "core/limits.h"
+
+namespace httplib {
+class Server;
+}
+
+namespace rt::api {
+
+struct ApiConfig {
+  std::string token;                              // bearer token for /v1/; empty = open
+  SceneLimits limits;                             // scene sizes and counts
+  std::size_t max_body_bytes = 16u << 20;         // request bodies (scenes, reference images)
+  std::int64_t max_compare_pixels = 4096LL * 4096;  // reference image pixels
+  int max_streams = 8;                            // concurrent event streams
+  std::chrono::milliseconds heartbeat{10000};     // SSE comment interval
+  std::chrono::milliseconds sync_timeout{30000};  // POST /v1/render default wait
+  std::chrono::milliseconds max_sync_timeout{300000};
+  std::string web_dir;                            // static frontend files; empty = none
+  std::string examples_dir;                       // example scenes for the frontend; empty = none
+  std::function<void(const nlohmann::json&)> log; // one record per request
+};
+
+class HttpApi {
+ public:
+  HttpApi(httplib::Server& server, JobService& jobs, ApiConfig config);
+  ~HttpApi();
+  HttpApi(const HttpApi&) = delete;
+  HttpApi& operator=(const HttpApi&) = delete;
+
+  [[nodiscard]] HttpMetrics& metrics();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace rt::api

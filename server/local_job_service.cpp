@@ -1,0 +1,425 @@
+#include "server/local_job_service.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <random>
+
+#include "core/image_io.h"
+#include "core/renderer.h"
+
+namespace rt::server {
+
+using api::JobState;
+using Steady = std::chrono::steady_clock;
+
+namespace {
+constexpr std::size_t kMaxGoneIds = 100000;  // remembered ids of dropped jobs (for 410 rather than 404)
+}
+
+LocalJobService::LocalJobService(LocalQueueConfig config)
+    : config_(std::move(config)),
+      seconds_counts_(std::size(api::kRenderSecondsBuckets) + 1, 0),
+      id_salt_(std::random_device{}()) {
+  const int n = std::max(1, config_.workers);
+  workers_.reserve(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) workers_.emplace_back([this] { worker_loop(); });
+}
+
+LocalJobService::~LocalJobService() { cancel_all_and_stop(); }
+
+std::string LocalJobService::new_id() {
+  // Unpredictable enough that ids are not guessable in sequence, unique by the counter.
+  std::mt19937_64 mix(id_salt_ ^ (++id_counter_ * 0x9E3779B97F4A7C15ULL));
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "j%06llx%010llx", static_cast<unsigned long long>(id_counter_ & 0xffffff),
+                static_cast<unsigned long long>(mix() & 0xffffffffffULL));
+  return buf;
+}
+
+void LocalJobService::log(nlohmann::json record) const {
+  if (config_.log) config_.log(record);
+}
+
+api::SubmitResult LocalJobService::submit(api::SubmitRequest req) {
+  std::unique_lock lock(mu_);
+  evict_locked();
+  api::SubmitResult out;
+  if (draining_ || stopping_) {
+    out.outcome = api::SubmitOutcome::shutting_down;
+    return out;
+  }
+  std::shared_ptr<Render> render;
+  bool shared = false;
+  if (auto it = by_key_.find(req.key); it != by_key_.end()) {
+    render = it->second;
+    shared = true;
+  } else {
+    if (queue_.size() >= config_.queue_capacity) {
+      out.outcome = api::SubmitOutcome::queue_full;
+      // A rough wait: the queue drains about one render per worker per second or so.
+      out.retry_after_s = static_cast<int>(std::clamp<std::size_t>(queue_.size() / std::max(1, config_.workers), 1, 60));
+      return out;
+    }
+    render = std::make_shared<Render>();
+    render->key = req.key;
+    render->scene = std::move(req.scene);
+    render->options = req.options;
+    by_key_.emplace(render->key, render);
+    queue_.push_back(render);
+    work_.notify_one();
+  }
+  ++render->refs;
+  if (shared) ++shared_total_;
+  Job job;
+  job.id = new_id();
+  job.created_at = api::Clock::now();
+  job.render = render;
+  job.warnings = std::move(req.warnings);
+  job.shared = shared;
+  const std::string id = job.id;
+  auto [it, ok] = jobs_.emplace(id, std::move(job));
+  job_order_.push_back(id);
+  trim_jobs_locked();
+  out.status = status_locked(it->second);
+  log({{"event", "job"}, {"job", id}, {"state", api::to_string(out.status->state)}, {"key", render->key.substr(0, 16)},
+       {"shared", shared}, {"width", render->scene.width}, {"height", render->scene.height}});
+  changed_.notify_all();
+  return out;
+}
+
+api::JobStatus LocalJobService::status_locked(const Job& j) const {
+  const Render& r = *j.render;
+  api::JobStatus s;
+  s.id = j.id;
+  s.state = j.cancelled ? JobState::cancelled : r.state;
+  s.progress = r.progress;
+  s.width = r.scene.width;
+  s.height = r.scene.height;
+  s.created_at = j.created_at;
+  s.started_at = r.started_at;
+  s.finished_at = r.finished_at;
+  s.render_ms = r.render_ms;
+  s.rays = r.rays;
+  s.warnings = j.warnings;
+  s.error = r.error;
+  if (j.cancelled) {
+    s.error = api::JobError{"/problems/cancelled", "Cancelled", "the job was cancelled by a DELETE request"};
+    if (!s.finished_at) s.finished_at = api::Clock::now();
+  }
+  s.key = r.key;
+  s.shared = j.shared;
+  s.version = r.version + j.version;
+  return s;
+}
+
+bool LocalJobService::gone_locked(const Job& j) const {
+  return j.deleted || (j.render->evicted && !j.cancelled);
+}
+
+api::StatusLookup LocalJobService::status(const std::string& id) {
+  std::lock_guard lock(mu_);
+  evict_locked();
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return {gone_.count(id) ? api::Lookup::gone : api::Lookup::unknown, std::nullopt};
+  api::StatusLookup out{api::Lookup::found, status_locked(it->second)};
+  if (gone_locked(it->second)) out.lookup = api::Lookup::gone;
+  return out;
+}
+
+std::vector<api::JobStatus> LocalJobService::list(std::size_t limit, std::optional<JobState> state) {
+  std::lock_guard lock(mu_);
+  evict_locked();
+  std::vector<api::JobStatus> out;
+  for (auto it = job_order_.rbegin(); it != job_order_.rend() && out.size() < limit; ++it) {
+    const Job& j = jobs_.at(*it);
+    if (gone_locked(j)) continue;
+    api::JobStatus s = status_locked(j);
+    if (state && s.state != *state) continue;
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+void LocalJobService::release_locked(Render& r) {
+  if (--r.refs > 0) return;
+  if (r.state == JobState::queued || r.state == JobState::running) {
+    r.cancel.store(true, std::memory_order_relaxed);
+    if (r.state == JobState::queued) {
+      auto q = std::find_if(queue_.begin(), queue_.end(), [&](const auto& p) { return p.get() == &r; });
+      if (q != queue_.end()) queue_.erase(q);
+      r.state = JobState::cancelled;
+      r.finished_at = api::Clock::now();
+      ++r.version;
+    }
+    if (auto it = by_key_.find(r.key); it != by_key_.end() && it->second.get() == &r) by_key_.erase(it);
+  }
+}
+
+api::StatusLookup LocalJobService::cancel(const std::string& id) {
+  std::lock_guard lock(mu_);
+  evict_locked();
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return {gone_.count(id) ? api::Lookup::gone : api::Lookup::unknown, std::nullopt};
+  Job& j = it->second;
+  if (gone_locked(j)) return {api::Lookup::gone, status_locked(j)};
+  const JobState before = status_locked(j).state;
+  if (j.cancelled || (api::is_terminal(before) && before != JobState::succeeded)) {
+    return {api::Lookup::found, status_locked(j)};  // already over: nothing to cancel or free
+  }
+  if (before == JobState::succeeded) {
+    j.deleted = true;
+    ++j.version;
+    if (--j.render->refs <= 0) evict_render_locked(j.render);
+    log({{"event", "job"}, {"job", id}, {"state", "deleted"}});
+  } else {
+    j.cancelled = true;
+    ++j.version;
+    release_locked(*j.render);
+    log({{"event", "job"}, {"job", id}, {"state", "cancelled"}, {"was", api::to_string(before)}});
+  }
+  changed_.notify_all();
+  return {api::Lookup::found, status_locked(j)};
+}
+
+api::ResultLookup LocalJobService::result(const std::string& id) {
+  std::lock_guard lock(mu_);
+  evict_locked();
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return {gone_.count(id) ? api::Lookup::gone : api::Lookup::unknown, std::nullopt, nullptr};
+  const Job& j = it->second;
+  api::ResultLookup out;
+  out.status = status_locked(j);
+  if (gone_locked(j)) out.lookup = api::Lookup::gone;
+  else if (out.status->state != JobState::succeeded || !j.render->result) out.lookup = api::Lookup::not_ready;
+  else {
+    out.lookup = api::Lookup::found;
+    out.result = j.render->result;
+  }
+  return out;
+}
+
+api::StatusLookup LocalJobService::wait_for_change(const std::string& id, std::uint64_t seen,
+                                                   std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mu_);
+  const auto deadline = Steady::now() + timeout;
+  for (;;) {
+    auto it = jobs_.find(id);
+    if (it == jobs_.end()) return {gone_.count(id) ? api::Lookup::gone : api::Lookup::unknown, std::nullopt};
+    api::JobStatus s = status_locked(it->second);
+    if (gone_locked(it->second)) return {api::Lookup::gone, std::move(s)};
+    if (s.version > seen || changed_.wait_until(lock, deadline) == std::cv_status::timeout) {
+      it = jobs_.find(id);
+      if (it == jobs_.end()) return {api::Lookup::gone, std::nullopt};
+      return {api::Lookup::found, status_locked(it->second)};
+    }
+  }
+}
+
+void LocalJobService::set_diff(const std::string& id, std::string png) {
+  std::lock_guard lock(mu_);
+  if (auto it = jobs_.find(id); it != jobs_.end()) it->second.diff_png = std::move(png);
+}
+
+std::optional<std::string> LocalJobService::diff(const std::string& id) {
+  std::lock_guard lock(mu_);
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return std::nullopt;
+  return it->second.diff_png;
+}
+
+api::QueueStats LocalJobService::stats() {
+  std::lock_guard lock(mu_);
+  evict_locked();
+  api::QueueStats s;
+  for (const auto& [id, j] : jobs_) {
+    if (gone_locked(j)) continue;
+    switch (status_locked(j).state) {
+      case JobState::queued: ++s.queued; break;
+      case JobState::running: ++s.running; break;
+      case JobState::succeeded: ++s.succeeded; break;
+      case JobState::failed: ++s.failed; break;
+      case JobState::cancelled: ++s.cancelled; break;
+    }
+  }
+  s.queue_depth = queue_.size();
+  s.queue_capacity = config_.queue_capacity;
+  s.rays_total = rays_total_;
+  s.renders_total = renders_total_;
+  s.shared_total = shared_total_;
+  s.retained_bytes = retained_bytes_;
+  s.render_seconds_counts = seconds_counts_;
+  s.render_seconds_sum = seconds_sum_;
+  return s;
+}
+
+void LocalJobService::begin_drain() {
+  std::lock_guard lock(mu_);
+  draining_ = true;
+}
+
+bool LocalJobService::draining() const {
+  std::lock_guard lock(mu_);
+  return draining_;
+}
+
+bool LocalJobService::wait_idle(Steady::time_point deadline) {
+  std::unique_lock lock(mu_);
+  return changed_.wait_until(lock, deadline, [&] { return queue_.empty() && running_ == 0; });
+}
+
+void LocalJobService::cancel_all_and_stop() {
+  {
+    std::lock_guard lock(mu_);
+    if (stopping_ && workers_.empty()) return;
+    stopping_ = true;
+    draining_ = true;
+    for (auto& r : queue_) {
+      r->cancel.store(true);
+      r->state = JobState::cancelled;
+      r->finished_at = api::Clock::now();
+      r->error = api::JobError{"/problems/cancelled", "Cancelled", "the server shut down before the job ran"};
+      ++r->version;
+      by_key_.erase(r->key);
+    }
+    queue_.clear();
+    for (auto& [key, r] : by_key_) {
+      if (r->state == JobState::running) r->cancel.store(true);
+    }
+    work_.notify_all();
+    changed_.notify_all();
+  }
+  for (auto& t : workers_) {
+    if (t.joinable()) t.join();
+  }
+  workers_.clear();
+}
+
+void LocalJobService::worker_loop() {
+  for (;;) {
+    std::shared_ptr<Render> r;
+    {
+      std::unique_lock lock(mu_);
+      work_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      if (queue_.empty()) return;  // stopping
+      r = queue_.front();
+      queue_.pop_front();
+      r->state = JobState::running;
+      r->started_at = api::Clock::now();
+      ++r->version;
+      ++running_;
+      changed_.notify_all();
+    }
+    log({{"event", "render"}, {"key", r->key.substr(0, 16)}, {"state", "running"}});
+    run_render(r);
+  }
+}
+
+void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
+  RenderOptions opt = r->options;
+  opt.threads = config_.render_threads;
+  RenderStats stats;
+  std::shared_ptr<api::RenderResult> result;
+  std::optional<api::JobError> error;
+  const auto t0 = Steady::now();
+  try {
+    auto progress = [this, raw = r.get()](int done, int total) {
+      std::lock_guard lock(mu_);
+      raw->progress = static_cast<double>(done) / static_cast<double>(total);
+      ++raw->version;
+      changed_.notify_all();
+    };
+    HdrImage hdr = rt::render(r->scene, opt, progress, &r->cancel, &stats);
+    if (!stats.cancelled) {
+      result = std::make_shared<api::RenderResult>();
+      result->ldr = to_8bit(hdr, r->scene.integrator);
+      result->png = encode_png(result->ldr);
+      result->hdr = std::move(hdr);
+    }
+  } catch (const std::exception& e) {
+    error = api::JobError{"/problems/internal", "Render failed", e.what()};
+  } catch (...) {
+    error = api::JobError{"/problems/internal", "Render failed", "unknown error"};
+  }
+  const double ms = std::chrono::duration<double, std::milli>(Steady::now() - t0).count();
+
+  std::lock_guard lock(mu_);
+  --running_;
+  r->finished_at = api::Clock::now();
+  r->render_ms = ms;
+  r->rays = stats.rays;
+  rays_total_ += stats.rays;
+  ++r->version;
+  if (error) {
+    r->state = JobState::failed;
+    r->error = error;
+  } else if (!result) {
+    r->state = JobState::cancelled;
+    if (!r->error) r->error = api::JobError{"/problems/cancelled", "Cancelled", "the render was cancelled"};
+  } else {
+    r->state = JobState::succeeded;
+    r->progress = 1.0;
+    r->result = result;
+    ++renders_total_;
+    const double secs = ms / 1000.0;
+    std::size_t b = 0;
+    while (b < std::size(api::kRenderSecondsBuckets) && secs > api::kRenderSecondsBuckets[b]) ++b;
+    ++seconds_counts_[b];
+    seconds_sum_ += secs;
+  }
+  if (r->state != JobState::succeeded || r->refs <= 0) {
+    if (auto it = by_key_.find(r->key); it != by_key_.end() && it->second == r) by_key_.erase(it);
+    r->result.reset();
+  } else {
+    retained_.push_back(r);
+    retained_bytes_ += result->bytes();
+    evict_locked();
+  }
+  log({{"event", "render"}, {"key", r->key.substr(0, 16)}, {"state", api::to_string(r->state)},
+       {"render_ms", ms}, {"rays", stats.rays}, {"error", r->error ? r->error->detail : ""}});
+  changed_.notify_all();
+}
+
+void LocalJobService::evict_render_locked(const std::shared_ptr<Render>& r) {
+  if (r->result) retained_bytes_ -= r->result->bytes();
+  r->result.reset();
+  r->evicted = true;
+  ++r->version;
+  retained_.remove(r);
+  if (auto it = by_key_.find(r->key); it != by_key_.end() && it->second == r) by_key_.erase(it);
+}
+
+void LocalJobService::evict_locked() {
+  const auto now = api::Clock::now();
+  while (!retained_.empty()) {
+    const auto& oldest = retained_.front();
+    const bool too_old = oldest->finished_at && now - *oldest->finished_at > config_.max_result_age;
+    if (retained_.size() <= config_.max_results && retained_bytes_ <= config_.max_result_bytes && !too_old) break;
+    log({{"event", "evict"}, {"key", oldest->key.substr(0, 16)}});
+    evict_render_locked(std::shared_ptr<Render>(oldest));
+  }
+}
+
+void LocalJobService::trim_jobs_locked() {
+  // Drop the oldest finished job records past the cap; their ids answer 410 from then on.
+  while (jobs_.size() > config_.max_jobs) {
+    auto victim = std::find_if(job_order_.begin(), job_order_.end(), [&](const std::string& id) {
+      const Job& j = jobs_.at(id);
+      return gone_locked(j) || api::is_terminal(status_locked(j).state);
+    });
+    if (victim == job_order_.end()) break;  // all live: the queue capacity bounds them
+    Job& j = jobs_.at(*victim);
+    if (!gone_locked(j) && !j.cancelled && j.render->state == JobState::succeeded && --j.render->refs <= 0) {
+      evict_render_locked(j.render);
+    }
+    gone_.insert(*victim);
+    gone_order_.push_back(*victim);
+    if (gone_order_.size() > kMaxGoneIds) {
+      gone_.erase(gone_order_.front());
+      gone_order_.pop_front();
+    }
+    jobs_.erase(*victim);
+    job_order_.erase(victim);
+  }
+}
+
+}  // namespace rt::server

@@ -1,0 +1,126 @@
+#pragma once
+// The embedded in-process job queue: a bounded FIFO of renders, a fixed set of
+// render workers, and retained results under count / bytes / age limits.
+//
+// Identical submissions (same scene key) share one render: each submission
+// gets its own job id, and all of them point at the one render while it is
+// queued, running or retained. A render is cancelled only when every job that
+// shares it has been cancelled.
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <list>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "api/job_service.h"
+
+namespace rt::server {
+
+struct LocalQueueConfig {
+  int workers = 1;                   // renders in parallel
+  int render_threads = 0;            // threads per render; 0 = all hardware threads
+  std::size_t queue_capacity = 64;   // renders waiting for a worker before 429
+  std::size_t max_results = 64;      // retained results, oldest evicted first
+  std::size_t max_result_bytes = std::size_t{1} << 30;  // retained result bytes
+  std::chrono::seconds max_result_age{3600};            // retained result age
+  std::size_t max_jobs = 10000;      // job records kept (finished ones are dropped oldest first)
+  // One structured log record per job transition.
+  std::function<void(const nlohmann::json&)> log;
+};
+
+class LocalJobService final : public api::JobService {
+ public:
+  explicit LocalJobService(LocalQueueConfig config);
+  ~LocalJobService() override;
+  LocalJobService(const LocalJobService&) = delete;
+  LocalJobService& operator=(const LocalJobService&) = delete;
+
+  api::SubmitResult submit(api::SubmitRequest request) override;
+  api::StatusLookup status(const std::string& id) override;
+  std::vector<api::JobStatus> list(std::size_t limit, std::optional<api::JobState> state) override;
+  api::StatusLookup cancel(const std::string& id) override;
+  api::ResultLookup result(const std::string& id) override;
+  api::StatusLookup wait_for_change(const std::string& id, std::uint64_t seen,
+                                    std::chrono::milliseconds timeout) override;
+  void set_diff(const std::string& id, std::string png) override;
+  std::optional<std::string> diff(const std::string& id) override;
+  api::QueueStats stats() override;
+  void begin_drain() override;
+  bool draining() const override;
+  bool wait_idle(std::chrono::steady_clock::time_point deadline) override;
+  void cancel_all_and_stop() override;
+
+ private:
+  struct Render {
+    std::string key;
+    Scene scene;
+    RenderOptions options;
+    api::JobState state = api::JobState::queued;
+    double progress = 0.0;
+    std::optional<api::Clock::time_point> started_at, finished_at;
+    std::optional<double> render_ms;
+    std::uint64_t rays = 0;
+    std::optional<api::JobError> error;
+    std::shared_ptr<const api::RenderResult> result;
+    bool evicted = false;
+    int refs = 0;                  // jobs still interested (not cancelled / deleted)
+    std::uint64_t version = 1;
+    std::atomic<bool> cancel{false};
+  };
+  struct Job {
+    std::string id;
+    api::Clock::time_point created_at;
+    std::shared_ptr<Render> render;
+    std::vector<api::SceneIssue> warnings;
+    bool shared = false;
+    bool cancelled = false;   // by its own DELETE while the render was unfinished
+    bool deleted = false;     // its finished result was deleted
+    std::uint64_t version = 0;
+    std::optional<std::string> diff_png;
+  };
+
+  void worker_loop();
+  void run_render(const std::shared_ptr<Render>& r);
+  api::JobStatus status_locked(const Job& j) const;
+  bool gone_locked(const Job& j) const;
+  void release_locked(Render& r);
+  void evict_locked();
+  void evict_render_locked(const std::shared_ptr<Render>& r);
+  void trim_jobs_locked();
+  void log(nlohmann::json record) const;
+  std::string new_id();
+
+  LocalQueueConfig config_;
+  mutable std::mutex mu_;
+  std::condition_variable work_;     // a render was queued, or stopping
+  std::condition_variable changed_;  // any job changed
+  std::unordered_map<std::string, Job> jobs_;
+  std::deque<std::string> job_order_;                  // ids, oldest first
+  std::unordered_map<std::string, std::shared_ptr<Render>> by_key_;  // queued, running, retained
+  std::deque<std::shared_ptr<Render>> queue_;
+  std::list<std::shared_ptr<Render>> retained_;        // succeeded, oldest finished first
+  std::size_t retained_bytes_ = 0;
+  std::unordered_set<std::string> gone_;               // ids of dropped job records
+  std::deque<std::string> gone_order_;
+  std::size_t running_ = 0;
+  bool draining_ = false;
+  bool stopping_ = false;
+  std::uint64_t rays_total_ = 0, renders_total_ = 0, shared_total_ = 0;
+  std::vector<std::uint64_t> seconds_counts_;
+  double seconds_sum_ = 0.0;
+  std::uint64_t id_counter_ = 0;
+  std::uint64_t id_salt_;
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace rt::server

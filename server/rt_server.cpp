@@ -1,0 +1,101 @@
+// rt-server: the render service of API.md on cpp-httplib, with the embedded
+// in-process job queue. SIGTERM / SIGINT drain it: new jobs get 503, running
+// ones may finish within the grace period, the rest are cancelled, exit 0.
+
+#include <httplib.h>
+#include <pthread.h>
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include "api/http_api.h"
+#include "server/config.h"
+#include "server/local_job_service.h"
+#include "server/log.h"
+
+int main(int argc, char** argv) {
+  std::string error;
+  bool help = false;
+  auto parsed = rt::server::parse_server_config(argc, argv, error, help);
+  if (help) {
+    std::cout << rt::server::server_usage();
+    return 0;
+  }
+  if (!parsed) {
+    std::cerr << "rt-server: " << error << "\n" << rt::server::server_usage();
+    return 1;
+  }
+  rt::server::ServerConfig cfg = std::move(*parsed);
+  if (!cfg.redis_url.empty()) {
+    std::cerr << "rt-server: --redis is not supported by this build yet\n";
+    return 1;
+  }
+
+  // Signals go to one thread only, which sigwait()s for them; block them
+  // before any other thread starts so every thread inherits the mask.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  auto log = std::make_shared<rt::server::Log>(cfg.log_format);
+  auto log_fn = [log](const nlohmann::json& r) { log->write(r); };
+  cfg.queue.log = log_fn;
+  cfg.api.log = log_fn;
+
+  rt::server::LocalJobService jobs(cfg.queue);
+  httplib::Server svr;
+  const int pool = cfg.http_threads + cfg.api.max_streams;
+  svr.new_task_queue = [pool] { return new httplib::ThreadPool(static_cast<std::size_t>(pool)); };
+  svr.set_read_timeout(cfg.read_timeout_s, 0);
+  svr.set_write_timeout(cfg.write_timeout_s, 0);
+  svr.set_keep_alive_timeout(cfg.keep_alive_s);
+  svr.set_keep_alive_max_count(1000);
+  svr.set_payload_max_length(cfg.api.max_body_bytes);
+  svr.set_tcp_nodelay(true);
+  rt::api::HttpApi api(svr, jobs, cfg.api);
+
+  int port = cfg.port;
+  if (port == 0) {
+    port = svr.bind_to_any_port(cfg.host);
+  } else if (!svr.bind_to_port(cfg.host, port)) {
+    port = -1;
+  }
+  if (port <= 0) {
+    std::cerr << "rt-server: cannot listen on " << cfg.host << ":" << cfg.port << "\n";
+    return 1;
+  }
+  std::printf("listening on http://%s:%d\n", cfg.host.c_str(), port);
+  std::fflush(stdout);
+  log->write({{"event", "start"}, {"host", cfg.host}, {"port", port}, {"render_workers", cfg.queue.workers},
+              {"render_threads", cfg.queue.render_threads}, {"http_threads", pool},
+              {"auth", cfg.api.token.empty() ? "none" : "bearer"}});
+
+  std::thread signal_thread([&] {
+    int sig = 0;
+    sigwait(&signals, &sig);
+    if (sig == 0) return;
+    log->write({{"event", "drain"}, {"signal", sig == SIGTERM ? "SIGTERM" : "SIGINT"}, {"grace_s", cfg.grace_s}});
+    jobs.begin_drain();
+    const bool idle = jobs.wait_idle(std::chrono::steady_clock::now() + std::chrono::seconds(cfg.grace_s));
+    jobs.cancel_all_and_stop();
+    log->write({{"event", "stop"}, {"finished_in_grace", idle}});
+    svr.stop();
+  });
+
+  svr.listen_after_bind();
+  // listen_after_bind() returns only after stop(); if it failed by itself, wake the signal thread.
+  if (signal_thread.joinable()) {
+    pthread_kill(signal_thread.native_handle(), SIGTERM);
+    signal_thread.join();
+  }
+  jobs.cancel_all_and_stop();
+  log->write({{"event", "exit"}});
+  return 0;
+}
