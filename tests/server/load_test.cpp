@@ -1,0 +1,151 @@
+// The queue under concurrency, cancellation and a graceful stop, against the
+// real rt-server binary.
+
+#include <atomic>
+#include <map>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include "server_process.h"
+#include "test_helpers.h"
+
+namespace rt::test {
+namespace {
+
+using nlohmann::json;
+
+double metric(httplib::Client& c, const std::string& series) {
+  const std::string body = c.Get("/metrics")->body;
+  const auto p = body.find("\n" + series + " ");
+  return p == std::string::npos ? 0.0 : std::stod(body.substr(p + series.size() + 2));
+}
+
+TEST(Load, TwoHundredSubmissionsFromSixteenThreads) {
+  ServerProcess server({"--queue-capacity", "24", "--render-workers", "2", "--render-threads", "1",
+                        "--retain-results", "1000"},
+                       "load_200");
+  std::mutex mu;
+  std::vector<std::string> accepted;
+  int refused = 0, refused_without_retry_after = 0, other = 0;
+  std::atomic<int> next{0};
+  std::vector<std::thread> clients;
+  for (int t = 0; t < 16; ++t) {
+    clients.emplace_back([&] {
+      auto c = server.client();
+      for (int i = next++; i < 200; i = next++) {
+        auto r = c.Post("/v1/jobs", small_scene(48, 32, 1000 + i, 3), "text/plain");
+        std::lock_guard lock(mu);
+        if (!r) {
+          ++other;
+        } else if (r->status == 202) {
+          accepted.push_back(json::parse(r->body)["id"]);
+        } else if (r->status == 429) {
+          ++refused;
+          if (r->get_header_value("Retry-After").empty()) ++refused_without_retry_after;
+        } else {
+          ++other;
+        }
+      }
+    });
+  }
+  for (auto& t : clients) t.join();
+  EXPECT_EQ(other, 0);
+  EXPECT_EQ(refused_without_retry_after, 0);
+  EXPECT_EQ(static_cast<int>(accepted.size()) + refused, 200);
+  EXPECT_GT(accepted.size(), 0u);
+  const std::set<std::string> unique(accepted.begin(), accepted.end());
+  EXPECT_EQ(unique.size(), accepted.size()) << "duplicate job ids";
+
+  auto c = server.client();
+  for (const auto& id : accepted) {
+    const json j = wait_terminal(c, id);
+    EXPECT_EQ(j["state"], "succeeded") << id;
+  }
+  EXPECT_EQ(metric(c, "rt_jobs_accepted_total"), static_cast<double>(accepted.size()));
+  EXPECT_EQ(metric(c, "rt_jobs_rejected_total{reason=\"queue_full\"}"), static_cast<double>(refused));
+  EXPECT_EQ(metric(c, "rt_jobs{state=\"succeeded\"}"), static_cast<double>(accepted.size()));
+  EXPECT_EQ(metric(c, "rt_http_requests_total{route=\"/v1/jobs\",method=\"POST\",code=\"202\"}"),
+            static_cast<double>(accepted.size()));
+  EXPECT_EQ(metric(c, "rt_http_requests_total{route=\"/v1/jobs\",method=\"POST\",code=\"429\"}"),
+            static_cast<double>(refused));
+}
+
+TEST(Load, CancelWhileRunningFreesTheWorker) {
+  ServerProcess server({"--render-threads", "1"}, "load_cancel");
+  auto c = server.client();
+  auto r = c.Post("/v1/jobs", small_scene(3000, 2000, 1, 10), "text/plain");
+  ASSERT_EQ(r->status, 202);
+  const std::string id = json::parse(r->body)["id"];
+  for (int i = 0; i < 500; ++i) {
+    if (json::parse(c.Get(("/v1/jobs/" + id).c_str())->body)["state"] == "running") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto d = c.Delete(("/v1/jobs/" + id).c_str());
+  ASSERT_EQ(d->status, 200);
+  EXPECT_EQ(json::parse(d->body)["state"], "cancelled");
+  // The worker stops within a tile and takes the next job.
+  auto next = c.Post("/v1/jobs", small_scene(32, 32, 2), "text/plain");
+  ASSERT_EQ(next->status, 202);
+  const json done = wait_terminal(c, json::parse(next->body)["id"], std::chrono::seconds(20));
+  EXPECT_EQ(done["state"], "succeeded");
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
+  const json cancelled = wait_terminal(c, id);
+  EXPECT_EQ(cancelled["state"], "cancelled");
+  expect_problem(c.Get(("/v1/jobs/" + id + "/image.png").c_str()), 409);
+}
+
+TEST(Load, SigtermDrainsWithoutResettingAcceptedRequests) {
+  ServerProcess server({"--render-threads", "1", "--grace-seconds", "20"}, "load_sigterm");
+  // Requests in flight when the signal arrives: synchronous renders that take a while.
+  std::atomic<int> ok{0}, failed{0};
+  std::vector<std::thread> clients;
+  for (int i = 0; i < 4; ++i) {
+    clients.emplace_back([&, i] {
+      auto c = server.client();
+      auto r = c.Post("/v1/render", small_scene(400, 300, 300 + i, 5), "text/plain");
+      if (r && r->status == 200 && r->body.substr(1, 3) == "PNG") ++ok;
+      else ++failed;
+    });
+  }
+  // Wait until every render is accepted (4 jobs exist), then stop the server.
+  auto c = server.client();
+  for (int i = 0; i < 500; ++i) {
+    auto l = c.Get("/v1/jobs");
+    if (l && json::parse(l->body)["jobs"].size() == 4) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  server.signal(SIGTERM);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  // Draining: no new jobs, readiness off, status still served.
+  auto late = c.Post("/v1/jobs", small_scene(8, 8, 399), "text/plain");
+  if (late) {
+    expect_problem(late, 503);
+    EXPECT_EQ(c.Get("/readyz")->status, 503);
+  }
+  for (auto& t : clients) t.join();
+  EXPECT_EQ(ok.load(), 4);
+  EXPECT_EQ(failed.load(), 0);
+  const auto code = server.wait_exit(std::chrono::seconds(25));
+  ASSERT_TRUE(code.has_value()) << "did not exit within the grace period";
+  EXPECT_EQ(*code, 0);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(21));
+}
+
+TEST(Load, SigtermCancelsWhatTheGracePeriodCannotFinish) {
+  ServerProcess server({"--render-threads", "1", "--grace-seconds", "1"}, "load_grace");
+  auto c = server.client();
+  auto r = c.Post("/v1/jobs", small_scene(4000, 3000, 1, 10), "text/plain");
+  ASSERT_EQ(r->status, 202);
+  const auto t0 = std::chrono::steady_clock::now();
+  server.signal(SIGTERM);
+  const auto code = server.wait_exit(std::chrono::seconds(10));
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, 0);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(4));
+}
+
+}  // namespace
+}  // namespace rt::test
