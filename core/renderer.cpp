@@ -19,6 +19,39 @@ struct TileGrid {
 
 }  // namespace
 
+RectStats render_rect(const World& world, const RenderOptions& options, const PixelRect& rect, float* out,
+                      std::size_t out_stride, const std::atomic<bool>* cancel) {
+  const Scene& scene = world.scene();
+  const CameraRays camera(scene);
+  WhittedIntegrator whitted(world, options);
+  RectStats stats;
+  std::uint64_t flat_rays = 0;
+  for (int y = rect.y0; y < rect.y1; ++y) {
+    float* row = out + static_cast<std::size_t>(y - rect.y0) * out_stride;
+    for (int x = rect.x0; x < rect.x1; ++x) {
+      if (cancel != nullptr && cancel->load(std::memory_order_relaxed)) {
+        stats.cancelled = true;
+        stats.rays = whitted.rays() + flat_rays;
+        return stats;
+      }
+      const Ray r = camera.at(x, y);
+      glm::vec3 c;
+      if (scene.integrator == Integrator::flat) {
+        c = flat_color(world, r);
+        ++flat_rays;
+      } else {
+        c = whitted.li(r);
+      }
+      float* p = row + static_cast<std::size_t>(x - rect.x0) * 3;
+      p[0] = c.r;
+      p[1] = c.g;
+      p[2] = c.b;
+    }
+  }
+  stats.rays = whitted.rays() + flat_rays;
+  return stats;
+}
+
 HdrImage render(const Scene& scene, const RenderOptions& options, const ProgressFn& progress,
                 const std::atomic<bool>* cancel, RenderStats* stats) {
   const auto start = std::chrono::steady_clock::now();
@@ -28,7 +61,6 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
   img.rgb.assign(static_cast<std::size_t>(scene.width) * scene.height * 3, 0.0f);
 
   const World world(scene);
-  const CameraRays camera(scene);
   const int tile = std::max(1, options.tile_size);
   const TileGrid grid{tile, (scene.width + tile - 1) / tile, (scene.height + tile - 1) / tile};
 
@@ -42,40 +74,26 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
   std::atomic<bool> stopped{false};
 
   auto worker = [&] {
-    WhittedIntegrator whitted(world, options);
-    std::uint64_t flat_rays = 0;
+    std::uint64_t local_rays = 0;
     for (;;) {
       const int t = next.fetch_add(1, std::memory_order_relaxed);
       if (t >= grid.count()) break;
-      const int x0 = (t % grid.cols) * tile, y0 = (t / grid.cols) * tile;
-      const int x1 = std::min(x0 + tile, scene.width), y1 = std::min(y0 + tile, scene.height);
-      for (int y = y0; y < y1; ++y) {
-        for (int x = x0; x < x1; ++x) {
-          if (cancel != nullptr && cancel->load(std::memory_order_relaxed)) {
-            stopped.store(true, std::memory_order_relaxed);
-            goto out;
-          }
-          const Ray r = camera.at(x, y);
-          glm::vec3 c;
-          if (scene.integrator == Integrator::flat) {
-            c = flat_color(world, r);
-            ++flat_rays;
-          } else {
-            c = whitted.li(r);
-          }
-          float* p = &img.rgb[(static_cast<std::size_t>(y) * scene.width + x) * 3];
-          p[0] = c.r;
-          p[1] = c.g;
-          p[2] = c.b;
-        }
+      PixelRect rect;
+      rect.x0 = (t % grid.cols) * tile;
+      rect.y0 = (t / grid.cols) * tile;
+      rect.x1 = std::min(rect.x0 + tile, scene.width);
+      rect.y1 = std::min(rect.y0 + tile, scene.height);
+      float* origin = &img.rgb[(static_cast<std::size_t>(rect.y0) * scene.width + rect.x0) * 3];
+      const RectStats rs = render_rect(world, options, rect, origin, static_cast<std::size_t>(scene.width) * 3, cancel);
+      local_rays += rs.rays;
+      if (rs.cancelled) {
+        stopped.store(true, std::memory_order_relaxed);
+        break;
       }
-      {
-        const int d = done.fetch_add(1, std::memory_order_acq_rel) + 1;
-        if (progress) progress(d, grid.count());
-      }
+      const int d = done.fetch_add(1, std::memory_order_acq_rel) + 1;
+      if (progress) progress(d, grid.count());
     }
-  out:
-    rays.fetch_add(whitted.rays() + flat_rays, std::memory_order_relaxed);
+    rays.fetch_add(local_rays, std::memory_order_relaxed);
   };
 
   std::vector<std::thread> pool;

@@ -23,6 +23,25 @@ struct RenderStats {
   bool cancelled = false;   // stopped by the cancel token; the image is incomplete
 };
 
+class World;
+
+// A rectangle of pixels: x0 <= x < x1, y0 <= y < y1.
+struct PixelRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
+struct RectStats {
+  std::uint64_t rays = 0;
+  bool cancelled = false;
+};
+
+// Renders one rectangle on the calling thread into `out` (3 floats a pixel,
+// `out_stride` floats from one row of the rectangle to the next). Its pixels
+// are bit-identical to the same pixels of render(): this is what render()
+// runs per tile, and what a distributed worker runs per tile.
+RectStats render_rect(const World& world, const RenderOptions& options, const PixelRect& rect, float* out,
+                      std::size_t out_stride, const std::atomic<bool>* cancel = nullptr);
+
 // `cancel` (optional) is polled per pixel, so a set token stops the render
 // within one pixel's time on every thread.
 [[nodiscard]] HdrImage render(const Scene& scene, const RenderOptions& options,
