@@ -74,6 +74,14 @@ std::vector<Option> options(ServerConfig& c, LogFormat& fmt_out, bool& fmt_set) 
          c.queue.max_result_age = std::chrono::seconds(x);
          return true;
        }},
+      {"--max-render-seconds", "RT_MAX_RENDER_SECONDS", "a render running longer fails (default 600; 0 = no limit)",
+       [&c](const std::string& v) {
+         long long x = 0;
+         const auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+         if (ec != std::errc() || p != v.data() + v.size() || x < 0) return false;
+         c.queue.max_render_time = std::chrono::seconds(x);
+         return true;
+       }},
       {"--max-jobs", "RT_MAX_JOBS", "job records kept (default 10000)", integer(c.queue.max_jobs, 1, kBig)},
       {"--grace-seconds", "RT_GRACE_SECONDS", "SIGTERM grace period for running jobs (default 30)", integer(c.grace_s, 0, 86400)},
       {"--read-timeout", "RT_READ_TIMEOUT", "seconds a client may stall mid-request (default 10)", integer(c.read_timeout_s, 1, 3600)},

@@ -23,6 +23,23 @@ LocalJobService::LocalJobService(LocalQueueConfig config)
   const int n = std::max(1, config_.workers);
   workers_.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) workers_.emplace_back([this] { worker_loop(); });
+  if (config_.max_render_time.count() > 0) watchdog_ = std::thread([this] { watchdog_loop(); });
+}
+
+// A scene can ask for more rays than any deadline allows (dielectric chains
+// double per bounce): renders past max_render_time are stopped and fail.
+void LocalJobService::watchdog_loop() {
+  std::unique_lock lock(mu_);
+  while (!stopping_) {
+    watchdog_wake_.wait_for(lock, std::chrono::milliseconds(200));
+    const auto now = api::Clock::now();
+    for (auto& [key, r] : by_key_) {
+      if (r->state == JobState::running && r->started_at && now - *r->started_at > config_.max_render_time) {
+        r->timed_out = true;
+        r->cancel.store(true, std::memory_order_relaxed);
+      }
+    }
+  }
 }
 
 LocalJobService::~LocalJobService() { cancel_all_and_stop(); }
@@ -287,11 +304,13 @@ void LocalJobService::cancel_all_and_stop() {
     }
     work_.notify_all();
     changed_.notify_all();
+    watchdog_wake_.notify_all();
   }
   for (auto& t : workers_) {
     if (t.joinable()) t.join();
   }
   workers_.clear();
+  if (watchdog_.joinable()) watchdog_.join();
 }
 
 void LocalJobService::worker_loop() {
@@ -349,6 +368,11 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
   r->rays = stats.rays;
   rays_total_ += stats.rays;
   ++r->version;
+  if (!error && !result && r->timed_out) {
+    error = api::JobError{"/problems/render-time-limit", "Render time limit exceeded",
+                          "the render ran longer than the limit of " + std::to_string(config_.max_render_time.count()) +
+                              " s and was stopped"};
+  }
   if (error) {
     r->state = JobState::failed;
     r->error = error;

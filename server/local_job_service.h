@@ -34,6 +34,7 @@ struct LocalQueueConfig {
   std::size_t max_result_bytes = std::size_t{1} << 30;  // retained result bytes
   std::chrono::seconds max_result_age{3600};            // retained result age
   std::size_t max_jobs = 10000;      // job records kept (finished ones are dropped oldest first)
+  std::chrono::seconds max_render_time{600};  // a render running longer fails (0 = no limit)
   // One structured log record per job transition.
   std::function<void(const nlohmann::json&)> log;
 };
@@ -76,6 +77,7 @@ class LocalJobService final : public api::JobService {
     int refs = 0;                  // jobs still interested (not cancelled / deleted)
     std::uint64_t version = 1;
     std::atomic<bool> cancel{false};
+    bool timed_out = false;        // cancelled by the watchdog, not by a client
   };
   struct Job {
     std::string id;
@@ -90,6 +92,7 @@ class LocalJobService final : public api::JobService {
   };
 
   void worker_loop();
+  void watchdog_loop();
   void run_render(const std::shared_ptr<Render>& r);
   api::JobStatus status_locked(const Job& j) const;
   bool gone_locked(const Job& j) const;
@@ -104,6 +107,7 @@ class LocalJobService final : public api::JobService {
   mutable std::mutex mu_;
   std::condition_variable work_;     // a render was queued, or stopping
   std::condition_variable changed_;  // any job changed
+  std::condition_variable watchdog_wake_;  // stopping
   std::unordered_map<std::string, Job> jobs_;
   std::deque<std::string> job_order_;                  // ids, oldest first
   std::unordered_map<std::string, std::shared_ptr<Render>> by_key_;  // queued, running, retained
@@ -121,6 +125,7 @@ class LocalJobService final : public api::JobService {
   std::uint64_t id_counter_ = 0;
   std::uint64_t id_salt_;
   std::vector<std::thread> workers_;
+  std::thread watchdog_;
 };
 
 }  // namespace rt::server

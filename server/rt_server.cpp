@@ -6,8 +6,13 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <dirent.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <thread>
@@ -16,6 +21,34 @@
 #include "server/config.h"
 #include "server/local_job_service.h"
 #include "server/log.h"
+
+namespace {
+
+// cpp-httplib 0.11 listens with a backlog of 5: a burst of new connections
+// overflows it, the kernel drops handshakes and clients see read errors.
+// Linux lets listen() be called again on a listening socket to raise the
+// backlog, so find our listening socket by its port and do that.
+void raise_listen_backlog(int port, int backlog) {
+  DIR* dir = opendir("/proc/self/fd");
+  if (dir == nullptr) return;
+  while (dirent* e = readdir(dir)) {
+    const int fd = std::atoi(e->d_name);
+    if (fd <= 2) continue;
+    int listening = 0;
+    socklen_t len = sizeof listening;
+    if (getsockopt(fd, SOL_SOCKET, SO_ACCEPTCONN, &listening, &len) != 0 || listening == 0) continue;
+    sockaddr_storage addr{};
+    socklen_t alen = sizeof addr;
+    if (getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &alen) != 0) continue;
+    int p = -1;
+    if (addr.ss_family == AF_INET) p = ntohs(reinterpret_cast<sockaddr_in*>(&addr)->sin_port);
+    if (addr.ss_family == AF_INET6) p = ntohs(reinterpret_cast<sockaddr_in6*>(&addr)->sin6_port);
+    if (p == port) ::listen(fd, backlog);
+  }
+  closedir(dir);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   std::string error;
@@ -71,6 +104,7 @@ int main(int argc, char** argv) {
     std::cerr << "rt-server: cannot listen on " << cfg.host << ":" << cfg.port << "\n";
     return 1;
   }
+  raise_listen_backlog(port, 4096);
   std::printf("listening on http://%s:%d\n", cfg.host.c_str(), port);
   std::fflush(stdout);
   log->write({{"event", "start"}, {"host", cfg.host}, {"port", port}, {"render_workers", cfg.queue.workers},

@@ -28,6 +28,7 @@ TEST(Load, TwoHundredSubmissionsFromSixteenThreads) {
   std::mutex mu;
   std::vector<std::string> accepted;
   int refused = 0, refused_without_retry_after = 0, other = 0;
+  std::vector<std::string> others;
   std::atomic<int> next{0};
   std::vector<std::thread> clients;
   for (int t = 0; t < 16; ++t) {
@@ -38,6 +39,7 @@ TEST(Load, TwoHundredSubmissionsFromSixteenThreads) {
         std::lock_guard lock(mu);
         if (!r) {
           ++other;
+          others.push_back("no response: " + httplib::to_string(r.error()));
         } else if (r->status == 202) {
           accepted.push_back(json::parse(r->body)["id"]);
         } else if (r->status == 429) {
@@ -45,12 +47,13 @@ TEST(Load, TwoHundredSubmissionsFromSixteenThreads) {
           if (r->get_header_value("Retry-After").empty()) ++refused_without_retry_after;
         } else {
           ++other;
+          others.push_back(std::to_string(r->status) + " " + r->body);
         }
       }
     });
   }
   for (auto& t : clients) t.join();
-  EXPECT_EQ(other, 0);
+  EXPECT_EQ(other, 0) << (others.empty() ? "" : others.front());
   EXPECT_EQ(refused_without_retry_after, 0);
   EXPECT_EQ(static_cast<int>(accepted.size()) + refused, 200);
   EXPECT_GT(accepted.size(), 0u);
@@ -145,6 +148,18 @@ TEST(Load, SigtermCancelsWhatTheGracePeriodCannotFinish) {
   ASSERT_TRUE(code.has_value());
   EXPECT_EQ(*code, 0);
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(4));
+}
+
+TEST(Load, RenderPastTheTimeLimitFailsAndFreesTheWorker) {
+  ServerProcess server({"--render-threads", "1", "--max-render-seconds", "1"}, "load_time_limit");
+  auto c = server.client();
+  auto r = c.Post("/v1/jobs", small_scene(4000, 3000, 1, 12), "text/plain");
+  ASSERT_EQ(r->status, 202);
+  const json j = wait_terminal(c, json::parse(r->body)["id"], std::chrono::seconds(10));
+  EXPECT_EQ(j["state"], "failed");
+  EXPECT_NE(j["error"]["detail"].get<std::string>().find("limit of 1 s"), std::string::npos) << j.dump();
+  auto next = c.Post("/v1/jobs", small_scene(16, 16, 2), "text/plain");
+  EXPECT_EQ(wait_terminal(c, json::parse(next->body)["id"])["state"], "succeeded");
 }
 
 }  // namespace
