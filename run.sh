@@ -5,8 +5,9 @@ set -euo pipefail
 cd "$(dirname "$0")"
 source scripts/deps.sh
 ensure_packages
-build_project
 if [ $# -ge 2 ]; then
+  build_project rt-render
   exec build/bin/rt-render "$@"
 fi
+build_project rt-server
 exec build/bin/rt-server --host 127.0.0.1 --port 8080 "$@"

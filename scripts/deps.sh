@@ -17,7 +17,8 @@ ensure_packages() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
 }
 
-# Configure (once) and build into build/; quiet unless something fails.
+# Configure (once) and build into build/ (all targets, or the ones named);
+# quiet unless something fails.
 build_project() {
   local root log
   root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -25,6 +26,8 @@ build_project() {
   if [ ! -f "$root/build/CMakeCache.txt" ]; then
     cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release >"$log" 2>&1 || { cat "$log" >&2; rm -f "$log"; return 1; }
   fi
-  cmake --build "$root/build" -j"$(nproc)" >"$log" 2>&1 || { cat "$log" >&2; rm -f "$log"; return 1; }
+  local targets=()
+  for t in "$@"; do targets+=(--target "$t"); done
+  cmake --build "$root/build" -j"$(nproc)" "${targets[@]}" >"$log" 2>&1 || { cat "$log" >&2; rm -f "$log"; return 1; }
   rm -f "$log"
 }
