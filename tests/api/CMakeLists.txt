@@ -1,0 +1,39 @@
+# The OpenAPI document and the scene JSON Schema (api/openapi.cpp): against the
+# route table and the JSON scene decoder (rt_openapi_tests), and through a real
+# JSON Schema validator, python3-jsonschema (validate_openapi.py).
+
+# rt_api (job_to_json, problems) when the tree has it: the tests then also
+# check the bodies the server writes against their schemas.
+set(RT_OPENAPI_TEST_LIBS rt_scene_codecs)
+set(RT_OPENAPI_TEST_DEFS RT_TEST_DATA="${RT_TEST_DATA}" RT_API_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+if(TARGET rt_api)
+  list(APPEND RT_OPENAPI_TEST_LIBS rt_api)
+  list(APPEND RT_OPENAPI_TEST_DEFS RT_HAVE_RT_API=1)
+endif()
+
+add_executable(rt_openapi_tests openapi_test.cpp)
+target_link_libraries(rt_openapi_tests PRIVATE GTest::gtest_main ${RT_OPENAPI_TEST_LIBS} rt_warnings)
+target_compile_definitions(rt_openapi_tests PRIVATE ${RT_OPENAPI_TEST_DEFS})
+gtest_discover_tests(rt_openapi_tests PROPERTIES TIMEOUT 60)
+
+# Writes the documents (and decodes scenes) for validate_openapi.py.
+add_executable(rt-dump-openapi dump_openapi.cpp)
+target_link_libraries(rt-dump-openapi PRIVATE ${RT_OPENAPI_TEST_LIBS} rt_warnings)
+target_compile_definitions(rt-dump-openapi PRIVATE ${RT_OPENAPI_TEST_DEFS})
+set_target_properties(rt-dump-openapi PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# Debian's python3-jsonschema is installed for the system interpreter.
+if(EXISTS /usr/bin/python3)
+  set(RT_OPENAPI_PYTHON /usr/bin/python3)
+else()
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  set(RT_OPENAPI_PYTHON ${Python3_EXECUTABLE})
+endif()
+add_test(NAME openapi.jsonschema
+  COMMAND ${RT_OPENAPI_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validate_openapi.py
+    --tool $<TARGET_FILE:rt-dump-openapi>
+    --work ${CMAKE_CURRENT_BINARY_DIR}/openapi-check
+    --data ${CMAKE_CURRENT_SOURCE_DIR}/data
+    --scenes ${RT_TEST_DATA}/scenes
+    --course ${RT_TEST_DATA}/course)
+set_tests_properties(openapi.jsonschema PROPERTIES TIMEOUT 300)
