@@ -1,0 +1,67 @@
+// Cancel a long render: a 4000x3000 practice2 with RAY_DEPTH 10 on one render
+// thread takes long enough to watch it run and cancel it.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { withApp, openApp, pickExample, waitForState, screenshot } from './harness.mjs';
+
+const T = 'cancel';
+
+test('cancel a long render; a queued job; a full queue', { timeout: 100000 }, async () => {
+  await withApp({ serverArgs: ['--render-threads', '1', '--queue-capacity', '1'] }, async ({ page, url, allowConsoleError }) => {
+    await openApp(page, url);
+    await pickExample(page, 'practice2.txt');
+    const big = (await page.inputValue('#source'))
+      .replace('DIMENSIONS 1920 1080', 'DIMENSIONS 4000 3000')
+      .replace('RAY_DEPTH 8', 'RAY_DEPTH 10');
+    await page.fill('#source', big);
+    await page.click('#render');
+
+    await waitForState(page, 'running', 30000);
+    // progress from the event stream moves while it runs, and the elapsed time ticks
+    await page.waitForFunction(() => document.querySelector('#progress').value > 0.005, null, { timeout: 30000 });
+    const e1 = await page.textContent('#elapsed');
+    await screenshot(page, T, 'running');
+    const p = await page.evaluate(() => document.querySelector('#progress').value);
+    assert.ok(p > 0 && p < 1, `progress ${p}`);
+    assert.match(await page.textContent('#progress-label'), /^\d+%$/);
+    assert.match(await page.textContent('#viewer-empty'), /Rendering… \d+%/);
+    await page.waitForFunction((e) => document.querySelector('#elapsed').textContent !== e, e1, { timeout: 5000 });
+    assert.equal(await page.isEnabled('#cancel'), true);
+
+    const jobId = (await page.textContent('#job-id')).trim();
+    await page.click('#cancel');
+    await waitForState(page, 'cancelled', 30000);
+    assert.equal(await page.isDisabled('#cancel'), true);
+    assert.match(await page.textContent('#job-error'), /cancelled/);
+    assert.match(await page.textContent('#viewer-empty'), /cancelled/);
+    assert.equal(await page.locator('#downloads').isHidden(), true);
+    const st = await (await page.request.get(`${url}/v1/jobs/${jobId}`)).json();
+    assert.equal(st.state, 'cancelled');
+    assert.ok(st.progress < 1);
+    // the gallery shows it as cancelled
+    await page.waitForSelector(`#gallery .card[data-id="${jobId}"][data-state="cancelled"]`);
+    await screenshot(page, T, 'cancelled');
+
+    // One render runs, one waits in the queue (capacity 1), the next is refused with 429.
+    await page.click('#render');
+    await waitForState(page, 'running', 30000);
+    // the queued one is big too, so that it cannot finish before it is cancelled
+    await page.fill('#source', big.replace('RAY_DEPTH 10', 'RAY_DEPTH 9'));
+    await page.click('#render');
+    await waitForState(page, 'queued', 10000);
+    assert.match(await page.textContent('#viewer-empty'), /Queued/);
+    assert.equal(await page.isEnabled('#cancel'), true);
+    const queuedId = (await page.textContent('#job-id')).trim();
+    allowConsoleError(/status of 429/);
+    await pickExample(page, 'hw2_sample.txt');
+    await page.keyboard.press('Control+Enter');
+    await page.waitForFunction(() => /queue is full: retry in \d+ s/.test(document.querySelector('#submit-message').textContent));
+    // the queued job is still the one shown; cancel it
+    assert.equal((await page.textContent('#job-id')).trim(), queuedId);
+    await screenshot(page, T, 'queue-full');
+    await page.click('#cancel');
+    await waitForState(page, 'cancelled', 10000);
+    const q = await (await page.request.get(`${url}/v1/jobs/${queuedId}`)).json();
+    assert.equal(q.state, 'cancelled');
+  });
+});

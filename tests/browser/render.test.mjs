@@ -1,0 +1,119 @@
+// Load the page, pick the official practice2 example, render it, watch the
+// progress reach 100 %, and check the image: 1920x1080, pixels equal to the
+// PNG from the API, the exposure slider changes them, downloads are there.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { withApp, openApp, pickExample, waitForState, screenshot } from './harness.mjs';
+
+const T = 'render';
+
+test('render practice2 from the example menu', { timeout: 110000 }, async () => {
+  await withApp({}, async ({ page, url }) => {
+    await openApp(page, url);
+    await screenshot(page, T, 'loaded');
+    assert.equal(await page.title(), 'rt · Whitted render server');
+
+    await pickExample(page, 'practice2.txt');
+    const source = await page.inputValue('#source');
+    assert.match(source, /^DIMENSIONS 1920 1080/);
+    assert.equal(await page.locator('#gutter .ln:not(.spare)').count(), source.split('\n').length);
+
+    // Progress from the event stream: record every value the bar shows.
+    await page.evaluate(() => {
+      window.__progress = [];
+      const bar = document.querySelector('#progress');
+      new MutationObserver(() => window.__progress.push(bar.value)).observe(bar, { attributes: true });
+      const label = document.querySelector('#progress-label');
+      window.__labels = [];
+      new MutationObserver(() => window.__labels.push(label.textContent)).observe(label, { childList: true, characterData: true, subtree: true });
+    });
+    // Ctrl+Enter in the editor renders.
+    await page.focus('#source');
+    await page.keyboard.press('Control+Enter');
+    await page.waitForSelector('#job-state[data-state="running"], #job-state[data-state="succeeded"]');
+    await screenshot(page, T, 'submitted');
+    await waitForState(page, 'succeeded', 90000);
+    assert.equal(await page.textContent('#progress-label'), '100%');
+    assert.equal(await page.evaluate(() => document.querySelector('#progress').value), 1);
+    const labels = await page.evaluate(() => window.__labels);
+    assert.equal(labels.at(-1), '100%');
+    assert.ok(labels.length >= 2, `progress labels seen: ${labels}`);
+
+    // The image: its real size, equal to the PNG from the API, decoded the same way.
+    await page.waitForSelector('#canvas[data-ready="true"]', { timeout: 60000 });
+    await screenshot(page, T, 'rendered');
+    const jobId = await page.getAttribute('#canvas', 'data-job');
+    assert.match(jobId, /^j/);
+    const check = await page.evaluate(async (id) => {
+      const canvas = document.querySelector('#canvas');
+      const shown = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height).data;
+      const res = await fetch(`/v1/jobs/${id}/image.png`);
+      const bmp = await createImageBitmap(await res.blob(), { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
+      const c = new OffscreenCanvas(bmp.width, bmp.height);
+      const ctx = c.getContext('2d');
+      ctx.drawImage(bmp, 0, 0);
+      const png = ctx.getImageData(0, 0, c.width, c.height).data;
+      let differing = 0;
+      for (let k = 0; k < png.length; ++k) if (png[k] !== shown[k]) ++differing;
+      return { width: canvas.width, height: canvas.height, pngW: bmp.width, pngH: bmp.height, differing,
+        mismatches: canvas.dataset.mismatches, integrator: canvas.dataset.integrator };
+    }, jobId);
+    assert.deepEqual({ w: check.width, h: check.height }, { w: 1920, h: 1080 });
+    assert.deepEqual({ w: check.pngW, h: check.pngH }, { w: 1920, h: 1080 });
+    assert.equal(check.differing, 0, 'canvas pixels differ from image.png');
+    // the browser's own tone map of image.f32 at 0 EV reproduces the PNG exactly
+    assert.equal(check.integrator, 'whitted');
+    assert.equal(check.mismatches, '0');
+    assert.match(await page.textContent('#image-size'), /^1920×1080/);
+    assert.match(await page.textContent('#rays-per-s'), /\d/);
+    assert.notEqual(await page.textContent('#elapsed'), '—');
+
+    // 1:1 shows the real size; Fit fits into the window.
+    await page.click('#actual');
+    assert.equal(await page.evaluate(() => document.querySelector('#canvas').clientWidth), 1920);
+    await page.click('#fit');
+    const fitted = await page.evaluate(() => document.querySelector('#canvas').clientWidth);
+    assert.ok(fitted < 1280 && fitted > 300, `fitted width ${fitted}`);
+
+    // Pixel readout under the cursor: 8-bit and linear.
+    const box = await page.locator('#canvas').boundingBox();
+    await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.25);
+    const readout = await page.textContent('#pixel');
+    assert.match(readout, /^\(\d+, \d+\) {2}8-bit \d+ \d+ \d+ {2}linear [\d.e+-]+ [\d.e+-]+ [\d.e+-]+$/);
+
+    // Exposure: the pixels change, and back at 0 EV they equal the PNG again.
+    const sample = () => page.evaluate(() => {
+      const c = document.querySelector('#canvas');
+      const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      let sum = 0;
+      for (let k = 0; k < d.length; k += 4 * 97) sum += d[k] + d[k + 1] + d[k + 2];
+      return sum;
+    });
+    const before = await sample();
+    await page.locator('#exposure').fill('1.5');
+    await page.waitForSelector('#canvas[data-ready="true"][data-exposure="1.5"]', { timeout: 30000 });
+    assert.equal(await page.textContent('#exposure-value'), '+1.5');
+    const brighter = await sample();
+    assert.ok(brighter > before * 1.1, `exposure +1.5: ${before} -> ${brighter}`);
+    await screenshot(page, T, 'exposure-plus-1.5');
+    await page.click('#exposure-reset');
+    await page.waitForSelector('#canvas[data-ready="true"][data-exposure="0"]', { timeout: 30000 });
+    assert.equal(await sample(), before);
+
+    // Downloads: PNG, PFM, float32 (and PPM) of this job, served by the server.
+    for (const [f, type] of [['png', 'image/png'], ['pfm', 'image/x-portable-floatmap'], ['f32', 'application/octet-stream'], ['ppm', 'image/x-portable-pixmap']]) {
+      const href = await page.getAttribute(`#dl-${f}`, 'href');
+      assert.equal(href, `/v1/jobs/${jobId}/image.${f}`);
+      assert.equal(await page.getAttribute(`#dl-${f}`, 'download'), `${jobId}.${f}`);
+      const res = await page.request.get(url + href);
+      assert.equal(res.status(), 200, f);
+      assert.equal(res.headers()['content-type'], type);
+    }
+    const [download] = await Promise.all([page.waitForEvent('download'), page.click('#dl-pfm')]);
+    assert.equal(download.suggestedFilename(), `${jobId}.pfm`);
+    const pfm = await download.path();
+    assert.ok(pfm);
+
+    await screenshot(page, T, 'final');
+  });
+});
