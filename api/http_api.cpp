@@ -201,7 +201,11 @@ struct HttpApi::Impl {
     on("/healthz", "GET", [](const Request&, Response& res) { send_json(res, 200, {{"status", "ok"}}); });
     on("/readyz", "GET", [this](const Request& req, Response& res) { readyz(req, res); });
     on("/metrics", "GET", [this](const Request&, Response& res) {
-      res.set_content(metrics.exposition(jobs.stats()), "text/plain; version=0.0.4; charset=utf-8");
+      std::string body = metrics.exposition(jobs.stats());
+      body += "# HELP rt_event_streams Open event streams.\n# TYPE rt_event_streams gauge\n";
+      body += "rt_event_streams " + std::to_string(streams.load()) + "\n";
+      if (cfg.extra_metrics) body += cfg.extra_metrics();
+      res.set_content(body, "text/plain; version=0.0.4; charset=utf-8");
     });
     on("/v1/openapi.json", "GET", [](const Request&, Response& res) {
       res.set_content(dump_json(openapi_document()), "application/json");
@@ -502,7 +506,8 @@ struct HttpApi::Impl {
               if (!s->state || *s->state != st.state) {
                 out += sse_event("state", st.version, job_to_json(st));
               } else if (st.progress != s->progress) {
-                out += sse_event("progress", st.version, {{"progress", st.progress}, {"state", to_string(st.state)}});
+                out += sse_event("progress", st.version,
+                               {{"progress", st.progress}, {"state", to_string(st.state)}, {"rays", st.rays}});
               }
               s->state = st.state;
               s->progress = st.progress;

@@ -33,6 +33,7 @@ struct ApiConfig {
   std::string web_dir;                            // static frontend files; empty = none
   std::string examples_dir;                       // example scenes for the frontend; empty = none
   std::function<void(const nlohmann::json&)> log; // one record per request
+  std::function<std::string()> extra_metrics;     // appended to /metrics (the HTTP server's connection figures)
 };
 
 class HttpApi {

@@ -51,6 +51,7 @@ nlohmann::json job_to_json(const JobStatus& s) {
   j["finished_at"] = s.finished_at ? nlohmann::json(rfc3339(*s.finished_at)) : nlohmann::json(nullptr);
   j["render_ms"] = s.render_ms ? nlohmann::json(*s.render_ms) : nlohmann::json(nullptr);
   j["rays"] = s.rays;
+  j["integrator"] = s.integrator;
   nlohmann::json w = nlohmann::json::array();
   for (const auto& i : s.warnings) w.push_back(issue_to_json(i));
   j["warnings"] = std::move(w);

@@ -43,7 +43,8 @@ struct JobStatus {
   std::optional<Clock::time_point> started_at;
   std::optional<Clock::time_point> finished_at;
   std::optional<double> render_ms;
-  std::uint64_t rays = 0;             // rays traced by the render (0 until it finishes)
+  std::uint64_t rays = 0;             // rays traced so far (updated per tile)
+  std::string integrator = "whitted"; // "whitted" or "flat"
   std::vector<SceneIssue> warnings;   // what lenient reading skipped
   std::optional<JobError> error;
   std::string key;                    // hash of scene + options + renderer version

@@ -1156,7 +1156,7 @@ constexpr std::string_view kOpenApi = R"json(
         "type": "object",
         "description": "A job's status. Every member is always present; those not known yet are null.",
         "required": ["id", "state", "progress", "width", "height", "created_at", "started_at", "finished_at",
-                     "render_ms", "rays", "warnings", "error", "key", "shared", "links"],
+                     "render_ms", "rays", "integrator", "warnings", "error", "key", "shared", "links"],
         "properties": {
           "id": {"type": "string", "pattern": "^[A-Za-z0-9_-]{1,64}$"},
           "state": {"$ref": "#/components/schemas/JobState"},
@@ -1167,7 +1167,8 @@ constexpr std::string_view kOpenApi = R"json(
           "started_at": {"type": ["string", "null"], "format": "date-time", "description": "When the render started; null while queued."},
           "finished_at": {"type": ["string", "null"], "format": "date-time", "description": "When the job reached a final state; null before."},
           "render_ms": {"type": ["number", "null"], "minimum": 0, "description": "Render wall time in milliseconds; null until it finishes."},
-          "rays": {"type": "integer", "minimum": 0, "description": "Rays traced by the render (0 until it finishes)."},
+          "rays": {"type": "integer", "minimum": 0, "description": "Rays traced so far (camera, secondary and shadow rays), updated as tiles finish."},
+          "integrator": {"type": "string", "enum": ["whitted", "flat"], "description": "How the scene is shaded: lecture 2's Whitted recursion with ACES and gamma, or lecture 1's flat colours."},
           "warnings": {"type": "array", "items": {"$ref": "#/components/schemas/SceneIssue"}, "description": "What lenient reading of a text scene skipped."},
           "error": {
             "description": "Why the job failed; null otherwise.",
@@ -1191,7 +1192,8 @@ constexpr std::string_view kOpenApi = R"json(
         "required": ["progress"],
         "properties": {
           "progress": {"type": "number", "minimum": 0, "maximum": 1, "description": "Share of the image's tiles done."},
-          "state": {"$ref": "#/components/schemas/JobState"}
+          "state": {"$ref": "#/components/schemas/JobState"},
+          "rays": {"type": "integer", "minimum": 0, "description": "Rays traced so far."}
         }
       },
       "GoneEvent": {

@@ -3,7 +3,9 @@
 #include <charconv>
 #include <cmath>
 #include <initializer_list>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -46,6 +48,65 @@ int nesting_depth(std::string_view s, int cap) {
   return max_depth;
 }
 
+// Follows the path of a SAX parse, so that a value the parser itself refuses
+// (a number overflowing a double, which nlohmann reports as out_of_range
+// rather than as a parse error) can still be named by its JSON Pointer.
+class PointerTracker final : public nlohmann::json_sax<json> {
+ public:
+  // Where the parse stopped, or nullopt if it did not.
+  [[nodiscard]] const std::optional<std::string>& failed_at() const { return failed_at_; }
+
+  bool null() override { return value(); }
+  bool boolean(bool) override { return value(); }
+  bool number_integer(number_integer_t) override { return value(); }
+  bool number_unsigned(number_unsigned_t) override { return value(); }
+  bool number_float(number_float_t, const string_t&) override { return value(); }
+  bool string(string_t&) override { return value(); }
+  bool binary(binary_t&) override { return value(); }
+  bool start_object(std::size_t) override {
+    stack_.push_back({false, 0, {}});
+    return true;
+  }
+  bool key(string_t& k) override {
+    stack_.back().key = k;
+    return true;
+  }
+  bool end_object() override {
+    stack_.pop_back();
+    return value();
+  }
+  bool start_array(std::size_t) override {
+    stack_.push_back({true, 0, {}});
+    return true;
+  }
+  bool end_array() override {
+    stack_.pop_back();
+    return value();
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override {
+    std::string p;
+    for (const Level& l : stack_) {
+      p += '/';
+      p += l.array ? std::to_string(l.index) : escape_token(l.key);
+    }
+    failed_at_ = std::move(p);
+    return false;
+  }
+
+ private:
+  struct Level {
+    bool array;
+    std::size_t index;  // array: elements completed so far = index of the current one
+    std::string key;    // object: the current key
+  };
+  bool value() {
+    if (!stack_.empty() && stack_.back().array) ++stack_.back().index;
+    return true;
+  }
+  std::vector<Level> stack_;
+  std::optional<std::string> failed_at_;
+};
+
 class JsonDecoder {
  public:
   explicit JsonDecoder(const DecodeOptions& o) : opt_(o) {}
@@ -61,6 +122,13 @@ class JsonDecoder {
     } catch (const json::parse_error& e) {
       error("", "invalid JSON at byte " + std::to_string(e.byte) + ": " + short_what(e.what()));
       return std::move(out_);
+    } catch (const json::exception& e) {
+      // Valid syntax the parser still refuses: a number beyond double range
+      // (1e400). A second, tracking parse finds which value it was.
+      PointerTracker tracker;
+      json::sax_parse(text.begin(), text.end(), &tracker);
+      error(tracker.failed_at().value_or(""), short_what(e.what()));
+      return std::move(out_);
     }
     scene(doc);
     if (out_.errors.empty()) out_.scene = std::move(scene_);
@@ -70,9 +138,11 @@ class JsonDecoder {
  private:
   static std::string short_what(const char* what) {
     std::string s(what);
-    // "[json.exception.parse_error.101] parse error at line 1, column 2: syntax error ..." -> the reason
-    const auto p = s.find(": ");
-    return p == std::string::npos ? s : s.substr(p + 2);
+    // "[json.exception.parse_error.101] parse error at line 1, column 2: syntax error ..." -> the reason;
+    // "[json.exception.out_of_range.406] number overflow parsing '1e400'" -> after the tag.
+    if (const auto p = s.find(": "); p != std::string::npos) return s.substr(p + 2);
+    if (const auto p = s.find("] "); p != std::string::npos) return s.substr(p + 2);
+    return s;
   }
 
   void error(std::string pointer, std::string msg, bool limit = false) {
@@ -141,7 +211,11 @@ class JsonDecoder {
     if (!v) return;
     if (nonzero && !checks::nonzero(*v)) return error(p, "must not be a zero-length vector");
     if (positive && !(v->x > 0.0f && v->y > 0.0f && v->z > 0.0f)) {
-      return error(p, "sizes must all be greater than 0");
+      // Name the component, as for every other bad number.
+      for (int i = 0; i < 3; ++i) {
+        if (!((*v)[i] > 0.0f)) error(p + "/" + std::to_string(i), "must be greater than 0");
+      }
+      return;
     }
     dst = *v;
   }

@@ -63,7 +63,9 @@ class TextDecoder {
   SceneDecode run() {
     int number = 0;
     std::size_t pos = 0;
-    while (pos <= text_.size() && !stop_) {
+    // The empty rest after a final newline is not a line: "the scene has no
+    // DIMENSIONS" is reported on the last line an editor shows.
+    while ((pos < text_.size() || number == 0) && !stop_) {
       std::size_t nl = text_.find('\n', pos);
       if (nl == std::string_view::npos) nl = text_.size();
       ++number;
@@ -190,7 +192,10 @@ class TextDecoder {
     if (o == nullptr) return;
     glm::vec3 v;
     const bool ok = type == ShapeType::plane ? nonzero_vec3(l, v) : positive_vec3(l, v);
-    if (!ok) return;
+    if (!ok) {
+      if (object_shape_line_.back() == 0) object_shape_line_.back() = l.number;  // reported here already
+      return;
+    }
     if (object_shape_line_.back() != 0) {
       warn(l.number, "a second shape for the primitive of line " +
                          std::to_string(object_line_.back()) + " replaces the first");
@@ -203,6 +208,7 @@ class TextDecoder {
   void command(const Line& l) {
     const std::string_view c = l.command;
     if (c == "DIMENSIONS") {
+      have_dimensions_ = true;  // even when its values are refused below: that error says enough
       std::array<double, 2> a{};
       if (!numbers(l, a)) return;
       const std::string ew = checks::integer_in(a[0], 1, opt_.limits.max_width);
@@ -232,14 +238,19 @@ class TextDecoder {
       whitted_hint_ = true;
       vec3(l, scene_.ambient);
     } else if (c == "CAMERA_POSITION") {
-      if (vec3(l, scene_.camera.position)) cam_[0] = true;
+      vec3(l, scene_.camera.position);
+      cam_[0] = true;  // seen: a bad value was reported on its own line already
     } else if (c == "CAMERA_RIGHT") {
-      if (nonzero_vec3(l, scene_.camera.right)) cam_[1] = true;
+      nonzero_vec3(l, scene_.camera.right);
+      cam_[1] = true;
     } else if (c == "CAMERA_UP") {
-      if (nonzero_vec3(l, scene_.camera.up)) cam_[2] = true;
+      nonzero_vec3(l, scene_.camera.up);
+      cam_[2] = true;
     } else if (c == "CAMERA_FORWARD") {
-      if (nonzero_vec3(l, scene_.camera.forward)) cam_[3] = true;
+      nonzero_vec3(l, scene_.camera.forward);
+      cam_[3] = true;
     } else if (c == "CAMERA_FOV_X") {
+      cam_[4] = true;
       std::array<double, 1> a{};
       if (!numbers(l, a)) return;
       if (std::string e = checks::fov(a[0]); !e.empty()) return error(l.number, "CAMERA_FOV_X " + e);
@@ -299,10 +310,14 @@ class TextDecoder {
       light_kind_ = false;
       light_intensity_ = false;
     } else if (c == "LIGHT_INTENSITY") {
-      if (Light* li = light(l)) light_intensity_ = vec3(l, li->intensity) || light_intensity_;
+      if (Light* li = light(l)) {
+        vec3(l, li->intensity);
+        light_intensity_ = true;  // seen, even if refused: one error per mistake
+      }
     } else if (c == "LIGHT_DIRECTION") {
       Light* li = light(l);
       if (li == nullptr) return;
+      light_kind_ = true;
       glm::vec3 d;
       if (!nonzero_vec3(l, d)) return;
       li->type = LightType::directional;
@@ -311,6 +326,7 @@ class TextDecoder {
     } else if (c == "LIGHT_POSITION") {
       Light* li = light(l);
       if (li == nullptr) return;
+      light_kind_ = true;
       if (!vec3(l, li->position)) return;
       li->type = LightType::point;
       light_kind_ = true;
@@ -414,7 +430,10 @@ std::string encode_text_scene(const Scene& s) {
          format_float(q.w) + "\n";
     o += "COLOR " + v3(ob.color) + "\n";
     if (ob.material == Material::metallic) o += "METALLIC\n";
-    if (ob.material == Material::dielectric) o += "DIELECTRIC\nIOR " + format_float(ob.ior) + "\n";
+    if (ob.material == Material::dielectric) o += "DIELECTRIC\n";
+    // IOR is kept on any material (the decoder reads it anywhere), so the
+    // round trip gives the same Scene; the default is left out for non-dielectrics.
+    if (ob.material == Material::dielectric || ob.ior != Object{}.ior) o += "IOR " + format_float(ob.ior) + "\n";
   }
   return o;
 }

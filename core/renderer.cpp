@@ -1,5 +1,7 @@
 #include "core/renderer.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <chrono>
 #include <thread>
@@ -58,7 +60,7 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
   HdrImage img;
   img.width = scene.width;
   img.height = scene.height;
-  img.rgb.assign(static_cast<std::size_t>(scene.width) * scene.height * 3, 0.0f);
+  allocate_framebuffer(img.rgb, static_cast<std::size_t>(scene.width) * scene.height * 3);
 
   const World world(scene);
   const int tile = std::max(1, options.tile_size);
@@ -74,7 +76,6 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
   std::atomic<bool> stopped{false};
 
   auto worker = [&] {
-    std::uint64_t local_rays = 0;
     for (;;) {
       const int t = next.fetch_add(1, std::memory_order_relaxed);
       if (t >= grid.count()) break;
@@ -85,15 +86,14 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
       rect.y1 = std::min(rect.y0 + tile, scene.height);
       float* origin = &img.rgb[(static_cast<std::size_t>(rect.y0) * scene.width + rect.x0) * 3];
       const RectStats rs = render_rect(world, options, rect, origin, static_cast<std::size_t>(scene.width) * 3, cancel);
-      local_rays += rs.rays;
+      const std::uint64_t total_rays = rays.fetch_add(rs.rays, std::memory_order_relaxed) + rs.rays;
       if (rs.cancelled) {
         stopped.store(true, std::memory_order_relaxed);
         break;
       }
       const int d = done.fetch_add(1, std::memory_order_acq_rel) + 1;
-      if (progress) progress(d, grid.count());
+      if (progress) progress(d, grid.count(), total_rays);
     }
-    rays.fetch_add(local_rays, std::memory_order_relaxed);
   };
 
   std::vector<std::thread> pool;

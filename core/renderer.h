@@ -13,9 +13,10 @@
 
 namespace rt {
 
-// Called after each finished tile with (tiles done, tiles in all), from the
-// render threads, possibly concurrently: it must be thread-safe and quick.
-using ProgressFn = std::function<void(int done, int total)>;
+// Called after each finished tile with (tiles done, tiles in all, rays traced
+// so far), from the render threads, possibly concurrently: it must be
+// thread-safe and quick.
+using ProgressFn = std::function<void(int done, int total, std::uint64_t rays)>;
 
 struct RenderStats {
   std::uint64_t rays = 0;   // camera + secondary + shadow rays traced

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <new>
 #include <random>
+#include <stdexcept>
 
 #include "core/image_io.h"
 #include "core/renderer.h"
@@ -14,7 +16,23 @@ using Steady = std::chrono::steady_clock;
 
 namespace {
 constexpr std::size_t kMaxGoneIds = 100000;  // remembered ids of dropped jobs (for 410 rather than 404)
+
+// The fault a scene asks for under --fault-injection (LocalQueueConfig), 0 = none.
+int injected_fault(const Scene& s) {
+  if (s.background.x != -911.0f || s.background.z != 0.0f) return 0;
+  const float k = s.background.y;
+  return k == 1.0f ? 1 : k == 2.0f ? 2 : k == 3.0f ? 3 : k == 4.0f ? 4 : 0;
 }
+
+[[noreturn]] void throw_injected(int fault) {
+  switch (fault) {
+    case 2: throw std::bad_alloc();
+    case 3: throw 42;  // not a std::exception
+    case 4: throw std::runtime_error("injected fault: the image could not be encoded");
+    default: throw std::runtime_error("injected fault: the render worker threw");
+  }
+}
+}  // namespace
 
 LocalJobService::LocalJobService(LocalQueueConfig config)
     : config_(std::move(config)),
@@ -117,6 +135,7 @@ api::JobStatus LocalJobService::status_locked(const Job& j) const {
   s.finished_at = r.finished_at;
   s.render_ms = r.render_ms;
   s.rays = r.rays;
+  s.integrator = r.scene.integrator == Integrator::flat ? "flat" : "whitted";
   s.warnings = j.warnings;
   s.error = r.error;
   if (j.cancelled) {
@@ -341,14 +360,18 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
   std::optional<api::JobError> error;
   const auto t0 = Steady::now();
   try {
-    auto progress = [this, raw = r.get()](int done, int total) {
+    auto progress = [this, raw = r.get()](int done, int total, std::uint64_t rays) {
       std::lock_guard lock(mu_);
       raw->progress = static_cast<double>(done) / static_cast<double>(total);
+      raw->rays = std::max(raw->rays, rays);  // tiles finish out of order: keep it monotonic
       ++raw->version;
       changed_.notify_all();
     };
+    const int fault = config_.fault_injection ? injected_fault(r->scene) : 0;
+    if (fault != 0 && fault != 4) throw_injected(fault);
     HdrImage hdr = rt::render(r->scene, opt, progress, &r->cancel, &stats);
     if (!stats.cancelled) {
+      if (fault == 4) throw_injected(fault);
       result = std::make_shared<api::RenderResult>();
       result->ldr = to_8bit(hdr, r->scene.integrator);
       result->png = encode_png(result->ldr);

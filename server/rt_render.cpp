@@ -151,7 +151,7 @@ int main(int argc, char** argv) {
   rt::ProgressFn progress;
   std::mutex progress_mutex;
   if (isatty(STDERR_FILENO) != 0) {
-    progress = [&](int done, int total) {
+    progress = [&](int done, int total, std::uint64_t) {
       const std::lock_guard lock(progress_mutex);
       const int width = 40, filled = done * width / total;
       std::fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################",

@@ -351,7 +351,7 @@ TEST(OpenApi, JobStatusSchemaNamesEveryFieldJobToJsonWrites) {
   EXPECT_EQ(links_written, links_documented);
 #else
   const std::set<std::string> written = {"id",  "state",    "progress", "width",    "height", "created_at",
-                                         "started_at", "finished_at", "render_ms", "rays", "warnings",
+                                         "started_at", "finished_at", "render_ms", "rays", "integrator", "warnings",
                                          "error", "key", "shared", "links"};
   EXPECT_EQ(props, written);
 #endif
