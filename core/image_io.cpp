@@ -138,6 +138,72 @@ std::string encode_f32(const HdrImage& img) {
   return out;
 }
 
+namespace {
+
+// Binary PPM (P6, maxval <= 255) read by hand: stb_image accepts a body
+// shorter than its header promises and fills the rest with whatever memory held.
+DecodeResult decode_p6(std::string_view b, std::int64_t max_pixels) {
+  DecodeResult r;
+  std::size_t pos = 2;
+  auto skip_space = [&] {
+    while (pos < b.size()) {
+      if (b[pos] == '#') {
+        while (pos < b.size() && b[pos] != '\n') ++pos;
+      } else if (b[pos] == ' ' || b[pos] == '\t' || b[pos] == '\r' || b[pos] == '\n') {
+        ++pos;
+      } else {
+        break;
+      }
+    }
+  };
+  auto number = [&]() -> std::int64_t {
+    skip_space();
+    std::int64_t v = 0;
+    std::size_t digits = 0;
+    while (pos < b.size() && b[pos] >= '0' && b[pos] <= '9' && digits < 10) {
+      v = v * 10 + (b[pos++] - '0');
+      ++digits;
+    }
+    return digits == 0 ? -1 : v;
+  };
+  const std::int64_t w = number(), h = number(), maxval = number();
+  if (w <= 0 || h <= 0 || maxval <= 0 || pos >= b.size()) {
+    r.error = "malformed PPM header";
+    return r;
+  }
+  if (maxval > 255) {
+    r.error = "PPM with maxval " + std::to_string(maxval) + " (only 8-bit PPM is supported)";
+    return r;
+  }
+  if (w * h > max_pixels) {
+    r.error = "image of " + std::to_string(w) + "x" + std::to_string(h) + " exceeds the limit of " +
+              std::to_string(max_pixels) + " pixels";
+    return r;
+  }
+  ++pos;  // the single whitespace byte after maxval
+  const std::size_t need = static_cast<std::size_t>(w * h * 3);
+  if (b.size() - pos < need) {
+    r.error = "PPM body has " + std::to_string(b.size() - pos) + " bytes, its header needs " + std::to_string(need);
+    return r;
+  }
+  Image8 img;
+  img.width = static_cast<int>(w);
+  img.height = static_cast<int>(h);
+  img.rgb.resize(need);
+  const auto* src = reinterpret_cast<const std::uint8_t*>(b.data() + pos);
+  if (maxval == 255) {
+    std::memcpy(img.rgb.data(), src, need);
+  } else {
+    for (std::size_t i = 0; i < need; ++i) {
+      img.rgb[i] = static_cast<std::uint8_t>(std::min<int>(255, (src[i] * 255 + static_cast<int>(maxval) / 2) / static_cast<int>(maxval)));
+    }
+  }
+  r.image = std::move(img);
+  return r;
+}
+
+}  // namespace
+
 DecodeResult decode_image(std::string_view bytes, std::int64_t max_pixels) {
   DecodeResult r;
   if (bytes.size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
@@ -147,10 +213,27 @@ DecodeResult decode_image(std::string_view bytes, std::int64_t max_pixels) {
   const auto* data = reinterpret_cast<const stbi_uc*>(bytes.data());
   const int len = static_cast<int>(bytes.size());
   const bool is_png = bytes.size() >= 8 && std::memcmp(bytes.data(), "\x89PNG\r\n\x1a\n", 8) == 0;
-  const bool is_ppm = bytes.size() >= 2 && bytes[0] == 'P' && (bytes[1] == '6' || bytes[1] == '3');
-  if (!is_png && !is_ppm) {
-    r.error = "not a PNG or binary PPM image";
+  const bool is_ppm = bytes.size() >= 2 && bytes[0] == 'P' && bytes[1] == '6';
+  if (is_ppm) return decode_p6(bytes, max_pixels);
+  if (!is_png) {
+    r.error = "not a PNG or binary PPM (P6) image";
     return r;
+  }
+  // IHDR's size first: stb_image refuses some huge sizes itself ("too
+  // large"), which would read as a broken image (400) rather than as one
+  // over the limit (413).
+  if (bytes.size() >= 24 && std::memcmp(bytes.data() + 12, "IHDR", 4) == 0) {
+    const auto be32 = [&](std::size_t at) {
+      std::int64_t v = 0;
+      for (std::size_t i = 0; i < 4; ++i) v = v << 8 | static_cast<std::uint8_t>(bytes[at + i]);
+      return v;
+    };
+    const std::int64_t iw = be32(16), ih = be32(20);
+    if (iw > 0 && ih > 0 && iw > max_pixels / ih) {  // iw * ih > max_pixels, without overflow
+      r.error = "image of " + std::to_string(iw) + "x" + std::to_string(ih) + " exceeds the limit of " +
+                std::to_string(max_pixels) + " pixels";
+      return r;
+    }
   }
   int w = 0, h = 0, comp = 0;
   if (stbi_info_from_memory(data, len, &w, &h, &comp) == 0) {

@@ -345,7 +345,7 @@ TEST_F(Api, InvalidJsonAndInvalidScenesAre400WithPointers) {
   expect_problem(r, 400);
   const json j = json::parse(r->body);
   ASSERT_FALSE(j["errors"].empty());
-  EXPECT_EQ(j["errors"][0]["path"], "/objects/0/radii");
+  EXPECT_EQ(j["errors"][0]["path"], "/objects/0/radii/1");
   auto text = c.Post("/v1/jobs", "DIMENSIONS 8 8\nBG_COLOR nan 0 0\n", "text/plain");
   expect_problem(text, 400);
   EXPECT_EQ(json::parse(text->body)["errors"][0]["line"], 2);

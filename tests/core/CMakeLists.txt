@@ -1,0 +1,27 @@
+# Renderer and codec tests. Two executables so that only the CLI tests wait
+# for (and depend on) the rt-render binary.
+add_executable(rt_core_tests
+  analytic_test.cpp
+  golden_test.cpp
+  identity_test.cpp
+  image_io_test.cpp
+  property_test.cpp
+  scene_json_test.cpp
+  scene_roundtrip_test.cpp
+  scene_text_test.cpp
+)
+target_link_libraries(rt_core_tests PRIVATE GTest::gtest_main rt_core rt_scene_codecs rt_warnings)
+target_compile_definitions(rt_core_tests PRIVATE
+  RT_TEST_DATA="${RT_TEST_DATA}"
+  RT_TEST_ARTIFACTS="${RT_TEST_ARTIFACTS}")
+gtest_discover_tests(rt_core_tests PROPERTIES TIMEOUT 60 LABELS core)
+
+add_executable(rt_cli_tests cli_test.cpp)
+target_link_libraries(rt_cli_tests PRIVATE GTest::gtest_main rt_core rt_scene_codecs rt_warnings)
+target_compile_definitions(rt_cli_tests PRIVATE
+  RT_TEST_DATA="${RT_TEST_DATA}"
+  RT_TEST_ARTIFACTS="${RT_TEST_ARTIFACTS}"
+  RT_RENDER_BIN="$<TARGET_FILE:rt-render>")
+# A generator expression in a compile definition adds no build-order edge.
+add_dependencies(rt_cli_tests rt-render)
+gtest_discover_tests(rt_cli_tests PROPERTIES TIMEOUT 60 LABELS core cli)
