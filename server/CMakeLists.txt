@@ -4,14 +4,20 @@ target_link_libraries(rt-render PRIVATE rt_scene_codecs rt_core rt_warnings)
 add_executable(rt-compare rt_compare.cpp)
 target_link_libraries(rt-compare PRIVATE rt_core rt_warnings)
 
+# The shared queue (--redis) talks to Redis through hiredis.
+pkg_check_modules(HIREDIS REQUIRED IMPORTED_TARGET hiredis)
+
 add_library(rt_server_lib STATIC
   config.cpp
+  http_server.cpp
   local_job_service.cpp
   log.cpp
+  redis_client.cpp
+  redis_job_service.cpp
 )
 target_link_libraries(rt_server_lib
   PUBLIC rt_api rt_core nlohmann_json::nlohmann_json
-  PRIVATE rt_warnings)
+  PRIVATE rt_warnings PkgConfig::HIREDIS)
 target_compile_definitions(rt_server_lib PRIVATE RT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(rt-server rt_server.cpp)

@@ -83,6 +83,8 @@ std::vector<Option> options(ServerConfig& c, LogFormat& fmt_out, bool& fmt_set) 
          return true;
        }},
       {"--max-jobs", "RT_MAX_JOBS", "job records kept (default 10000)", integer(c.queue.max_jobs, 1, kBig)},
+      {"--fault-injection", "RT_FAULT_INJECTION", "1 = test only: scenes with BG_COLOR -911 K 0 fail in the render worker (default 0)",
+       integer(c.queue.fault_injection, 0, 1)},
       {"--grace-seconds", "RT_GRACE_SECONDS", "SIGTERM grace period for running jobs (default 30)", integer(c.grace_s, 0, 86400)},
       {"--read-timeout", "RT_READ_TIMEOUT", "seconds a client may stall mid-request (default 10)", integer(c.read_timeout_s, 1, 3600)},
       {"--keep-alive", "RT_KEEP_ALIVE", "idle keep-alive seconds (default 5)", integer(c.keep_alive_s, 1, 3600)},
@@ -91,6 +93,20 @@ std::vector<Option> options(ServerConfig& c, LogFormat& fmt_out, bool& fmt_set) 
       {"--web-dir", "RT_WEB_DIR", "frontend files (default: the source tree's server/web)", text(c.api.web_dir)},
       {"--examples-dir", "RT_EXAMPLES_DIR", "example scenes (default: the source tree's server/examples)", text(c.api.examples_dir)},
       {"--redis", "RT_REDIS", "redis://host:port: use the shared Redis queue instead of the in-process one", text(c.redis_url)},
+      {"--redis-prefix", "RT_REDIS_PREFIX", "with --redis: key prefix (default rt:)", text(c.redis.prefix)},
+      {"--worker-only", "RT_WORKER_ONLY", "with --redis: render tiles only, no HTTP (a switch; or =true/false)",
+       [&c](const std::string& v) {
+         if (v == "true" || v == "1") c.redis.worker_only = true;
+         else if (v == "false" || v == "0") c.redis.worker_only = false;
+         else return false;
+         return true;
+       }},
+      {"--tile-workers", "RT_TILE_WORKERS", "with --redis: tile-rendering threads (default --render-threads or all cores; 0 = none)",
+       integer(c.redis.tile_workers, 0, 1024)},
+      {"--tile-ms", "RT_TILE_MS", "with --redis: target time of one tile on one thread (default 50)", millis(c.redis.tile_target, 1, 60000)},
+      {"--claim-idle-ms", "RT_CLAIM_IDLE_MS", "with --redis: reclaim a tile pending this long (default 5000)", millis(c.redis.claim_idle, 10, 3600000)},
+      {"--max-deliveries", "RT_MAX_DELIVERIES", "with --redis: deliveries of a tile before it fails its job (default 3)", integer(c.redis.max_deliveries, 1, 1000)},
+      {"--lease-ms", "RT_LEASE_MS", "with --redis: assembly lease; another server takes over after it lapses (default 3000)", millis(c.redis.lease, 100, 3600000)},
       {"--log-format", "RT_LOG_FORMAT", "text or json (default text)",
        [&fmt_out, &fmt_set](const std::string& v) {
          if (v == "text") fmt_out = LogFormat::text;
@@ -110,7 +126,8 @@ std::string server_usage() {
   bool s = false;
   std::string out = "usage: rt-server [options]\n";
   for (const auto& o : options(c, f, s)) {
-    out += "  " + std::string(o.flag) + " VALUE";
+    const bool is_switch = o.flag == "--worker-only";
+    out += "  " + std::string(o.flag) + (is_switch ? "      " : " VALUE");
     out.append(o.flag.size() < 22 ? 22 - o.flag.size() : 1, ' ');
     out += std::string(o.help) + "  [" + std::string(o.env) + "]\n";
   }
@@ -140,6 +157,10 @@ std::optional<ServerConfig> parse_server_config(int argc, char** argv, std::stri
       help = true;
       return std::nullopt;
     }
+    if (a == "--worker-only") {  // a switch: no value
+      c.redis.worker_only = true;
+      continue;
+    }
     std::string value;
     bool has_value = false;
     if (auto eq = a.find('='); eq != std::string::npos) {
@@ -168,6 +189,14 @@ std::optional<ServerConfig> parse_server_config(int argc, char** argv, std::stri
     }
   }
   c.log_format = fmt;
+  if (c.redis.worker_only && c.redis_url.empty()) {
+    error = "--worker-only needs --redis (workers take their tiles from the shared queue)";
+    return std::nullopt;
+  }
+  if (c.redis.worker_only && c.redis.tile_workers == 0) {
+    error = "--worker-only with --tile-workers 0 would do nothing";
+    return std::nullopt;
+  }
   return c;
 }
 

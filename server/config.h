@@ -9,6 +9,7 @@
 #include "api/http_api.h"
 #include "server/local_job_service.h"
 #include "server/log.h"
+#include "server/redis_job_service.h"
 
 namespace rt::server {
 
@@ -22,6 +23,7 @@ struct ServerConfig {
   int grace_s = 30;                 // SIGTERM: running jobs may finish within this
   LogFormat log_format = LogFormat::text;
   std::string redis_url;            // empty = the embedded in-process queue
+  RedisQueueConfig redis;           // the shared queue's settings (with redis_url)
   LocalQueueConfig queue;
   api::ApiConfig api;
 };

@@ -1,6 +1,7 @@
 // rt-server: the render service of API.md on cpp-httplib, with the embedded
-// in-process job queue. SIGTERM / SIGINT drain it: new jobs get 503, running
-// ones may finish within the grace period, the rest are cancelled, exit 0.
+// in-process job queue (or the shared Redis one: --redis, --worker-only).
+// SIGTERM / SIGINT drain it: new jobs get 503, running ones may finish within
+// the grace period, the rest are cancelled, exit 0.
 
 #include <httplib.h>
 #include <pthread.h>
@@ -10,6 +11,7 @@
 #include <netinet/in.h>
 #include <sys/socket.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -19,8 +21,10 @@
 
 #include "api/http_api.h"
 #include "server/config.h"
+#include "server/http_server.h"
 #include "server/local_job_service.h"
 #include "server/log.h"
+#include "server/redis_job_service.h"
 
 namespace {
 
@@ -63,10 +67,6 @@ int main(int argc, char** argv) {
     return 1;
   }
   rt::server::ServerConfig cfg = std::move(*parsed);
-  if (!cfg.redis_url.empty()) {
-    std::cerr << "rt-server: --redis is not supported by this build yet\n";
-    return 1;
-  }
 
   // Signals go to one thread only, which sigwait()s for them; block them
   // before any other thread starts so every thread inherits the mask.
@@ -82,10 +82,39 @@ int main(int argc, char** argv) {
   cfg.queue.log = log_fn;
   cfg.api.log = log_fn;
 
-  rt::server::LocalJobService jobs(cfg.queue);
-  httplib::Server svr;
+  // The in-process queue, or with --redis the shared one (server/redis_job_service.h).
+  std::unique_ptr<rt::api::JobService> service;
+  if (cfg.redis_url.empty()) {
+    service = std::make_unique<rt::server::LocalJobService>(cfg.queue);
+  } else {
+    auto redis = rt::server::RedisJobService::create(cfg.redis_url, cfg.redis, cfg.queue, error);
+    if (!redis) {
+      std::cerr << "rt-server: " << error << "\n";
+      return 1;
+    }
+    if (cfg.redis.worker_only) {
+      // No HTTP: render tiles (and take over assembly of orphaned renders) until SIGTERM / SIGINT.
+      std::printf("worker ready: %s, %d tile threads, process %s\n", redis->redis_url().c_str(), redis->tile_threads(),
+                  redis->process_id().c_str());
+      std::fflush(stdout);
+      int sig = 0;
+      sigwait(&signals, &sig);
+      log->write({{"event", "stop"}, {"signal", sig == SIGTERM ? "SIGTERM" : "SIGINT"}});
+      redis->cancel_all_and_stop();
+      log->write({{"event", "exit"}});
+      return 0;
+    }
+    service = std::move(redis);
+  }
+  rt::api::JobService& jobs = *service;
+  // Idle keep-alive connections wait without a thread (server/http_server.h);
+  // each costs a descriptor, so they are capped at half the raised limit.
   const int pool = cfg.http_threads + cfg.api.max_streams;
-  svr.new_task_queue = [pool] { return new httplib::ThreadPool(static_cast<std::size_t>(pool)); };
+  rt::server::HttpServerOptions http;
+  http.threads = static_cast<std::size_t>(pool);
+  http.max_idle = std::max<std::size_t>(64, rt::server::raise_open_files_limit() / 2);
+  rt::server::HttpServer svr(http);
+  cfg.api.extra_metrics = [&svr] { return rt::server::connection_metrics(svr.stats()); };
   svr.set_read_timeout(cfg.read_timeout_s, 0);
   svr.set_write_timeout(cfg.write_timeout_s, 0);
   svr.set_keep_alive_timeout(cfg.keep_alive_s);
