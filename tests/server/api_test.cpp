@@ -408,7 +408,13 @@ TEST_F(Api, HealthReadyMetricsAndFrontend) {
   EXPECT_EQ(json::parse(h->body)["status"], "ok");
   auto ready = c.Get("/readyz");
   EXPECT_EQ(ready->status, 200);
+  // Requests are counted once their response is written, so /healthz may
+  // show up a moment after its answer: look again for up to a second.
   auto m = c.Get("/metrics");
+  for (int i = 0; i < 50 && m && m->body.find("route=\"/healthz\"") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    m = c.Get("/metrics");
+  }
   EXPECT_EQ(m->status, 200);
   EXPECT_EQ(m->get_header_value("Content-Type").rfind("text/plain", 0), 0u);
   for (const char* name : {"rt_jobs{state=\"succeeded\"}", "rt_queue_depth", "rt_render_seconds_bucket{le=\"+Inf\"}",
