@@ -1,6 +1,7 @@
 # The renderer as a library: scene model, geometry, integrators, images.
 # No HTTP and no JSON here.
 add_library(rt_core STATIC
+  bvh.cpp
   image.cpp
   image_compare.cpp
   image_io.cpp
@@ -12,6 +13,9 @@ target_include_directories(rt_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rt_core
   PUBLIC glm::glm Threads::Threads
   PRIVATE rt_warnings PkgConfig::STB PkgConfig::DEFLATE)
+# No fused multiply-adds, even with -march=native: contraction would change
+# the bits of the per-shape arithmetic and so the rendered bytes.
+target_compile_options(rt_core PRIVATE -ffp-contract=off)
 if(RT_NATIVE)
   target_compile_options(rt_core PRIVATE -march=native)
 endif()

@@ -18,13 +18,25 @@ class WhittedIntegrator {
 
   // Radiance arriving along a camera ray (linear, unbounded).
   [[nodiscard]] glm::vec3 li(const Ray& ray) { return trace(ray, 1); }
+
+  // At most this many rays per li_batch call.
+  static constexpr int kBatch = 64;
+  // li() of n <= kBatch camera rays into out[], bit-identical per ray, with
+  // the queries grouped by kind: all camera rays, then each light's shadow
+  // rays of the diffuse hits. Alike queries in a row keep the branch
+  // predictors and caches warm; deeper rays still recurse per ray.
+  void li_batch(const Ray* rays, int n, glm::vec3* out);
   // Rays traced so far (camera, reflected, refracted and shadow rays).
   [[nodiscard]] std::uint64_t rays() const { return rays_; }
 
  private:
   // `depth` counts the rays on the path so far, this one included.
   glm::vec3 trace(const Ray& ray, int depth);
+  // The radiance of a metallic or dielectric hit of `ray` (at `depth`).
+  glm::vec3 specular(const Ray& ray, const Hit& hit, const Object& obj, int depth);
   glm::vec3 direct(const Hit& hit);
+  // One light's term of direct(): adds it to `sum` when the light is visible.
+  void add_light(const Light& light, const Hit& hit, glm::vec3& sum);
 
   const World& world_;
   const Scene& scene_;

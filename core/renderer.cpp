@@ -3,6 +3,7 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <thread>
 #include <vector>
@@ -19,6 +20,21 @@ struct TileGrid {
   [[nodiscard]] int count() const { return cols * rows; }
 };
 
+// Sizes `rgb` to n zeros. A 1920x1080 framebuffer is 25 MB: touched in 4 KiB
+// pages that is ~6000 page faults, serial, before any thread starts (tens
+// of ms on a VM). Asking for transparent huge pages before the first touch
+// turns them into a dozen.
+void allocate_framebuffer(std::vector<float>& rgb, std::size_t n) {
+  rgb.clear();
+  rgb.reserve(n);
+  constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(rgb.data());
+  const std::uintptr_t first = (begin + kHugePage - 1) & ~(kHugePage - 1);
+  const std::uintptr_t last = (begin + n * sizeof(float)) & ~(kHugePage - 1);
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);  // advice only
+  rgb.resize(n, 0.0f);
+}
+
 }  // namespace
 
 RectStats render_rect(const World& world, const RenderOptions& options, const PixelRect& rect, float* out,
@@ -28,6 +44,21 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
   WhittedIntegrator whitted(world, options);
   RectStats stats;
   std::uint64_t flat_rays = 0;
+  // Whitted pixels go through li_batch kBatch at a time in row-major order
+  // (the same values as li() per pixel); flat ones one by one.
+  std::array<Ray, WhittedIntegrator::kBatch> rays;
+  std::array<glm::vec3, WhittedIntegrator::kBatch> colors;
+  std::array<float*, WhittedIntegrator::kBatch> dest;
+  int n = 0;
+  auto flush = [&] {
+    if (scene.integrator != Integrator::flat) whitted.li_batch(rays.data(), n, colors.data());
+    for (int i = 0; i < n; ++i) {
+      dest[i][0] = colors[i].r;
+      dest[i][1] = colors[i].g;
+      dest[i][2] = colors[i].b;
+    }
+    n = 0;
+  };
   for (int y = rect.y0; y < rect.y1; ++y) {
     float* row = out + static_cast<std::size_t>(y - rect.y0) * out_stride;
     for (int x = rect.x0; x < rect.x1; ++x) {
@@ -36,20 +67,16 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
         stats.rays = whitted.rays() + flat_rays;
         return stats;
       }
-      const Ray r = camera.at(x, y);
-      glm::vec3 c;
+      rays[n] = camera.at(x, y);
+      dest[n] = row + static_cast<std::size_t>(x - rect.x0) * 3;
       if (scene.integrator == Integrator::flat) {
-        c = flat_color(world, r);
+        colors[n] = flat_color(world, rays[n]);
         ++flat_rays;
-      } else {
-        c = whitted.li(r);
       }
-      float* p = row + static_cast<std::size_t>(x - rect.x0) * 3;
-      p[0] = c.r;
-      p[1] = c.g;
-      p[2] = c.b;
+      if (++n == WhittedIntegrator::kBatch) flush();
     }
   }
+  flush();
   stats.rays = whitted.rays() + flat_rays;
   return stats;
 }

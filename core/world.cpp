@@ -1,64 +1,268 @@
 #include "core/world.h"
 
+#include <immintrin.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstddef>
+#include <type_traits>
+
 #include <glm/gtc/quaternion.hpp>
 
 #include "core/shapes.h"
 
 namespace rt {
+namespace {
+
+// World box of an object, padded so that float error in the object-space
+// test (rotation of the ray, the quadric) can never put a computed hit
+// outside it: the tree must only cull what the per-shape test would miss.
+Aabb object_box(const Object& o, const glm::mat3& to_world, float scene_extent) {
+  glm::vec3 e;
+  for (int i = 0; i < 3; ++i) {
+    // to_world[j][i]: row i of column j, so world_i = sum_j to_world[j][i] * local_j.
+    if (o.shape == ShapeType::ellipsoid) {
+      float s = 0.0f;
+      for (int j = 0; j < 3; ++j) s += (to_world[j][i] * o.size[j]) * (to_world[j][i] * o.size[j]);
+      e[i] = std::sqrt(s);
+    } else {
+      float s = 0.0f;
+      for (int j = 0; j < 3; ++j) s += std::fabs(to_world[j][i]) * o.size[j];
+      e[i] = s;
+    }
+  }
+  const float c = std::max({std::fabs(o.position.x), std::fabs(o.position.y), std::fabs(o.position.z)});
+  const float pad = 1e-4f * std::max({e.x, e.y, e.z}) + 1e-5f * (c + scene_extent) + 1e-6f;
+  e += pad;
+  return Aabb{o.position - e, o.position + e};
+}
+
+// The smallest float above t (t itself for +inf and NaN): the bound that
+// lets a later object with exactly the same t through, so ties can go by index.
+float next_up(float t) {
+  if (t >= 0.0f && t < std::numeric_limits<float>::infinity()) {
+    return std::bit_cast<float>(std::bit_cast<std::uint32_t>(t) + 1);
+  }
+  return std::nextafter(t, std::numeric_limits<float>::infinity());
+}
+
+// A ray prepared for the 4-wide slab test: origin and reciprocal direction in
+// every lane, and per axis which bounds row is the entry plane. Zero
+// direction components get a huge finite reciprocal so no lane computes
+// 0 * inf; the empty box (lo = +inf, hi = -inf) then misses on every axis.
+struct BoxRay {
+  __m128 o[3];
+  __m128 inv[3];
+  std::uint32_t near_offset[3];  // byte offset of the entry plane's row in Bvh4Node::bounds
+  std::uint32_t far_offset[3];
+
+  explicit BoxRay(const Ray& r) {
+    const __m128 d = _mm_setr_ps(r.direction.x, r.direction.y, r.direction.z, 1.0f);
+    __m128 inv_d = _mm_div_ps(_mm_set1_ps(1.0f), d);
+    // Clamp to +-1e30 keeping the sign (also turns +-inf from a zero component into +-1e30).
+    const __m128 sign = _mm_and_ps(inv_d, _mm_set1_ps(-0.0f));
+    inv_d = _mm_or_ps(_mm_min_ps(_mm_andnot_ps(_mm_set1_ps(-0.0f), inv_d), _mm_set1_ps(1e30f)), sign);
+    const auto negative = static_cast<std::uint32_t>(_mm_movemask_ps(inv_d));
+    alignas(16) float f[4];
+    _mm_store_ps(f, inv_d);
+    constexpr std::uint32_t kRow = sizeof(Bvh4Node::bounds[0]);
+    for (std::uint32_t a = 0; a < 3; ++a) {
+      o[a] = _mm_set1_ps(r.origin[a]);
+      inv[a] = _mm_set1_ps(f[a]);
+      const std::uint32_t neg = (negative >> a) & 1u;
+      near_offset[a] = (a * 2 + neg) * kRow;
+      far_offset[a] = (a * 2 + (neg ^ 1u)) * kRow;
+    }
+  }
+
+  static __m128 row(const Bvh4Node& n, std::uint32_t offset) {
+    return _mm_load_ps(reinterpret_cast<const float*>(reinterpret_cast<const char*>(n.bounds) + offset));
+  }
+
+  // Entry distances of the four children, and the mask of those the ray
+  // meets inside [t_min, t_max].
+  int test(const Bvh4Node& n, __m128 t_min, __m128 t_max, __m128& t_near) const {
+    const __m128 nx = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[0]), o[0]), inv[0]);
+    const __m128 ny = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[1]), o[1]), inv[1]);
+    const __m128 nz = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[2]), o[2]), inv[2]);
+    const __m128 fx = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[0]), o[0]), inv[0]);
+    const __m128 fy = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[1]), o[1]), inv[1]);
+    const __m128 fz = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[2]), o[2]), inv[2]);
+    t_near = _mm_max_ps(_mm_max_ps(nx, ny), _mm_max_ps(nz, t_min));
+    const __m128 t_far = _mm_min_ps(_mm_min_ps(fx, fy), _mm_min_ps(fz, t_max));
+    return _mm_movemask_ps(_mm_cmple_ps(t_near, t_far));
+  }
+};
+
+shapes::Ray4 broadcast(const Ray& r) {
+  shapes::Ray4 out;
+  for (int a = 0; a < 3; ++a) {
+    out.o[a] = _mm_set1_ps(r.origin[a]);
+    out.d[a] = _mm_set1_ps(r.direction[a]);
+  }
+  return out;
+}
+
+// A ray as the single-object SSE tests want it: the origin as a vector, the
+// direction's components each in every lane.
+struct VecRay {
+  __m128 o;
+  __m128 dx, dy, dz;
+
+  explicit VecRay(const Ray& r)
+      : o(_mm_setr_ps(r.origin.x, r.origin.y, r.origin.z, 0.0f)),
+        dx(_mm_set1_ps(r.direction.x)),
+        dy(_mm_set1_ps(r.direction.y)),
+        dz(_mm_set1_ps(r.direction.z)) {}
+};
+
+// hit_t of an ellipsoid or a box in SSE registers, bit-identical to it. Prim
+// is 64 bytes of floats from to_local on, so every 4-float load below stays
+// inside it; the fourth lane of each is a neighbour and ignored.
+[[gnu::always_inline]] inline float bounded_t(const float* to_local, const float* position, const float* size,
+                                              bool ellipsoid, const VecRay& r, Interval range) {
+  using namespace shapes;
+  const Columns m{_mm_loadu_ps(to_local), _mm_loadu_ps(to_local + 3), _mm_loadu_ps(to_local + 6)};
+  const __m128 w = _mm_sub_ps(r.o, _mm_loadu_ps(position));
+  const __m128 o = rotate(m, detail::splat<0>(w), detail::splat<1>(w), detail::splat<2>(w));
+  const __m128 d = rotate(m, r.dx, r.dy, r.dz);
+  const __m128 sz = _mm_loadu_ps(size);
+  if (ellipsoid) return intersect_ellipsoid1(sz, o, d, range);
+  return intersect_box1(sz, o, _mm_div_ps(_mm_set1_ps(1.0f), d), range);
+}
+
+struct StackEntry {
+  std::uint32_t code;
+  float t_near;
+};
+
+}  // namespace
 
 World::World(const Scene& scene) : scene_(scene) {
-  prepared_.reserve(scene.objects.size());
+  Aabb extent;
+  for (const Object& o : scene.objects) {
+    if (o.shape != ShapeType::plane) extent.grow(o.position);
+  }
+  extent.grow(scene.camera.position);
+  const glm::vec3 span = extent.hi - extent.lo;
+  const float scene_extent = std::max({span.x, span.y, span.z, 0.0f});
+
+  std::vector<Prim> bounded;
+  std::vector<Aabb> boxes;
   for (std::size_t i = 0; i < scene.objects.size(); ++i) {
     const Object& o = scene.objects[i];
-    Prepared p;
-    p.to_world = glm::mat3_cast(glm::normalize(o.rotation));
-    p.to_local = glm::transpose(p.to_world);
+    const glm::mat3 to_world = glm::mat3_cast(glm::normalize(o.rotation));
+    Prim p;
+    p.to_local = glm::transpose(to_world);
     p.position = o.position;
-    p.shape = o.shape;
-    p.index = static_cast<std::uint32_t>(i);
+    p.tag = static_cast<std::uint32_t>(i) | static_cast<std::uint32_t>(o.shape) << kShapeShift;
     switch (o.shape) {
-      case ShapeType::plane: p.size = glm::normalize(p.to_world * o.size); break;
+      case ShapeType::plane: p.size = glm::normalize(to_world * o.size); break;
       case ShapeType::ellipsoid: p.size = 1.0f / o.size; break;
       case ShapeType::box: p.size = o.size; break;
     }
-    prepared_.push_back(p);
+    if (o.shape == ShapeType::plane) {
+      planes_.push_back(p);
+    } else {
+      bounded.push_back(p);
+      boxes.push_back(object_box(o, to_world, scene_extent));
+    }
+  }
+  // Costed as one object per test: a single object per leaf lets the node
+  // test cull each object by its box, which measured faster than 4-wide
+  // leaves on both the 5-object course scenes and the 10k-object stress
+  // scene. Leaves that still hold several objects are tested as blocks.
+  bvh_ = Bvh4::build(boxes, 1);
+
+  // A leaf of one object keeps it as a scalar Prim (one cache line); a
+  // larger leaf becomes blocks of one shape (four lines each, tested at
+  // once). Leaf codes change from (first object, count) to (single, count 0)
+  // or (first block, block count).
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (Bvh4Node& node : bvh_.nodes) {
+    for (std::uint32_t& code : node.child) {
+      if ((code & kLeafBit) == 0) continue;
+      const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+      if (count == 1) {
+        code = kLeafBit | static_cast<std::uint32_t>(singles_.size());
+        singles_.push_back(bounded[bvh_.order[first]]);
+        continue;
+      }
+      const auto first_block = static_cast<std::uint32_t>(blocks_.size());
+      for (const ShapeType shape : {ShapeType::ellipsoid, ShapeType::box}) {
+        int lane = kLanes;
+        for (std::uint32_t i = first; i < first + count; ++i) {
+          const std::uint32_t k = bvh_.order[i];
+          if (bounded[k].shape() != shape) continue;
+          if (lane == kLanes) {
+            Block b;
+            b.shape = shape;
+            for (__m128& v : b.lanes.m) v = _mm_setzero_ps();
+            for (int a = 0; a < 3; ++a) {
+              b.lanes.position[a] = _mm_set1_ps(nan);  // unused lanes miss every ray
+              b.lanes.size[a] = _mm_set1_ps(1.0f);
+            }
+            blocks_.push_back(b);
+            prims_.resize(blocks_.size() * kLanes, Prim{});
+            lane = 0;
+          }
+          Block& b = blocks_.back();
+          const Prim& p = bounded[k];
+          auto set_lane = [&](__m128& v, float x) {
+            alignas(16) float f[4];
+            _mm_store_ps(f, v);
+            f[lane] = x;
+            v = _mm_load_ps(f);
+          };
+          for (int c = 0; c < 3; ++c) {
+            for (int r = 0; r < 3; ++r) set_lane(b.lanes.m[c * 3 + r], p.to_local[c][r]);
+          }
+          for (int a = 0; a < 3; ++a) {
+            set_lane(b.lanes.position[a], p.position[a]);
+            set_lane(b.lanes.size[a], p.size[a]);
+          }
+          const std::size_t slot = (blocks_.size() - 1) * kLanes + static_cast<std::size_t>(lane);
+          prims_[slot] = p;
+          ++lane;
+        }
+      }
+      const auto n_blocks = static_cast<std::uint32_t>(blocks_.size()) - first_block;
+      code = kLeafBit | n_blocks << kCountShift | first_block;
+    }
   }
   lights_ = scene.lights;
   for (Light& l : lights_) l.direction = glm::normalize(l.direction);
 }
 
-float World::hit_t(const Prepared& p, const Ray& ray, Interval range) {
-  const glm::vec3 o_w = ray.origin - p.position;
-  switch (p.shape) {
-    case ShapeType::plane:
-      // Planes are tested in world space: the normal was rotated once at build time.
-      return shapes::intersect_plane(p.size, o_w, ray.direction, range);
-    case ShapeType::ellipsoid:
-      return shapes::intersect_ellipsoid(p.size, p.to_local * o_w, p.to_local * ray.direction,
-                                         range);
-    case ShapeType::box:
-      return shapes::intersect_box(p.size, p.to_local * o_w, 1.0f / (p.to_local * ray.direction),
-                                   range);
-  }
-  return shapes::kMiss;
+// Planes are tested in world space: the normal was rotated once at build time.
+float World::plane_t(const Prim& p, const Ray& ray, Interval range) {
+  return shapes::intersect_plane(p.size, ray.origin - p.position, ray.direction, range);
 }
 
-Hit World::make_hit(const Prepared& p, const Ray& ray, float t) const {
+[[gnu::always_inline]] inline __m128 World::hit_t4(const Block& b, const shapes::Ray4& ray, __m128 t_min, __m128 t_max) {
+  return b.shape == ShapeType::ellipsoid ? shapes::intersect_ellipsoid4(b.lanes, ray, t_min, t_max)
+                                         : shapes::intersect_box4(b.lanes, ray, t_min, t_max);
+}
+
+Hit World::make_hit(const Prim& p, const Ray& ray, float t) {
+  // Transposing back is exact: the same bits as the rotation to_local came from.
+  const glm::mat3 to_world = glm::transpose(p.to_local);
   Hit h;
   h.t = t;
   h.point = ray_at(ray, t);
-  h.object = p.index;
+  h.object = p.index();
   glm::vec3 n;
-  switch (p.shape) {
+  switch (p.shape()) {
     case ShapeType::plane: n = p.size; break;
     case ShapeType::ellipsoid: {
       const glm::vec3 local = p.to_local * (h.point - p.position);
-      n = glm::normalize(p.to_world * shapes::ellipsoid_normal(local, p.size));
+      n = glm::normalize(to_world * shapes::ellipsoid_normal(local, p.size));
       break;
     }
     case ShapeType::box: {
       const glm::vec3 local = p.to_local * (h.point - p.position);
-      n = p.to_world * shapes::box_normal(local, p.size);
+      n = to_world * shapes::box_normal(local, p.size);
       break;
     }
   }
@@ -70,23 +274,154 @@ Hit World::make_hit(const Prepared& p, const Ray& ray, float t) const {
   return h;
 }
 
+namespace {
+[[gnu::always_inline]] inline float single_t(const auto& p, const VecRay& r, Interval range) {
+  static_assert(sizeof(p) == 64 && offsetof(std::remove_cvref_t<decltype(p)>, to_local) == 0);
+  return bounded_t(&p.to_local[0][0], &p.position.x, &p.size.x, p.shape() == ShapeType::ellipsoid, r, range);
+}
+}  // namespace
+
+// Starts loading what `code` names (a node's two cache lines, or a single
+// object's one): large scenes do not fit the L2, and a pushed child is
+// visited only after its siblings.
+inline void World::prefetch(std::uint32_t code) const {
+  if ((code & kLeafBit) == 0) {
+    const char* p = reinterpret_cast<const char*>(&bvh_.nodes[code]);
+    _mm_prefetch(p, _MM_HINT_T0);
+    _mm_prefetch(p + 64, _MM_HINT_T0);
+  } else if (((code & ~kLeafBit) >> kCountShift) == 0) {
+    _mm_prefetch(reinterpret_cast<const char*>(&singles_[code & kFirstMask]), _MM_HINT_T0);
+  }
+}
+
 std::optional<Hit> World::intersect(const Ray& ray, Interval range) const {
-  const Prepared* best = nullptr;
-  for (const Prepared& p : prepared_) {
-    const float t = hit_t(p, ray, range);
-    if (t < range.max) {
-      range.max = t;
+  // The best hit so far is (best_t, best_index); `limit` = next_up(best_t) is
+  // passed to the shapes so that an equal t still comes back and the lower
+  // object index wins, exactly as a scan in scene order decides. Before any
+  // hit, limit = range.max and best_index = 0 reject t == range.max.
+  float best_t = range.max, limit = range.max;
+  std::uint32_t best_index = 0;
+  const Prim* best = nullptr;
+  auto accept = [&](const Prim& p, float t) {
+    if (t < best_t || (t == best_t && p.index() < best_index)) {
+      best_t = t;
+      limit = next_up(t);
+      best_index = p.index();
       best = &p;
     }
+  };
+  for (const Prim& p : planes_) accept(p, plane_t(p, ray, Interval{range.min, limit}));
+
+  if (!bvh_.nodes.empty()) {
+    const BoxRay box_ray(ray);
+    const VecRay vec_ray(ray);
+    const __m128 t_min = _mm_set1_ps(range.min);
+    StackEntry stack[kTraversalStack];
+    int sp = 0;
+    std::uint32_t code = 0;
+    for (;;) {
+      if ((code & kLeafBit) != 0) {
+        const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+        if (count == 0) {
+          const Prim& p = singles_[first];
+          accept(p, single_t(p, vec_ray, Interval{range.min, limit}));
+        }
+        for (std::uint32_t k = first; k < first + count; ++k) {
+          const __m128 limit4 = _mm_set1_ps(limit);
+          const __m128 t4 = hit_t4(blocks_[k], broadcast(ray), t_min, limit4);
+          int mask = _mm_movemask_ps(_mm_cmplt_ps(t4, limit4));
+          if (mask == 0) continue;
+          alignas(16) float t[4];
+          _mm_store_ps(t, t4);
+          while (mask != 0) {
+            const int l = std::countr_zero(static_cast<unsigned>(mask));
+            mask &= mask - 1;
+            accept(prims_[k * kLanes + l], t[l]);
+          }
+        }
+      } else {
+        const Bvh4Node& node = bvh_.nodes[code];
+        __m128 t_near4;
+        int mask = box_ray.test(node, t_min, _mm_set1_ps(best_t), t_near4);
+        if (mask != 0) {
+          if ((mask & (mask - 1)) == 0) {  // one child: no ordering, no stack
+            code = node.child[std::countr_zero(static_cast<unsigned>(mask))];
+            continue;
+          }
+          alignas(16) float t_near[4];
+          _mm_store_ps(t_near, t_near4);
+          // Push the children far to near and continue with the nearest.
+          StackEntry hits[4];
+          int n = 0;
+          while (mask != 0) {
+            const int i = std::countr_zero(static_cast<unsigned>(mask));
+            mask &= mask - 1;
+            StackEntry e{node.child[i], t_near[i]};
+            prefetch(e.code);
+            int j = n++;
+            while (j > 0 && hits[j - 1].t_near < e.t_near) {
+              hits[j] = hits[j - 1];
+              --j;
+            }
+            hits[j] = e;
+          }
+          for (int i = 0; i < n - 1; ++i) stack[sp++] = hits[i];
+          code = hits[n - 1].code;
+          continue;
+        }
+      }
+      // Pop the next subtree that may still hold a hit no farther than best_t.
+      for (;;) {
+        if (sp == 0) goto done;
+        const StackEntry& e = stack[--sp];
+        if (e.t_near <= best_t) {
+          code = e.code;
+          break;
+        }
+      }
+    }
+  done:;
   }
+
   if (best == nullptr) return std::nullopt;
-  return make_hit(*best, ray, range.max);
+  return make_hit(*best, ray, best_t);
 }
 
 bool World::occluded(const Ray& ray, float t_max) const {
   const Interval range{0.0f, t_max};
-  for (const Prepared& p : prepared_) {
-    if (hit_t(p, ray, range) < t_max) return true;
+  // Planes first: they are cheap, and the ground blocks many shadow rays.
+  for (const Prim& p : planes_) {
+    if (plane_t(p, ray, range) < t_max) return true;
+  }
+  if (bvh_.nodes.empty()) return false;
+
+  const BoxRay box_ray(ray);
+  const VecRay vec_ray(ray);
+  const __m128 t_min = _mm_set1_ps(0.0f), t_max4 = _mm_set1_ps(t_max);
+  std::uint32_t stack[kTraversalStack];
+  int sp = 0;
+  stack[sp++] = 0;
+  while (sp > 0) {
+    const std::uint32_t code = stack[--sp];
+    if ((code & kLeafBit) != 0) {
+      const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+      if (count == 0 && single_t(singles_[first], vec_ray, range) < t_max) return true;
+      for (std::uint32_t k = first; k < first + count; ++k) {
+        if (_mm_movemask_ps(_mm_cmplt_ps(hit_t4(blocks_[k], broadcast(ray), t_min, t_max4), t_max4)) != 0) {
+          return true;
+        }
+      }
+      continue;
+    }
+    const Bvh4Node& node = bvh_.nodes[code];
+    __m128 t_near4;
+    int mask = box_ray.test(node, t_min, t_max4, t_near4);
+    while (mask != 0) {
+      const int i = std::countr_zero(static_cast<unsigned>(mask));
+      mask &= mask - 1;
+      stack[sp++] = node.child[i];
+      prefetch(node.child[i]);
+    }
   }
   return false;
 }

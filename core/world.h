@@ -1,7 +1,8 @@
 #pragma once
 // The render-ready form of a Scene: object-space transforms precomputed, the
-// nearest-hit query and the shadow query. Built once per render, read-only and
-// shared by all render threads afterwards.
+// bounded objects in a 4-wide BVH (unbounded planes beside it), the
+// nearest-hit query and the shadow query. Built once per render, read-only
+// and shared by all render threads afterwards.
 
 #include <cstdint>
 #include <optional>
@@ -10,10 +11,12 @@
 #include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
+#include "core/bvh.h"
 #include "core/hit.h"
 #include "core/interval.h"
 #include "core/ray.h"
 #include "core/scene.h"
+#include "core/shapes.h"
 
 namespace rt {
 
@@ -21,7 +24,9 @@ class World {
  public:
   explicit World(const Scene& scene);
 
-  // The nearest hit with t in `range`, its normal facing the ray.
+  // The nearest hit with t in `range`, its normal facing the ray. Equal t on
+  // two objects resolves to the lower object index, as a scan in scene order
+  // would.
   [[nodiscard]] std::optional<Hit> intersect(const Ray& ray, Interval range = {}) const;
   // Whether anything lies on the ray with 0 < t < t_max (a shadow query: no normal, any hit).
   [[nodiscard]] bool occluded(const Ray& ray, float t_max) const;
@@ -31,21 +36,40 @@ class World {
   [[nodiscard]] const std::vector<Light>& lights() const { return lights_; }
 
  private:
-  struct Prepared {
+  // What a ray test reads of one object: 64 bytes, one cache line.
+  struct alignas(64) Prim {
     glm::mat3 to_local{1.0f};  // world -> object rotation (Q conjugate)
-    glm::mat3 to_world{1.0f};  // object -> world rotation (Q)
     glm::vec3 position{0.0f};
     glm::vec3 size{1.0f};      // plane: world unit normal; ellipsoid: 1 / radii; box: half sizes
-    ShapeType shape = ShapeType::ellipsoid;
-    std::uint32_t index = 0;   // into scene_.objects
-  };
+    std::uint32_t tag = 0;     // index into scene_.objects | ShapeType << kShapeShift
 
-  // Nearest t of one prepared object, or +inf.
-  [[nodiscard]] static float hit_t(const Prepared& p, const Ray& ray, Interval range);
-  [[nodiscard]] Hit make_hit(const Prepared& p, const Ray& ray, float t) const;
+    [[nodiscard]] std::uint32_t index() const { return tag & ((1u << kShapeShift) - 1); }
+    [[nodiscard]] ShapeType shape() const { return static_cast<ShapeType>(tag >> kShapeShift); }
+  };
+  static constexpr int kShapeShift = 30;  // SceneLimits::max_objects is far below 2^30
+
+  // Up to four bounded objects of one shape, tested together. 256 bytes.
+  struct alignas(64) Block {
+    shapes::Lanes4 lanes;
+    ShapeType shape = ShapeType::ellipsoid;
+  };
+  static constexpr int kLanes = 4;
+
+  // Nearest t of one plane, or +inf (bounded objects: bounded_t and hit_t4 in world.cpp).
+  [[nodiscard]] static float plane_t(const Prim& p, const Ray& ray, Interval range);
+  // The four lanes' nearest t (+inf for a miss or an unused lane).
+  [[nodiscard]] static __m128 hit_t4(const Block& b, const shapes::Ray4& ray, __m128 t_min, __m128 t_max);
+  [[nodiscard]] static Hit make_hit(const Prim& p, const Ray& ray, float t);
+  void prefetch(std::uint32_t code) const;
 
   const Scene& scene_;
-  std::vector<Prepared> prepared_;
+  std::vector<Prim> planes_;         // tested against every ray, in scene order
+  // A BVH leaf is one object, code kLeafBit | index into singles_, or a run
+  // of blocks, code kLeafBit | block count << kCountShift | first block.
+  Bvh4 bvh_;
+  std::vector<Prim> singles_;
+  std::vector<Block> blocks_;
+  std::vector<Prim> prims_;  // lane l of block b is prims_[b * kLanes + l] (unused lanes are never hit)
   std::vector<Light> lights_;
 };
 

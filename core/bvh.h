@@ -1,0 +1,58 @@
+#pragma once
+// A 4-wide bounding volume hierarchy over axis-aligned boxes: built by binned
+// SAH into a binary tree, then collapsed so every node holds up to four child
+// boxes side by side and one SSE test covers them all. The tree only culls:
+// it never decides a hit, so which primitive is hit (and at which t) stays
+// exactly what the per-shape code computes.
+
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+namespace rt {
+
+struct Aabb {
+  glm::vec3 lo{std::numeric_limits<float>::infinity()};
+  glm::vec3 hi{-std::numeric_limits<float>::infinity()};
+
+  void grow(const Aabb& b);
+  void grow(const glm::vec3& p);
+  [[nodiscard]] glm::vec3 center() const { return (lo + hi) * 0.5f; }
+  // Half the surface area (the SAH only compares areas); 0 for an empty box.
+  [[nodiscard]] float half_area() const;
+};
+
+// Up to four children; the box of child i is (lo_x[i], lo_y[i], lo_z[i]) ..
+// (hi_x[i], ...). Unused slots hold the empty box lo = +inf, hi = -inf, which
+// the sign-ordered slab test below rejects for every ray. 128 bytes, two
+// cache lines.
+struct alignas(64) Bvh4Node {
+  // Indexed by axis * 2 + (0 = lo, 1 = hi), four lanes each.
+  float bounds[6][4];
+  // Inner child: node index. Leaf child: kLeafBit | count << kCountShift | first.
+  std::uint32_t child[4];
+  std::uint32_t pad[4];
+};
+static_assert(sizeof(Bvh4Node) == 128);
+
+inline constexpr std::uint32_t kLeafBit = 0x80000000u;
+inline constexpr int kCountShift = 27;
+inline constexpr std::uint32_t kFirstMask = (1u << kCountShift) - 1;
+inline constexpr int kMaxLeafSize = 8;  // fits the 4-bit count field
+// Enough for the deepest tree the builder makes (binary depth <= kMaxDepth,
+// at most 3 siblings waiting per level).
+inline constexpr int kTraversalStack = 256;
+
+struct Bvh4 {
+  std::vector<Bvh4Node> nodes;      // nodes[0] is the root; empty when there are no boxes
+  std::vector<std::uint32_t> order;  // leaf slot -> index into the boxes given to build
+
+  // `lanes`: how many primitives a leaf test covers at once, for the SAH's
+  // leaf cost.
+  [[nodiscard]] static Bvh4 build(std::span<const Aabb> boxes, int lanes = 1);
+};
+
+}  // namespace rt
