@@ -10,6 +10,7 @@
 #include <iterator>
 #include <regex>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "api/job_json.h"
@@ -29,6 +30,7 @@ using httplib::Response;
 using Steady = std::chrono::steady_clock;
 
 thread_local Steady::time_point t_request_start{};
+thread_local bool t_body_over_limit = false;
 
 constexpr std::string_view kMethods[] = {"GET", "POST", "PUT", "PATCH", "DELETE"};
 
@@ -90,6 +92,8 @@ std::string sse_event(std::string_view event, std::uint64_t id, const nlohmann::
 
 }  // namespace
 
+void set_body_over_limit(bool over) { t_body_over_limit = over; }
+
 struct HttpApi::Impl {
   httplib::Server& svr;
   JobService& jobs;
@@ -132,6 +136,18 @@ struct HttpApi::Impl {
   void register_all() {
     svr.set_pre_routing_handler([this](const Request& req, Response& res) {
       t_request_start = Steady::now();
+      // RFC 9110 lets a server ignore Range, and this one does: cpp-httplib
+      // 0.11 applies it to every answer, problem bodies included (a 415 cut
+      // to 11 bytes of JSON), and to our explicit 200s without making them
+      // 206. The Request is cpp-httplib's own non-const object, so clearing
+      // its parsed ranges here is defined, and it is the only hook before.
+      if (!req.ranges.empty()) const_cast<Request&>(req).ranges.clear();
+      // A decoded %00 cuts the name the static file handler opens:
+      // "/index.html%00.txt" was index.html served as text/plain.
+      if (req.path.find('\0') != std::string::npos) {
+        write_problem(res, problem(ErrorKind::bad_request, "the path contains a NUL byte (%00)"));
+        return httplib::Server::HandlerResponse::Handled;
+      }
       if (!cfg.token.empty() && req.path.rfind("/v1/", 0) == 0) {
         const std::string auth = req.get_header_value("Authorization");
         const std::string_view prefix = "Bearer ";
@@ -150,6 +166,7 @@ struct HttpApi::Impl {
     // handlers answered: keep a body that is already there.
     svr.set_error_handler(httplib::Server::HandlerWithResponse([this](const Request& req, Response& res) {
       if (!res.body.empty() || res.content_length_ > 0) return httplib::Server::HandlerResponse::Unhandled;
+      if (res.status == 400 && std::exchange(t_body_over_limit, false)) res.status = 413;
       ErrorKind kind = ErrorKind::bad_request;
       std::string detail = "the request could not be read";
       switch (res.status) {

@@ -36,6 +36,12 @@ struct ApiConfig {
   std::function<std::string()> extra_metrics;     // appended to /metrics (the HTTP server's connection figures)
 };
 
+// cpp-httplib 0.11 limits only bodies with a Content-Length; the connection
+// layer (server/http_server.cpp) cuts a chunked one past max_body_bytes and
+// says so here, on the request's thread, so that the answer is 413 rather
+// than the 400 of an unreadable request.
+void set_body_over_limit(bool over);
+
 class HttpApi {
  public:
   HttpApi(httplib::Server& server, JobService& jobs, ApiConfig config);

@@ -1,10 +1,13 @@
 #include "api/scene_json.h"
 
+#include <algorithm>
 #include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <initializer_list>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -107,6 +110,83 @@ class PointerTracker final : public nlohmann::json_sax<json> {
   std::optional<std::string> failed_at_;
 };
 
+// Counts, before anything is built, what only a scene over its limits has:
+// more elements in the top-level "objects" or "lights" array than allowed,
+// or more arrays and objects anywhere than such a scene could hold.
+// json::parse() would otherwise build every one of 10^6 objects (half a
+// gigabyte, seconds) only for the decoder to refuse them.
+class LimitScan final : public nlohmann::json_sax<json> {
+ public:
+  LimitScan(std::int64_t max_objects, std::int64_t max_lights)
+      : max_objects_(max_objects),
+        max_lights_(max_lights),
+        // An object is at most one JSON object and four arrays; a light, one and three.
+        max_containers_(saturating_add(saturating_mul(max_objects, 5), saturating_mul(max_lights, 4)) + 64) {}
+
+  // The limit the scan stopped at: (JSON Pointer, message).
+  std::optional<std::pair<std::string, std::string>> over;
+
+  bool null() override { return value(); }
+  bool boolean(bool) override { return value(); }
+  bool number_integer(number_integer_t) override { return value(); }
+  bool number_unsigned(number_unsigned_t) override { return value(); }
+  bool number_float(number_float_t, const string_t&) override { return value(); }
+  bool string(string_t&) override { return value(); }
+  bool binary(binary_t&) override { return value(); }
+  bool start_object(std::size_t) override { return open(false); }
+  bool end_object() override { return close(); }
+  bool start_array(std::size_t) override { return open(true); }
+  bool end_array() override { return close(); }
+  bool key(string_t& k) override {
+    if (depth_ == 1) root_key_ = k.substr(0, 64);
+    return true;
+  }
+  // Syntax errors are left to json::parse(), which names them.
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override { return false; }
+
+ private:
+  static std::int64_t saturating_mul(std::int64_t a, std::int64_t k) {  // a >= 0, k > 0
+    return a > (std::int64_t{1} << 58) / k ? std::int64_t{1} << 58 : a * k;
+  }
+  static std::int64_t saturating_add(std::int64_t a, std::int64_t b) {
+    return std::min(a + b, std::int64_t{1} << 59);  // both at most 2^58: no overflow
+  }
+
+  bool open(bool array) {
+    if (!value()) return false;  // a container is also an element of its parent
+    ++depth_;
+    if (++containers_ > max_containers_) {
+      over.emplace("", "more than " + std::to_string(max_containers_) +
+                           " arrays and objects, more than any scene within the limits has");
+      return false;
+    }
+    if (depth_ == 2) {
+      counting_ = !array ? 0 : root_key_ == "objects" ? 1 : root_key_ == "lights" ? 2 : 0;
+      count_ = 0;
+    }
+    return true;
+  }
+  bool close() {
+    if (depth_ == 2) counting_ = 0;
+    --depth_;
+    return true;
+  }
+  bool value() {
+    if (depth_ != 2 || counting_ == 0) return true;
+    const std::int64_t limit = counting_ == 1 ? max_objects_ : max_lights_;
+    if (++count_ <= limit) return true;
+    over.emplace("/" + root_key_, "more than " + std::to_string(limit) + " " + root_key_ + " (the limit)");
+    return false;
+  }
+
+  std::int64_t max_objects_, max_lights_, max_containers_;
+  std::int64_t containers_ = 0;
+  int depth_ = 0;
+  std::string root_key_;
+  int counting_ = 0;  // in the top-level array of: 1 objects, 2 lights
+  std::int64_t count_ = 0;
+};
+
 class JsonDecoder {
  public:
   explicit JsonDecoder(const DecodeOptions& o) : opt_(o) {}
@@ -114,6 +194,12 @@ class JsonDecoder {
   SceneDecode run(std::string_view text) {
     if (nesting_depth(text, kMaxJsonDepth) > kMaxJsonDepth) {
       error("", "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+      return std::move(out_);
+    }
+    LimitScan scan(opt_.limits.max_objects, opt_.limits.max_lights);
+    json::sax_parse(text.begin(), text.end(), &scan);
+    if (scan.over) {
+      error(scan.over->first, scan.over->second, true);
       return std::move(out_);
     }
     json doc;

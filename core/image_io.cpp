@@ -175,7 +175,7 @@ DecodeResult decode_p6(std::string_view b, std::int64_t max_pixels) {
     r.error = "PPM with maxval " + std::to_string(maxval) + " (only 8-bit PPM is supported)";
     return r;
   }
-  if (w * h > max_pixels) {
+  if (w > max_pixels / h) {  // w * h > max_pixels; each side may have 10 digits, the product would overflow
     r.error = "image of " + std::to_string(w) + "x" + std::to_string(h) + " exceeds the limit of " +
               std::to_string(max_pixels) + " pixels";
     return r;

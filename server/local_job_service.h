@@ -35,6 +35,12 @@ struct LocalQueueConfig {
   std::chrono::seconds max_result_age{3600};            // retained result age
   std::size_t max_jobs = 10000;      // job records kept (finished ones are dropped oldest first)
   std::chrono::seconds max_render_time{600};  // a render running longer fails (0 = no limit)
+  // Test only (--fault-injection): a scene whose background is exactly
+  // (-911, K, 0) fails in its render worker, K = 1 std::runtime_error,
+  // 2 std::bad_alloc, 3 an exception not derived from std::exception, 4 an
+  // error while the finished image is encoded. Proves that a failing render
+  // fails its own job and nothing else. Checked once per render, never per ray.
+  bool fault_injection = false;
   // One structured log record per job transition.
   std::function<void(const nlohmann::json&)> log;
 };

@@ -1,6 +1,8 @@
 # Integration tests: the real rt-server binary on a loopback ephemeral port.
 add_executable(rt_server_tests
   api_test.cpp
+  fault_test.cpp
+  hostile_test.cpp
   load_test.cpp
 )
 target_link_libraries(rt_server_tests PRIVATE
@@ -14,3 +16,11 @@ target_compile_definitions(rt_server_tests PRIVATE
   RT_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/server/examples")
 add_dependencies(rt_server_tests rt-server rt-render)
 gtest_discover_tests(rt_server_tests PROPERTIES TIMEOUT 120 LABELS server)
+
+# The wrk load test of scripts/load.sh, short form (10 s; the 60 s figures are
+# in docs/RELIABILITY.md). Alone on the machine: its latencies are measured.
+find_program(RT_WRK wrk)
+if(RT_WRK)
+  add_test(NAME load.wrk_10s COMMAND ${PROJECT_SOURCE_DIR}/scripts/load.sh 10 $<TARGET_FILE:rt-server>)
+  set_tests_properties(load.wrk_10s PROPERTIES LABELS load TIMEOUT 240 RUN_SERIAL TRUE)
+endif()

@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]
+#
+# Builds the libFuzzer targets of tests/fuzz (clang, ASan + UBSan, the "fuzz"
+# preset, into build-fuzz/) and runs each for SECONDS_PER_TARGET (default 30)
+# with a 1 s timeout per input and a 512 MB memory limit. Fails on any crash,
+# leak, timeout or out-of-memory; the input that did it is left under
+# build-fuzz/artifacts/TARGET/ (copy it into tests/fuzz/regressions/TARGET/
+# once fixed: the CTest tests fuzz.replay.* replay that folder in every build).
+# The corpus grows across runs in build-fuzz/corpus/TARGET/.
+#
+#   scripts/fuzz.sh              # 30 s each, as ./test.sh runs it
+#   scripts/fuzz.sh 3600 http    # an hour on the HTTP request path
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$root"
+seconds="${1:-30}"
+shift || true
+targets=("$@")
+[ ${#targets[@]} -eq 0 ] && targets=(scene_text scene_json scene_validate decode_image http)
+build="$root/build-fuzz"
+log="$(mktemp)"
+trap 'rm -f "$log"' EXIT
+
+if [ ! -f "$build/CMakeCache.txt" ]; then
+  cmake --preset fuzz >"$log" 2>&1 || { cat "$log" >&2; exit 1; }
+fi
+cmake --build --preset fuzz >"$log" 2>&1 || { cat "$log" >&2; exit 1; }
+
+declare -A dict=([scene_text]=scene_text [scene_json]=scene_json [scene_validate]=scene [decode_image]=image [http]=http)
+declare -A seeds=(
+  [scene_text]="tests/fuzz/seeds/text tests/data/course server/examples"
+  [scene_json]="tests/fuzz/seeds/json tests/data/scenes tests/api/data"
+  [scene_validate]="tests/fuzz/seeds/text tests/fuzz/seeds/json tests/data/course tests/data/scenes server/examples"
+  [decode_image]="tests/fuzz/seeds/image tests/data/course"
+  [http]="tests/fuzz/seeds/http"
+)
+declare -A max_len=([scene_text]=8192 [scene_json]=8192 [scene_validate]=8192 [decode_image]=65536 [http]=8192)
+
+failed=0
+summary=()
+for t in "${targets[@]}"; do
+  corpus="$build/corpus/$t"
+  artifacts="$build/artifacts/$t"
+  mkdir -p "$corpus" "$artifacts"
+  seed_dirs=()
+  for s in ${seeds[$t]}; do [ -d "$s" ] && seed_dirs+=("$s"); done
+  [ -d "tests/fuzz/regressions/$t" ] && seed_dirs+=("tests/fuzz/regressions/$t")
+  out="$build/fuzz-$t.log"
+  set +e
+  # The first folder collects new inputs; the others are read-only seeds.
+  "$build/bin/fuzz_$t" -max_total_time="$seconds" -timeout=1 -rss_limit_mb=512 -max_len="${max_len[$t]}" \
+    -dict="tests/fuzz/dict/${dict[$t]}.dict" -artifact_prefix="$artifacts/" -print_final_stats=1 \
+    "$corpus" "${seed_dirs[@]}" >"$out" 2>&1
+  rc=$?
+  set -e
+  execs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$out" | tail -1)"
+  speed="$(sed -n 's/^stat::average_exec_per_sec: *//p' "$out" | tail -1)"
+  cov="$(grep -o 'cov: [0-9]*' "$out" | tail -1 | cut -d' ' -f2)"
+  if [ $rc -ne 0 ]; then
+    failed=1
+    summary+=("$t: FAILED (exit $rc) after ${execs:-?} executions; see $out and $artifacts/")
+    grep -E "ERROR: |SUMMARY: |^==[0-9]+== ?ERROR|runtime error|property failed|Test unit written" "$out" | head -20 >&2 || true
+  else
+    summary+=("$t: ${execs:-?} executions in ${seconds} s (${speed:-?}/s), coverage ${cov:-?} edges, corpus $(ls "$corpus" | wc -l) inputs, no crash")
+  fi
+done
+printf 'fuzz: %s\n' "${summary[@]}"
+exit $failed
