@@ -219,21 +219,33 @@ DecodeResult decode_image(std::string_view bytes, std::int64_t max_pixels) {
     r.error = "not a PNG or binary PPM (P6) image";
     return r;
   }
+  const auto be32 = [&](std::size_t at) {
+    std::int64_t v = 0;
+    for (std::size_t i = 0; i < 4; ++i) v = v << 8 | static_cast<std::uint8_t>(bytes[at + i]);
+    return v;
+  };
   // IHDR's size first: stb_image refuses some huge sizes itself ("too
   // large"), which would read as a broken image (400) rather than as one
   // over the limit (413).
   if (bytes.size() >= 24 && std::memcmp(bytes.data() + 12, "IHDR", 4) == 0) {
-    const auto be32 = [&](std::size_t at) {
-      std::int64_t v = 0;
-      for (std::size_t i = 0; i < 4; ++i) v = v << 8 | static_cast<std::uint8_t>(bytes[at + i]);
-      return v;
-    };
     const std::int64_t iw = be32(16), ih = be32(20);
     if (iw > 0 && ih > 0 && iw > max_pixels / ih) {  // iw * ih > max_pixels, without overflow
       r.error = "image of " + std::to_string(iw) + "x" + std::to_string(ih) + " exceeds the limit of " +
                 std::to_string(max_pixels) + " pixels";
       return r;
     }
+  }
+  // Every chunk must fit in what was sent: stb_image 2.27 reserves an IDAT
+  // chunk's claimed length before reading it, so 70 bytes claiming a 600 MB
+  // chunk made it allocate 600 MB (found by tests/fuzz/decode_image.cpp).
+  for (std::size_t pos = 8; pos + 8 <= bytes.size();) {
+    const auto chunk = static_cast<std::size_t>(be32(pos));
+    if (chunk > bytes.size() - pos - 8 || bytes.size() - pos - 8 - chunk < 4) {
+      r.error = "a PNG chunk claims " + std::to_string(chunk) + " bytes, more than the image has";
+      return r;
+    }
+    if (std::memcmp(bytes.data() + pos + 4, "IEND", 4) == 0) break;
+    pos += 12 + chunk;
   }
   int w = 0, h = 0, comp = 0;
   if (stbi_info_from_memory(data, len, &w, &h, &comp) == 0) {

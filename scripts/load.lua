@@ -44,9 +44,12 @@ function request()
     end
     return wrk.format("POST", "/v1/jobs", text, scene(tag))
   end
-  -- Mostly recent jobs (still queued or running, or just done), sometimes old ones.
+  -- Mostly recent jobs (still queued or running, or just done), sometimes
+  -- older ones: within the last 4,000 of this thread, so that with two
+  -- threads they are within the 10,000 job records the server keeps, or its
+  -- 100,000 remembered ids of dropped ones (410), never forgotten (404).
   local i = #ids - math.random(0, math.min(#ids - 1, 50))
-  if math.random() < 0.1 then i = math.random(1, #ids) end
+  if math.random() < 0.1 then i = #ids - math.random(0, math.min(#ids - 1, 4000)) end
   if kind == 1 then
     return wrk.format("GET", "/v1/jobs/" .. ids[i])
   end

@@ -100,12 +100,20 @@ while True:
         break
     time.sleep(0.2)
 ids = [l.strip() for l in open(ids_file) if l.strip()]
+# Oldest first: an id's first six hex digits after the "j" are the server's job counter.
+ids.sort(key=lambda i: int(i[1:7], 16) if re.fullmatch(r"j[0-9a-f]{16}", i) else 0)
+# The server keeps 10,000 job records (--max-jobs) and remembers 100,000 ids
+# of dropped ones (410); it drops only finished jobs, and forgets the oldest
+# ids past that (404). A 404 is a lost job unless its id is that old.
+horizon = 10000 + 100000 - 2 * connections
 states = {}
-for i in ids:
+for n, i in enumerate(ids):
     status, b = get("/v1/jobs/" + i)
     key = str(status)
     if status == 200:
         key = re.search(rb'"state":"(\w+)"', b).group(1).decode()
+    elif status == 404 and n < len(ids) - horizon:
+        key = "forgotten (dropped when finished, then its id too)"
     states[key] = states.get(key, 0) + 1
 accepted_metric = metric(body, "rt_jobs_accepted_total")
 failed_jobs = metric(body, 'rt_jobs{state="failed"}')
@@ -119,7 +127,7 @@ print(f"load: {f['submissions']:.0f} submissions: {f['accepted']:.0f} accepted (
 print(f"load: accepted jobs afterwards: {states}; peak RSS {peak_mb:.1f} MB (bound {bound_mb:.0f} MB = "
       f"{retain_bytes / 2**20:.0f} MB retention + {fixed_mb} MB)")
 socket_errors = f["connect_errors"] + f["read_errors"] + f["write_errors"] + f["timeouts"]
-lost = {k: v for k, v in states.items() if k not in ("succeeded", "failed", "cancelled", "410")}
+lost = {k: v for k, v in states.items() if k not in ("succeeded", "failed", "cancelled", "410") and not k.startswith("forgotten")}
 checks = [
     ("no 5xx", f["c5xx"] == 0, f"{f['c5xx']:.0f} answers were 5xx"),
     ("no unexpected 4xx", f["other4xx"] == 0, f"{f['other4xx']:.0f} unexpected 4xx answers"),

@@ -218,7 +218,7 @@ TEST_F(Api, SyncRenderTimeoutAnswers503WithLocation) {
 TEST_F(Api, EventStreamSendsStateProgressAndDone) {
   auto slow = ServerProcess({"--render-threads", "1"}, "api_events");
   auto c = slow.client();
-  auto r = c.Post("/v1/jobs", small_scene(256, 192, 12, 6), "text/plain");
+  auto r = c.Post("/v1/jobs", small_scene(1000, 750, 12, 8), "text/plain");
   const std::string id = json::parse(r->body)["id"];
   std::string stream;
   std::string content_type;

@@ -114,7 +114,7 @@ TEST(Faults, ClientsThatDisconnectMidStreamCostNothing) {
                         "60000"},
                        "fault_stream");
   auto c = server.client();
-  auto busy = c.Post("/v1/jobs", small_scene(3000, 2000, 1, 10), "text/plain");
+  auto busy = c.Post("/v1/jobs", small_scene(4000, 3000, 1, 14), "text/plain");
   auto queued = c.Post("/v1/jobs", small_scene(64, 48, 2, 3), "text/plain");
   const std::string busy_id = json::parse(busy->body)["id"];
   const std::string id = json::parse(queued->body)["id"];
