@@ -517,6 +517,27 @@ TEST_F(Hostile, PathTraversalIsRefused) {
   expect_still_renders();
 }
 
+TEST_F(Hostile, RangeHeadersAreIgnored) {
+  // Found by tests/fuzz/http.cpp: cpp-httplib 0.11 cut every answer to the
+  // range, problem bodies included, and left explicit 200s without 206.
+  auto c = cli();
+  const httplib::Headers range{{"Range", "bytes=0-10"}};
+  auto bad = c.Post("/v1/jobs", range, small_scene(), "application/xml");
+  expect_problem(bad, 415);
+  EXPECT_TRUE(bad->get_header_value("Content-Range").empty());
+  auto r = c.Post("/v1/jobs", small_scene(16, 16, 90), "text/plain");
+  const std::string id = json::parse(r->body)["id"];
+  ASSERT_EQ(wait_terminal(c, id)["state"], "succeeded");
+  auto full = c.Get(("/v1/jobs/" + id + "/image.png").c_str());
+  for (const char* spec : {"bytes=0-10", "bytes=5-", "bytes=-3", "bytes=0-1,4-5", "bytes=999999-"}) {
+    auto part = c.Get(("/v1/jobs/" + id + "/image.png").c_str(), httplib::Headers{{"Range", spec}});
+    ASSERT_TRUE(part) << spec;
+    EXPECT_EQ(part->status, 200) << spec;
+    EXPECT_EQ(part->body, full->body) << spec;
+  }
+  expect_still_renders();
+}
+
 TEST_F(Hostile, MissingOrWrongBearerTokenIs401AndRendersNothing) {
   ServerProcess locked({"--token", "s3cret-t0ken"}, "hostile_auth");
   auto c = locked.client();
