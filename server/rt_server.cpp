@@ -148,6 +148,14 @@ int main(int argc, char** argv) {
     jobs.begin_drain();
     const bool idle = jobs.wait_idle(std::chrono::steady_clock::now() + std::chrono::seconds(cfg.grace_s));
     jobs.cancel_all_and_stop();
+    // Requests already being answered (a synchronous render whose job just
+    // finished, a download) get a moment to be written before the sockets close.
+    const auto answer_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    while (std::chrono::steady_clock::now() < answer_deadline) {
+      const auto st = svr.stats();
+      if (st.busy == 0 && st.queued == 0) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
     log->write({{"event", "stop"}, {"finished_in_grace", idle}});
     svr.stop();
   });

@@ -161,7 +161,7 @@ TEST(OpenApi, PathTemplatesHaveRequiredPathParameters) {
           EXPECT_EQ(param.value("required", false), true) << path << ": path parameter " << name;
         }
         // An operation's parameter may override the path item's; within one list no duplicates.
-        if (params == &item["parameters"] || !op->contains("parameters")) continue;
+        if ((item.contains("parameters") && params == &item.at("parameters")) || !op->contains("parameters")) continue;
         EXPECT_TRUE(seen.emplace(name, in).second) << path << " " << method << ": duplicate " << name;
       }
     }

@@ -63,3 +63,6 @@ add_test(NAME fuzz.replay.course_scenes
          COMMAND rt_fuzz_replay_scene_validate ${RT_TEST_DATA}/course ${RT_TEST_DATA}/scenes
                  ${PROJECT_SOURCE_DIR}/server/examples)
 set_tests_properties(fuzz.replay.course_scenes PROPERTIES LABELS fuzz TIMEOUT 120)
+
+# Where the sanitizer presets' test runs write their reports (CMakePresets.json).
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/sanitizer-logs)
