@@ -202,28 +202,34 @@ RedisReply RedisClient::run(int argc, const char** argv, const std::size_t* lens
   return out;
 }
 
-RedisReply RedisClient::command(std::initializer_list<std::string_view> args) {
+namespace {
+
+// hiredis takes a command as parallel arrays of pointers and lengths.
+struct ArgArrays {
   std::vector<const char*> argv;
   std::vector<std::size_t> lens;
-  argv.reserve(args.size());
-  lens.reserve(args.size());
-  for (const auto& a : args) {
-    argv.push_back(a.data());
-    lens.push_back(a.size());
+
+  template <typename Range>
+  explicit ArgArrays(const Range& args) {
+    argv.reserve(args.size());
+    lens.reserve(args.size());
+    for (const auto& a : args) {
+      argv.push_back(a.data());
+      lens.push_back(a.size());
+    }
   }
-  return run(static_cast<int>(argv.size()), argv.data(), lens.data());
+};
+
+}  // namespace
+
+RedisReply RedisClient::command(std::initializer_list<std::string_view> args) {
+  ArgArrays a(args);
+  return run(static_cast<int>(a.argv.size()), a.argv.data(), a.lens.data());
 }
 
 RedisReply RedisClient::command(const std::vector<std::string>& args) {
-  std::vector<const char*> argv;
-  std::vector<std::size_t> lens;
-  argv.reserve(args.size());
-  lens.reserve(args.size());
-  for (const auto& a : args) {
-    argv.push_back(a.data());
-    lens.push_back(a.size());
-  }
-  return run(static_cast<int>(argv.size()), argv.data(), lens.data());
+  ArgArrays a(args);
+  return run(static_cast<int>(a.argv.size()), a.argv.data(), a.lens.data());
 }
 
 std::vector<RedisReply> RedisClient::pipeline(const std::vector<std::vector<std::string>>& commands) {
