@@ -22,9 +22,10 @@ class WhittedIntegrator {
   // At most this many rays per li_batch call.
   static constexpr int kBatch = 64;
   // li() of n <= kBatch camera rays into out[], bit-identical per ray, with
-  // the queries grouped by kind: all camera rays, then each light's shadow
-  // rays of the diffuse hits. Alike queries in a row keep the branch
-  // predictors and caches warm; deeper rays still recurse per ray.
+  // the queries grouped by kind: each level of the rays' trees (camera rays,
+  // then their reflected and refracted rays, ...) in one World::intersect_n,
+  // then each light's shadow rays of that level's diffuse hits in one
+  // World::occluded_n, so a small scene is traced four rays at a time.
   void li_batch(const Ray* rays, int n, glm::vec3* out);
   // Rays traced so far (camera, reflected, refracted and shadow rays).
   [[nodiscard]] std::uint64_t rays() const { return rays_; }

@@ -3,9 +3,15 @@
 // acne" of a too-small offset), for every shape, position, rotation and size.
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <optional>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/quaternion.hpp>
@@ -245,6 +251,97 @@ TEST(SpawnRay, grazing_reflections_never_rehit) {
   GTEST_SKIP() << "core limitation: reflected rays offset along their own direction self-hit at grazing angles";
   check({.shape = ShapeType::plane, .max_distance = 30.0f}, 20240327u);
   check({.shape = ShapeType::box, .max_distance = 30.0f}, 1920u);
+}
+
+// The packet path answers what the tree answers, to the bit: random scenes
+// of 1 to 16 objects (some duplicated, so equal t must go to the lower
+// index), rays from near and from up to 2,000 units away (where the
+// ellipsoid test's precision loss makes spurious hits that the box culling
+// must drop as the tree does) and from the surfaces, batch sizes that are
+// not multiples of four, and single rays. From ~10^4 units on, float error
+// outgrows the boxes' padding and the two may pick different hits a few
+// units apart; neither is more right there.
+TEST(Packets, answer_exactly_what_single_rays_answer) {
+  Random rnd(5150u);
+  int scenes = 0, hits = 0, blocked = 0, total = 0;
+  for (int s = 0; s < 300; ++s) {
+    Scene scene;
+    const int count = 1 + s % 16;
+    for (int i = 0; i < count; ++i) {
+      if (i > 0 && rnd.chance(0.15f)) {
+        scene.objects.push_back(scene.objects[static_cast<std::size_t>(i - 1)]);
+        continue;
+      }
+      const float pick = rnd.uniform(0.0f, 1.0f);
+      const ShapeType shape = pick < 0.15f ? ShapeType::plane : pick < 0.6f ? ShapeType::ellipsoid : ShapeType::box;
+      scene.objects.push_back(random_object(shape, 0.2f, rnd));
+    }
+    const World world(scene);
+    const World tree(scene, false);
+    ASSERT_TRUE(world.packets()) << count << " objects";
+    ASSERT_FALSE(tree.packets());
+    ++scenes;
+    constexpr int kRays = 61;
+    std::vector<Ray> rays(kRays);
+    std::vector<float> t_max(kRays);
+    for (int i = 0; i < kRays; ++i) {
+      const Object& target = scene.objects[static_cast<std::size_t>(i) % scene.objects.size()];
+      const glm::vec3 origin = rnd.chance(0.3f)   ? random_target(target, rnd)
+                               : rnd.chance(0.2f) ? rnd.in_cube(2e3f)
+                                                  : rnd.in_cube(20.0f);
+      const glm::vec3 aim = rnd.chance(0.7f) ? random_target(target, rnd) : rnd.in_cube(20.0f);
+      const glm::vec3 d = aim - origin;
+      rays[static_cast<std::size_t>(i)] =
+          Ray{origin, glm::dot(d, d) > 1e-8f ? glm::normalize(d) : rnd.unit()};
+      t_max[static_cast<std::size_t>(i)] = rnd.chance(0.3f) ? std::numeric_limits<float>::infinity()
+                                                            : rnd.uniform(0.0f, 30.0f);
+    }
+    const int n = 1 + s % kRays;
+    std::vector<std::optional<Hit>> got(static_cast<std::size_t>(n));
+    std::unique_ptr<bool[]> got_blocked(new bool[static_cast<std::size_t>(n)]);
+    world.intersect_n(rays.data(), n, got.data());
+    world.occluded_n(rays.data(), t_max.data(), n, got_blocked.get());
+    for (int i = 0; i < n; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      const std::optional<Hit> want = tree.intersect(rays[u]);
+      const std::optional<Hit> single = world.intersect(rays[u]);
+      ASSERT_EQ(single.has_value(), got[u].has_value());
+      if (single) {
+        EXPECT_EQ(std::bit_cast<std::uint32_t>(single->t), std::bit_cast<std::uint32_t>(got[u]->t));
+      }
+      ++total;
+      ASSERT_EQ(want.has_value(), got[u].has_value()) << "scene " << s << " ray " << i;
+      if (want) {
+        ++hits;
+        EXPECT_EQ(want->object, got[u]->object) << "scene " << s << " ray " << i;
+        EXPECT_EQ(std::bit_cast<std::uint32_t>(want->t), std::bit_cast<std::uint32_t>(got[u]->t))
+            << "scene " << s << " ray " << i << ": t " << want->t << " vs " << got[u]->t;
+        for (int a = 0; a < 3; ++a) {
+          EXPECT_EQ(std::bit_cast<std::uint32_t>(want->normal[a]), std::bit_cast<std::uint32_t>(got[u]->normal[a]));
+          EXPECT_EQ(std::bit_cast<std::uint32_t>(want->point[a]), std::bit_cast<std::uint32_t>(got[u]->point[a]));
+        }
+        EXPECT_EQ(want->inside, got[u]->inside);
+      }
+      const bool want_blocked = tree.occluded(rays[u], t_max[u]);
+      EXPECT_EQ(world.occluded(rays[u], t_max[u]), got_blocked[u]);
+      blocked += want_blocked ? 1 : 0;
+      EXPECT_EQ(want_blocked, got_blocked[u]) << "scene " << s << " ray " << i << " t_max " << t_max[u];
+    }
+  }
+  // The random rays exercised both answers of both queries.
+  EXPECT_EQ(scenes, 300);
+  EXPECT_GT(hits, total / 3);
+  EXPECT_LT(hits, total);
+  EXPECT_GT(blocked, total / 10);
+  EXPECT_LT(blocked, total);
+}
+
+// A scene past the packet size goes ray by ray through the tree.
+TEST(Packets, large_scenes_use_the_tree) {
+  Random rnd(77u);
+  Scene scene;
+  for (int i = 0; i < 17; ++i) scene.objects.push_back(random_object(ShapeType::ellipsoid, 0.2f, rnd));
+  EXPECT_FALSE(World(scene).packets());
 }
 
 }  // namespace
