@@ -93,28 +93,41 @@ enum PathKind : std::uint8_t {
   kGlassOutside  // dielectric from outside: the refracted part tinted by the colour
 };
 
-// A batch's rays grow level by level up to this many nodes (about 400 KB in
-// all); a specular hit that would go past it is finished by the recursive
+// A batch's rays grow level by level up to this many nodes (about 500 KB of
+// buffers per thread); a specular hit that would go past it is finished by the recursive
 // trace() on the spot, so memory stays bounded for any depth.
 constexpr std::size_t kMaxPathNodes = 4096;
 
-// Per thread and reused by every batch: after the first batches of a thread
-// nothing here allocates.
+// Per thread and reused by every batch: sized once, so nothing here
+// allocates after a thread's first batch. Entries are written field by
+// field: a Ray or PathNode built in a temporary and copied becomes 16-byte
+// loads of 4-byte stores, which stall store forwarding on every ray.
 struct Wavefront {
-  std::vector<Ray> rays;                  // rays[i] is nodes[i]'s ray
-  std::vector<PathNode> nodes;
-  std::vector<std::optional<Hit>> hits;   // of the current level
-  std::vector<glm::vec3> sums;            // direct light of the current level's diffuse hits
-  std::vector<Ray> shadow;                // one light's shadow rays of the current level
-  std::vector<float> shadow_t;
-  std::vector<std::uint32_t> shadow_of;   // level slot the shadow ray lights
-  std::vector<glm::vec3> shadow_term;     // what it adds when unblocked
+  std::vector<Ray> rays = std::vector<Ray>(kMaxPathNodes);  // rays[i] is nodes[i]'s ray
+  std::vector<PathNode> nodes = std::vector<PathNode>(kMaxPathNodes);
+  std::size_t size = 0;                                      // nodes in use
+  std::vector<std::optional<Hit>> hits = std::vector<std::optional<Hit>>(kMaxPathNodes);  // of the current level
+  std::vector<glm::vec3> sums = std::vector<glm::vec3>(kMaxPathNodes);  // direct light of its diffuse hits
+  // One light's shadow rays of the current level: the ray, its length, the
+  // level slot it lights and what it adds there when unblocked.
+  std::vector<Ray> shadow = std::vector<Ray>(kMaxPathNodes);
+  std::vector<float> shadow_t = std::vector<float>(kMaxPathNodes);
+  std::vector<std::uint32_t> shadow_of = std::vector<std::uint32_t>(kMaxPathNodes);
+  std::vector<glm::vec3> shadow_term = std::vector<glm::vec3>(kMaxPathNodes);
 
-  Wavefront() {
-    rays.reserve(kMaxPathNodes);
-    nodes.reserve(kMaxPathNodes);
+  // Appends a node for the ray from `origin` along `direction`; its index.
+  std::uint32_t add(const glm::vec3& origin, const glm::vec3& direction) {
+    rays[size].origin = origin;
+    rays[size].direction = direction;
+    nodes[size].kind = kLeaf;
+    return static_cast<std::uint32_t>(size++);
   }
 };
+
+void set_leaf(PathNode& node, const glm::vec3& value) {
+  node.value = value;
+  node.kind = kLeaf;
+}
 
 }  // namespace
 
@@ -125,26 +138,24 @@ struct Wavefront {
 // specular() and add_light(), in their order, so the result is li() bit for bit.
 void WhittedIntegrator::li_batch(const Ray* rays, int n, glm::vec3* out) {
   thread_local Wavefront wf;
-  wf.rays.assign(rays, rays + n);
-  wf.nodes.assign(static_cast<std::size_t>(n), PathNode{});
+  wf.size = 0;
+  for (int i = 0; i < n; ++i) wf.add(rays[i].origin, rays[i].direction);
   const std::vector<Light>& lights = world_.lights();
 
-  for (std::size_t begin = 0, depth = 1; begin < wf.nodes.size(); ++depth) {
-    const std::size_t end = wf.nodes.size(), count = end - begin;
+  for (std::size_t begin = 0, depth = 1; begin < wf.size; ++depth) {
+    const std::size_t end = wf.size, count = end - begin;
     if (depth > static_cast<std::size_t>(scene_.ray_depth)) {
-      for (std::size_t i = begin; i < end; ++i) wf.nodes[i] = PathNode{limit_color_};
+      for (std::size_t i = begin; i < end; ++i) set_leaf(wf.nodes[i], limit_color_);
       break;
     }
     rays_ += count;
-    wf.hits.resize(count);
     world_.intersect_n(&wf.rays[begin], static_cast<int>(count), wf.hits.data());
-    wf.sums.resize(count);
     bool any_diffuse = false;
     for (std::size_t j = 0; j < count; ++j) {
       PathNode& node = wf.nodes[begin + j];
       const std::optional<Hit>& hit = wf.hits[j];
       if (!hit) {
-        node = PathNode{scene_.background};
+        set_leaf(node, scene_.background);
         continue;
       }
       const Object& obj = scene_.objects[hit->object];
@@ -155,38 +166,31 @@ void WhittedIntegrator::li_batch(const Ray* rays, int n, glm::vec3* out) {
         any_diffuse = true;
         continue;
       }
-      const Ray ray = wf.rays[begin + j];
-      if (wf.nodes.size() + 2 > kMaxPathNodes) {
-        node = PathNode{specular(ray, *hit, obj, static_cast<int>(depth))};
+      const glm::vec3 d = wf.rays[begin + j].direction;
+      if (wf.size + 2 > kMaxPathNodes) {
+        set_leaf(node, specular(wf.rays[begin + j], *hit, obj, static_cast<int>(depth)));
         continue;
       }
-      // `node` stays valid: nodes never grow past the capacity reserved.
-      const glm::vec3 r = optics::reflect(ray.direction, hit->normal);
-      node.child = static_cast<std::uint32_t>(wf.nodes.size());
-      wf.rays.push_back(spawn_ray(hit->point, r, r));
-      wf.nodes.emplace_back();
+      const glm::vec3 r = optics::reflect(d, hit->normal);
+      node.child = wf.add(spawn_ray(hit->point, r, r).origin, r);
       if (obj.material == Material::metallic) {
         node.kind = kMetal;
         continue;
       }
       const float eta1 = hit->inside ? obj.ior : 1.0f;
       const float eta2 = hit->inside ? 1.0f : obj.ior;
-      const optics::Refraction refr = optics::refract(ray.direction, hit->normal, eta1 / eta2);
+      const optics::Refraction refr = optics::refract(d, hit->normal, eta1 / eta2);
       if (refr.total_internal) {
         node.kind = kTotalInner;
         continue;
       }
       node.k = optics::schlick(refr.cos_theta1, eta1, eta2);
       node.kind = hit->inside ? kGlassInside : kGlassOutside;
-      wf.rays.push_back(spawn_ray(hit->point, refr.direction, refr.direction));
-      wf.nodes.emplace_back();
+      wf.add(spawn_ray(hit->point, refr.direction, refr.direction).origin, refr.direction);
     }
     if (any_diffuse) {
       for (const Light& light : lights) {
-        wf.shadow.clear();
-        wf.shadow_t.clear();
-        wf.shadow_of.clear();
-        wf.shadow_term.clear();
+        std::size_t shadows = 0;
         for (std::size_t j = 0; j < count; ++j) {
           if (wf.nodes[begin + j].kind != kDiffuse) continue;
           const Hit& hit = *wf.hits[j];
@@ -206,15 +210,17 @@ void WhittedIntegrator::li_batch(const Ray* rays, int n, glm::vec3* out) {
           }
           const float cos_theta = glm::dot(l, hit.normal);
           if (cos_theta <= 0.0f) continue;  // behind the surface: no light, no shadow ray needed
-          wf.shadow.push_back(spawn_ray(hit.point, hit.normal, l));
-          wf.shadow_t.push_back(t_max);
-          wf.shadow_of.push_back(static_cast<std::uint32_t>(j));
-          wf.shadow_term.push_back(intensity * cos_theta);
+          wf.shadow[shadows].origin = spawn_ray(hit.point, hit.normal, l).origin;
+          wf.shadow[shadows].direction = l;
+          wf.shadow_t[shadows] = t_max;
+          wf.shadow_of[shadows] = static_cast<std::uint32_t>(j);
+          wf.shadow_term[shadows] = intensity * cos_theta;
+          ++shadows;
         }
-        rays_ += wf.shadow.size();
+        rays_ += shadows;
         std::array<bool, kBatch> blocked;
-        for (std::size_t s0 = 0; s0 < wf.shadow.size(); s0 += kBatch) {
-          const int m = static_cast<int>(std::min<std::size_t>(kBatch, wf.shadow.size() - s0));
+        for (std::size_t s0 = 0; s0 < shadows; s0 += kBatch) {
+          const int m = static_cast<int>(std::min<std::size_t>(kBatch, shadows - s0));
           world_.occluded_n(&wf.shadow[s0], &wf.shadow_t[s0], m, blocked.data());
           for (int q = 0; q < m; ++q) {
             if (!blocked[static_cast<std::size_t>(q)]) wf.sums[wf.shadow_of[s0 + q]] += wf.shadow_term[s0 + q];
@@ -223,13 +229,13 @@ void WhittedIntegrator::li_batch(const Ray* rays, int n, glm::vec3* out) {
       }
       for (std::size_t j = 0; j < count; ++j) {
         PathNode& node = wf.nodes[begin + j];
-        if (node.kind == kDiffuse) node = PathNode{scene_.objects[node.object].color * wf.sums[j]};
+        if (node.kind == kDiffuse) set_leaf(node, scene_.objects[node.object].color * wf.sums[j]);
       }
     }
     begin = end;
   }
 
-  for (std::size_t i = wf.nodes.size(); i-- > 0;) {
+  for (std::size_t i = wf.size; i-- > 0;) {
     PathNode& node = wf.nodes[i];
     if (node.kind == kLeaf) continue;
     const Object& obj = scene_.objects[node.object];

@@ -37,23 +37,43 @@ declare -A seeds=(
 )
 declare -A max_len=([scene_text]=8192 [scene_json]=8192 [scene_validate]=8192 [decode_image]=65536 [http]=8192)
 
+# run_target NAME: one fuzzer for $seconds; its exit status goes to fuzz-NAME.rc.
+run_target() {
+  local t="$1" corpus="$build/corpus/$1" artifacts="$build/artifacts/$1" s
+  mkdir -p "$corpus" "$artifacts"
+  local seed_dirs=()
+  for s in ${seeds[$t]}; do [ -d "$s" ] && seed_dirs+=("$s"); done
+  [ -d "tests/fuzz/regressions/$t" ] && seed_dirs+=("tests/fuzz/regressions/$t")
+  local rc=0
+  # The first folder collects new inputs; the others are read-only seeds.
+  "$build/bin/fuzz_$t" -max_total_time="$seconds" -timeout=1 -rss_limit_mb=512 -max_len="${max_len[$t]}" \
+    -dict="tests/fuzz/dict/${dict[$t]}.dict" -artifact_prefix="$artifacts/" -print_final_stats=1 \
+    "$corpus" "${seed_dirs[@]}" >"$build/fuzz-$t.log" 2>&1 || rc=$?
+  echo "$rc" >"$build/fuzz-$t.rc"
+}
+
+# As many fuzzers at once as there are cores (RT_FUZZ_JOBS to change it):
+# each is single-threaded, so five targets of 30 s take 90 s on 2 cores.
+jobs="${RT_FUZZ_JOBS:-$(nproc)}"
+running=0
+for t in "${targets[@]}"; do
+  rm -f "$build/fuzz-$t.rc"
+  if [ "$running" -ge "$jobs" ]; then
+    wait -n || true
+    running=$((running - 1))
+  fi
+  run_target "$t" &
+  running=$((running + 1))
+done
+wait || true
+
 failed=0
 summary=()
 for t in "${targets[@]}"; do
   corpus="$build/corpus/$t"
   artifacts="$build/artifacts/$t"
-  mkdir -p "$corpus" "$artifacts"
-  seed_dirs=()
-  for s in ${seeds[$t]}; do [ -d "$s" ] && seed_dirs+=("$s"); done
-  [ -d "tests/fuzz/regressions/$t" ] && seed_dirs+=("tests/fuzz/regressions/$t")
   out="$build/fuzz-$t.log"
-  set +e
-  # The first folder collects new inputs; the others are read-only seeds.
-  "$build/bin/fuzz_$t" -max_total_time="$seconds" -timeout=1 -rss_limit_mb=512 -max_len="${max_len[$t]}" \
-    -dict="tests/fuzz/dict/${dict[$t]}.dict" -artifact_prefix="$artifacts/" -print_final_stats=1 \
-    "$corpus" "${seed_dirs[@]}" >"$out" 2>&1
-  rc=$?
-  set -e
+  rc="$(cat "$build/fuzz-$t.rc" 2>/dev/null || echo 1)"
   execs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$out" | tail -1)"
   speed="$(sed -n 's/^stat::average_exec_per_sec: *//p' "$out" | tail -1)"
   cov="$(grep -o 'cov: [0-9]*' "$out" | tail -1 | cut -d' ' -f2)"
