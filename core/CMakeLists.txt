@@ -8,7 +8,11 @@ add_library(rt_core STATIC
   integrator.cpp
   renderer.cpp
   world.cpp
+  world_avx2.cpp
 )
+# Only this file may use AVX2 (World calls it after checking the CPU); the
+# rest of the core stays baseline x86-64.
+set_source_files_properties(world_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
 target_include_directories(rt_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rt_core
   PUBLIC glm::glm Threads::Threads

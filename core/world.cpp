@@ -139,7 +139,11 @@ struct StackEntry {
 
 }  // namespace
 
-World::World(const Scene& scene, bool packets) : scene_(scene) {
+bool lanes::avx2_available() { return __builtin_cpu_supports("avx2") != 0; }
+
+World::World(const Scene& scene, Mode mode) : scene_(scene) {
+  const bool packets = mode != Mode::tree && scene.objects.size() <= kPacketMaxObjects;
+  wide_ = packets && mode == Mode::best && lanes::avx2_available();
   Aabb extent;
   for (const Object& o : scene.objects) {
     if (o.shape != ShapeType::plane) extent.grow(o.position);
@@ -162,22 +166,18 @@ World::World(const Scene& scene, bool packets) : scene_(scene) {
       case ShapeType::ellipsoid: p.size = 1.0f / o.size; break;
       case ShapeType::box: p.size = o.size; break;
     }
-    if (packets && scene.objects.size() <= kPacketMaxObjects) {
-      Broadcast b;
+    if (packets) {
+      lanes::PacketObject b;
       b.shape = o.shape;
-      if (o.shape != ShapeType::plane) {
-        const Aabb box = object_box(o, to_world, scene_extent);
-        for (int a = 0; a < 3; ++a) {
-          b.lo[a] = _mm_set1_ps(box.lo[a]);
-          b.hi[a] = _mm_set1_ps(box.hi[a]);
-        }
-      }
       for (int c = 0; c < 3; ++c) {
-        for (int r = 0; r < 3; ++r) b.lanes.m[c * 3 + r] = _mm_set1_ps(p.to_local[c][r]);
+        for (int r = 0; r < 3; ++r) b.m[c * 3 + r] = p.to_local[c][r];
       }
+      const Aabb box = o.shape == ShapeType::plane ? Aabb{} : object_box(o, to_world, scene_extent);
       for (int a = 0; a < 3; ++a) {
-        b.lanes.position[a] = _mm_set1_ps(p.position[a]);
-        b.lanes.size[a] = _mm_set1_ps(p.size[a]);
+        b.position[a] = p.position[a];
+        b.size[a] = p.size[a];
+        b.lo[a] = box.lo[a];
+        b.hi[a] = box.hi[a];
       }
       packet_objects_.push_back(b);
       ordered_.push_back(p);
@@ -265,10 +265,12 @@ float World::plane_t(const Prim& p, const Ray& ray, Interval range) {
                                          : shapes::intersect_box4(b.lanes, ray, t_min, t_max);
 }
 
-Hit World::make_hit(const Prim& p, const Ray& ray, float t) {
+// Written into `h` field by field rather than returned: a Hit assembled in a
+// temporary and copied into an optional is read back with wide loads of
+// narrow stores, which stall store forwarding.
+void World::make_hit(const Prim& p, const Ray& ray, float t, Hit& h) {
   // Transposing back is exact: the same bits as the rotation to_local came from.
   const glm::mat3 to_world = glm::transpose(p.to_local);
-  Hit h;
   h.t = t;
   h.point = ray_at(ray, t);
   h.object = p.index();
@@ -286,12 +288,9 @@ Hit World::make_hit(const Prim& p, const Ray& ray, float t) {
       break;
     }
   }
-  if (glm::dot(ray.direction, n) > 0.0f) {
-    n = -n;
-    h.inside = true;
-  }
+  h.inside = glm::dot(ray.direction, n) > 0.0f;
+  if (h.inside) n = -n;
   h.normal = n;
-  return h;
 }
 
 namespace {
@@ -409,108 +408,34 @@ std::optional<Hit> World::intersect(const Ray& ray, Interval range) const {
   }
 
   if (best == nullptr) return std::nullopt;
-  return make_hit(*best, ray, best_t);
+  std::optional<Hit> hit(std::in_place);
+  make_hit(*best, ray, best_t, *hit);
+  return hit;
 }
 
-// Up to four rays in SSE lanes; lanes from n on repeat ray 0 (their answers
-// are dropped). Two 16-byte loads a ray, both inside its 24 bytes (origin
-// and direction.x; origin.z and direction), and two 4x4 transposes. The
-// reciprocal direction is clamped as BoxRay's is.
-World::Packet World::gather(const Ray* rays, int n) {
-  static_assert(sizeof(Ray) == 24 && offsetof(Ray, direction) == 12);
-  __m128 lo[4], hi[4];
-  for (int l = 0; l < 4; ++l) {
-    const float* f = &rays[l < n ? l : 0].origin.x;
-    lo[l] = _mm_loadu_ps(f);
-    hi[l] = _mm_loadu_ps(f + 2);
-  }
-  _MM_TRANSPOSE4_PS(lo[0], lo[1], lo[2], lo[3]);  // rows: origin x, y, z, direction x
-  _MM_TRANSPOSE4_PS(hi[0], hi[1], hi[2], hi[3]);  // rows: origin z, direction x, y, z
-  Packet p;
-  for (int a = 0; a < 3; ++a) {
-    p.ray.o[a] = lo[a];
-    p.ray.d[a] = hi[a + 1];
-    const __m128 inv = _mm_div_ps(_mm_set1_ps(1.0f), p.ray.d[a]);
-    const __m128 sign = _mm_and_ps(inv, _mm_set1_ps(-0.0f));
-    p.inv[a] = _mm_or_ps(_mm_min_ps(_mm_andnot_ps(_mm_set1_ps(-0.0f), inv), _mm_set1_ps(1e30f)), sign);
-  }
-  return p;
-}
-
-// The lanes (all bits set) whose ray meets the object's padded box within [t_min, t_max]:
-// the slab test of BoxRay::test (min / max of the two planes pick the sign
-// ordered ones, as nothing here is NaN), so the packet path culls exactly
-// what a one-object leaf of the tree culls. Planes have no box.
-[[gnu::always_inline]] inline __m128 World::box_mask(const Broadcast& b, const Packet& p, __m128 t_min, __m128 t_max) {
-  if (b.shape == ShapeType::plane) return _mm_castsi128_ps(_mm_set1_epi32(-1));
-  __m128 t_near = t_min, t_far = t_max, n[3], f[3];
-  for (int a = 0; a < 3; ++a) {
-    const __m128 t0 = _mm_mul_ps(_mm_sub_ps(b.lo[a], p.ray.o[a]), p.inv[a]);
-    const __m128 t1 = _mm_mul_ps(_mm_sub_ps(b.hi[a], p.ray.o[a]), p.inv[a]);
-    n[a] = _mm_min_ps(t0, t1);
-    f[a] = _mm_max_ps(t0, t1);
-  }
-  t_near = _mm_max_ps(_mm_max_ps(n[0], n[1]), _mm_max_ps(n[2], t_near));
-  t_far = _mm_min_ps(_mm_min_ps(f[0], f[1]), _mm_min_ps(f[2], t_far));
-  return _mm_cmple_ps(t_near, t_far);
-}
-
-[[gnu::always_inline]] inline __m128 World::packet_t4(const Broadcast& b, const shapes::Ray4& ray, __m128 t_min,
-                                                      __m128 t_max) {
-  switch (b.shape) {
-    case ShapeType::plane: return shapes::intersect_plane4(b.lanes, ray, t_min, t_max);
-    case ShapeType::ellipsoid: return shapes::intersect_ellipsoid4(b.lanes, ray, t_min, t_max);
-    case ShapeType::box: break;
-  }
-  return shapes::intersect_box4(b.lanes, ray, t_min, t_max);
-}
-
-// Every object in scene order with a strict `<`: the nearest t wins and an
-// equal t keeps the lower index, as the tree's traversal decides. Each shape
-// returns its nearest root inside (0, inf), which is below the best so far
-// exactly when the traversal's narrower range would have let it through.
 void World::packet_nearest(const Ray* rays, int n, std::optional<Hit>* out) const {
-  const __m128 t_min = _mm_setzero_ps(), t_max = _mm_set1_ps(std::numeric_limits<float>::infinity());
-  const Packet p = gather(rays, n);
-  __m128 best = t_max;
-  __m128 best_k = _mm_castsi128_ps(_mm_set1_epi32(-1));
-  for (std::size_t k = 0; k < packet_objects_.size(); ++k) {
-    const Broadcast& b = packet_objects_[k];
-    const __m128 in_box = box_mask(b, p, t_min, best);
-    if (_mm_movemask_ps(in_box) == 0) continue;
-    const __m128 t = packet_t4(b, p.ray, t_min, t_max);
-    const __m128 closer = _mm_and_ps(_mm_cmplt_ps(t, best), in_box);
-    best = shapes::detail::select(closer, t, best);
-    best_k = shapes::detail::select(closer, _mm_castsi128_ps(_mm_set1_epi32(static_cast<int>(k))), best_k);
-  }
+  const lanes::RayLanes<lanes::F4> r = lanes::gather4(rays, n);
+  lanes::F4 best_t, best_k;
+  lanes::nearest(packet_objects_.data(), packet_objects_.size(), r, best_t, best_k);
   alignas(16) float t[4];
   alignas(16) std::int32_t k[4];
-  _mm_store_ps(t, best);
-  _mm_store_si128(reinterpret_cast<__m128i*>(k), _mm_castps_si128(best_k));
+  _mm_store_ps(t, best_t.v);
+  _mm_store_si128(reinterpret_cast<__m128i*>(k), _mm_castps_si128(best_k.v));
   for (int l = 0; l < n; ++l) {
     if (k[l] < 0) {
       out[l] = std::nullopt;
     } else {
-      out[l] = make_hit(ordered_[static_cast<std::size_t>(k[l])], rays[l], t[l]);
+      make_hit(ordered_[static_cast<std::size_t>(k[l])], rays[l], t[l], out[l].emplace());
     }
   }
 }
 
 int World::packet_occluded(const Ray* rays, const float* t_max, int n) const {
-  const __m128 t_min = _mm_setzero_ps();
-  const Packet p = gather(rays, n);
+  const lanes::RayLanes<lanes::F4> r = lanes::gather4(rays, n);
   alignas(16) float limit[4];
   for (int l = 0; l < 4; ++l) limit[l] = t_max[l < n ? l : 0];
-  const __m128 t_max4 = _mm_load_ps(limit);
-  const int all = (1 << n) - 1;
-  int mask = 0;
-  for (const Broadcast& b : packet_objects_) {
-    const __m128 in_box = box_mask(b, p, t_min, t_max4);
-    if ((_mm_movemask_ps(in_box) & ~mask & all) == 0) continue;
-    mask |= _mm_movemask_ps(_mm_and_ps(_mm_cmplt_ps(packet_t4(b, p.ray, t_min, t_max4), t_max4), in_box));
-    if ((mask & all) == all) break;
-  }
-  return mask & all;
+  return lanes::occluded(packet_objects_.data(), packet_objects_.size(), r, lanes::F4{_mm_load_ps(limit)},
+                         (1 << n) - 1);
 }
 
 void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
@@ -518,7 +443,23 @@ void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
     for (int i = 0; i < n; ++i) out[i] = intersect(rays[i]);
     return;
   }
-  for (int i = 0; i < n; i += 4) packet_nearest(rays + i, std::min(4, n - i), out + i);
+  int i = 0;
+  if (wide_) {
+    alignas(32) float t[8];
+    alignas(32) std::int32_t k[8];
+    for (; n - i > 4; i += 8) {
+      const int m = std::min(8, n - i);
+      lanes::nearest8(packet_objects_.data(), packet_objects_.size(), rays + i, m, t, k);
+      for (int l = 0; l < m; ++l) {
+        if (k[l] < 0) {
+          out[i + l] = std::nullopt;
+        } else {
+          make_hit(ordered_[static_cast<std::size_t>(k[l])], rays[i + l], t[l], out[i + l].emplace());
+        }
+      }
+    }
+  }
+  for (; i < n; i += 4) packet_nearest(rays + i, std::min(4, n - i), out + i);
 }
 
 void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const {
@@ -526,7 +467,15 @@ void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked
     for (int i = 0; i < n; ++i) blocked[i] = occluded(rays[i], t_max[i]);
     return;
   }
-  for (int i = 0; i < n; i += 4) {
+  int i = 0;
+  if (wide_) {
+    for (; n - i > 4; i += 8) {
+      const int m = std::min(8, n - i);
+      const int mask = lanes::occluded8(packet_objects_.data(), packet_objects_.size(), rays + i, t_max + i, m);
+      for (int l = 0; l < m; ++l) blocked[i + l] = ((mask >> l) & 1) != 0;
+    }
+  }
+  for (; i < n; i += 4) {
     const int m = std::min(4, n - i);
     const int mask = packet_occluded(rays + i, t_max + i, m);
     for (int l = 0; l < m; ++l) blocked[i + l] = ((mask >> l) & 1) != 0;

@@ -15,6 +15,7 @@
 #include "core/bvh.h"
 #include "core/hit.h"
 #include "core/interval.h"
+#include "core/lanes.h"
 #include "core/ray.h"
 #include "core/scene.h"
 #include "core/shapes.h"
@@ -23,9 +24,12 @@ namespace rt {
 
 class World {
  public:
-  // `packets`: let a small scene take the packet path (false: the tree for
-  // every query, what tests compare the packet path with).
-  explicit World(const Scene& scene, bool packets = true);
+  // How queries run: `best` traces a small scene in packets as wide as the
+  // CPU allows (8 rays with AVX2, else 4) and a large one through the tree;
+  // `packets4` keeps packets to SSE's 4; `tree` sends every ray through the
+  // tree (what tests compare the packet paths with).
+  enum class Mode : std::uint8_t { best, packets4, tree };
+  explicit World(const Scene& scene, Mode mode = Mode::best);
 
   // The nearest hit with t in `range`, its normal facing the ray. Equal t on
   // two objects resolves to the lower object index, as a scan in scene order
@@ -35,13 +39,15 @@ class World {
   [[nodiscard]] bool occluded(const Ray& ray, float t_max) const;
 
   // intersect(rays[i]) into out[i] for i < n, and occluded(rays[i], t_max[i])
-  // into blocked[i]. A small scene is tested four rays at a time against
-  // every object (one SSE lane a ray, each object's box first), which beats
-  // the tree when there is little to cull; a large one goes ray by ray.
+  // into blocked[i]. A small scene is tested a packet of rays at a time
+  // against every object (one SIMD lane a ray, each object's box first),
+  // which beats the tree when there is little to cull; a large one goes ray
+  // by ray.
   void intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const;
   void occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const;
-  // Whether queries take the packet path (a single ray is a packet of one):
-  // the scene is small and the World was built with packets allowed.
+  // Rays per packet: 8 or 4 on the packet path (a single ray is a packet of
+  // one), 1 when every query goes through the tree.
+  [[nodiscard]] int packet_width() const { return packet_objects_.empty() ? 1 : wide_ ? 8 : 4; }
   [[nodiscard]] bool packets() const { return !packet_objects_.empty(); }
 
   [[nodiscard]] const Scene& scene() const { return scene_; }
@@ -68,17 +74,6 @@ class World {
   };
   static constexpr int kLanes = 4;
 
-  // One object of a small scene in every lane, for the packet queries.
-  struct alignas(64) Broadcast {
-    shapes::Lanes4 lanes;  // planes: position and the unit normal in size
-    __m128 lo[3], hi[3];   // the padded world box (object_box), unused for planes
-    ShapeType shape = ShapeType::ellipsoid;
-  };
-  // Up to four rays, SoA, with their clamped reciprocal directions.
-  struct Packet {
-    shapes::Ray4 ray;
-    __m128 inv[3];
-  };
   // Scenes with at most this many objects take the packet path: measured on
   // the course scenes (5 and 6 objects) against the tree.
   static constexpr std::size_t kPacketMaxObjects = 16;
@@ -87,19 +82,16 @@ class World {
   [[nodiscard]] static float plane_t(const Prim& p, const Ray& ray, Interval range);
   // The four lanes' nearest t (+inf for a miss or an unused lane).
   [[nodiscard]] static __m128 hit_t4(const Block& b, const shapes::Ray4& ray, __m128 t_min, __m128 t_max);
-  [[nodiscard]] static Packet gather(const Ray* rays, int n);
-  [[nodiscard]] static __m128 box_mask(const Broadcast& b, const Packet& p, __m128 t_min, __m128 t_max);
-  // n <= 4 rays against every object: nearest hits into out[0..n), or the
-  // mask of blocked lanes.
+  // n <= 4 rays against every object (SSE): nearest hits into out[0..n),
+  // or the mask of blocked lanes.
   void packet_nearest(const Ray* rays, int n, std::optional<Hit>* out) const;
   [[nodiscard]] int packet_occluded(const Ray* rays, const float* t_max, int n) const;
-  // Four rays' nearest t against one broadcast object.
-  [[nodiscard]] static __m128 packet_t4(const Broadcast& b, const shapes::Ray4& ray, __m128 t_min, __m128 t_max);
-  [[nodiscard]] static Hit make_hit(const Prim& p, const Ray& ray, float t);
+  static void make_hit(const Prim& p, const Ray& ray, float t, Hit& h);
   void prefetch(std::uint32_t code) const;
 
   const Scene& scene_;
-  std::vector<Broadcast> packet_objects_;  // scene order; empty for a large scene
+  std::vector<lanes::PacketObject> packet_objects_;  // scene order; empty on the tree path
+  bool wide_ = false;                                // packets of 8 (AVX2)
   std::vector<Prim> ordered_;              // scene order, what make_hit needs of packet hits
   std::vector<Prim> planes_;         // tested against every ray, in scene order
   // A BVH leaf is one object, code kLeafBit | index into singles_, or a run

@@ -261,7 +261,7 @@ TEST(SpawnRay, grazing_reflections_never_rehit) {
 // not multiples of four, and single rays. From ~10^4 units on, float error
 // outgrows the boxes' padding and the two may pick different hits a few
 // units apart; neither is more right there.
-TEST(Packets, answer_exactly_what_single_rays_answer) {
+void check_packets(World::Mode mode, int expected_width) {
   Random rnd(5150u);
   int scenes = 0, hits = 0, blocked = 0, total = 0;
   for (int s = 0; s < 300; ++s) {
@@ -276,10 +276,10 @@ TEST(Packets, answer_exactly_what_single_rays_answer) {
       const ShapeType shape = pick < 0.15f ? ShapeType::plane : pick < 0.6f ? ShapeType::ellipsoid : ShapeType::box;
       scene.objects.push_back(random_object(shape, 0.2f, rnd));
     }
-    const World world(scene);
-    const World tree(scene, false);
-    ASSERT_TRUE(world.packets()) << count << " objects";
-    ASSERT_FALSE(tree.packets());
+    const World world(scene, mode);
+    const World tree(scene, World::Mode::tree);
+    ASSERT_EQ(world.packet_width(), expected_width) << count << " objects";
+    ASSERT_EQ(tree.packet_width(), 1);
     ++scenes;
     constexpr int kRays = 61;
     std::vector<Ray> rays(kRays);
@@ -336,12 +336,19 @@ TEST(Packets, answer_exactly_what_single_rays_answer) {
   EXPECT_LT(blocked, total);
 }
 
+TEST(Packets, sse_answers_exactly_what_the_tree_answers) { check_packets(World::Mode::packets4, 4); }
+
+TEST(Packets, widest_answers_exactly_what_the_tree_answers) {
+  if (!lanes::avx2_available()) GTEST_SKIP() << "no AVX2 on this CPU: packets are SSE's 4 (tested above)";
+  check_packets(World::Mode::best, 8);
+}
+
 // A scene past the packet size goes ray by ray through the tree.
 TEST(Packets, large_scenes_use_the_tree) {
   Random rnd(77u);
   Scene scene;
   for (int i = 0; i < 17; ++i) scene.objects.push_back(random_object(ShapeType::ellipsoid, 0.2f, rnd));
-  EXPECT_FALSE(World(scene).packets());
+  EXPECT_EQ(World(scene).packet_width(), 1);
 }
 
 }  // namespace

@@ -1,0 +1,269 @@
+#pragma once
+// The packet path's ray tests written once for any SIMD width: V is a lane
+// type (F4 here, SSE; F8 in world_avx2.cpp, AVX2) with IEEE single-precision
+// lane arithmetic. Each lane performs exactly the scalar tests' operations
+// of core/shapes.h in their order, so every width gives the same bits.
+// No FMA: rt_core is built with -ffp-contract=off and these are plain
+// multiplies and adds.
+
+#include <immintrin.h>
+
+#include <cstddef>
+#include <cstdint>
+
+#include "core/ray.h"
+#include "core/scene.h"
+
+namespace rt::lanes {
+
+// One object of a small scene as the packet tests read it, every value a
+// scalar that a test broadcasts to all lanes. 112 bytes.
+struct PacketObject {
+  float m[9];         // world -> object rotation, m[c * 3 + r] = to_local[c][r]
+  float position[3];  // world position (planes: a point on them)
+  float size[3];      // plane: world unit normal; ellipsoid: 1 / radii; box: half sizes
+  float lo[3], hi[3]; // the padded world box (bounded shapes only)
+  ShapeType shape = ShapeType::ellipsoid;
+};
+
+// SSE lanes.
+struct F4 {
+  __m128 v;
+  static constexpr int kWidth = 4;
+  static F4 splat(float x) { return {_mm_set1_ps(x)}; }
+  static F4 zero() { return {_mm_setzero_ps()}; }
+  static F4 all_ones() { return {_mm_castsi128_ps(_mm_set1_epi32(-1))}; }
+  static F4 index(std::int32_t k) { return {_mm_castsi128_ps(_mm_set1_epi32(k))}; }
+  friend F4 operator+(F4 a, F4 b) { return {_mm_add_ps(a.v, b.v)}; }
+  friend F4 operator-(F4 a, F4 b) { return {_mm_sub_ps(a.v, b.v)}; }
+  friend F4 operator*(F4 a, F4 b) { return {_mm_mul_ps(a.v, b.v)}; }
+  friend F4 operator/(F4 a, F4 b) { return {_mm_div_ps(a.v, b.v)}; }
+  friend F4 operator&(F4 a, F4 b) { return {_mm_and_ps(a.v, b.v)}; }
+  friend F4 operator|(F4 a, F4 b) { return {_mm_or_ps(a.v, b.v)}; }
+  friend F4 operator^(F4 a, F4 b) { return {_mm_xor_ps(a.v, b.v)}; }
+  friend F4 andnot(F4 a, F4 b) { return {_mm_andnot_ps(a.v, b.v)}; }  // ~a & b
+  // minps / maxps: the second operand when either is NaN.
+  friend F4 min(F4 a, F4 b) { return {_mm_min_ps(a.v, b.v)}; }
+  friend F4 max(F4 a, F4 b) { return {_mm_max_ps(a.v, b.v)}; }
+  friend F4 sqrt(F4 a) { return {_mm_sqrt_ps(a.v)}; }
+  friend F4 lt(F4 a, F4 b) { return {_mm_cmplt_ps(a.v, b.v)}; }
+  friend F4 le(F4 a, F4 b) { return {_mm_cmple_ps(a.v, b.v)}; }
+  friend F4 gt(F4 a, F4 b) { return {_mm_cmpgt_ps(a.v, b.v)}; }
+  friend F4 unordered(F4 a, F4 b) { return {_mm_cmpunord_ps(a.v, b.v)}; }
+  friend int movemask(F4 a) { return _mm_movemask_ps(a.v); }
+};
+
+template <class V>
+struct RayLanes {
+  V o[3], d[3];
+  V inv[3];  // 1 / d clamped to +-1e30 with d's sign, as the tree's slab test has it
+};
+
+template <class V>
+inline V select(V mask, V a, V b) {
+  return (mask & a) | andnot(mask, b);
+}
+
+template <class V>
+inline V negate(V a) {
+  return a ^ V::splat(-0.0f);
+}
+
+template <class V>
+inline V surrounds(V t, V t_min, V t_max) {
+  return lt(t_min, t) & lt(t, t_max);
+}
+
+// Row r of glm's mat3 * vec3: m[0][r] x + m[1][r] y + m[2][r] z, in that order.
+template <class V>
+inline V mat_row(const float* m, int r, V x, V y, V z) {
+  return (V::splat(m[r]) * x + V::splat(m[3 + r]) * y) + V::splat(m[6 + r]) * z;
+}
+
+// 1 / d clamped to +-1e30 keeping the sign (a zero component's inf too).
+template <class V>
+inline V clamped_reciprocal(V d) {
+  const V inv = V::splat(1.0f) / d;
+  const V sign = inv & V::splat(-0.0f);
+  return min(andnot(V::splat(-0.0f), inv), V::splat(1e30f)) | sign;
+}
+
+// The lanes (all bits set) whose ray meets the object's padded box within
+// [t_min, t_max]: the tree's slab test (min / max of the two planes pick the
+// sign-ordered ones, since nothing here is NaN).
+template <class V>
+inline V box_mask(const PacketObject& b, const RayLanes<V>& r, V t_min, V t_max) {
+  V n[3], f[3];
+  for (int a = 0; a < 3; ++a) {
+    const V t0 = (V::splat(b.lo[a]) - r.o[a]) * r.inv[a];
+    const V t1 = (V::splat(b.hi[a]) - r.o[a]) * r.inv[a];
+    n[a] = min(t0, t1);
+    f[a] = max(t0, t1);
+  }
+  const V t_near = max(max(n[0], n[1]), max(n[2], t_min));
+  const V t_far = min(min(f[0], f[1]), min(f[2], t_max));
+  return le(t_near, t_far);
+}
+
+// shapes::intersect_plane of World::plane_t: -dot(n, o - p) / dot(n, d).
+template <class V>
+inline V plane_t(const PacketObject& p, const RayLanes<V>& r, V t_min, V t_max) {
+  const V wx = r.o[0] - V::splat(p.position[0]);
+  const V wy = r.o[1] - V::splat(p.position[1]);
+  const V wz = r.o[2] - V::splat(p.position[2]);
+  const V nx = V::splat(p.size[0]), ny = V::splat(p.size[1]), nz = V::splat(p.size[2]);
+  const V n_o = (nx * wx + ny * wy) + nz * wz;
+  const V n_d = (nx * r.d[0] + ny * r.d[1]) + nz * r.d[2];
+  const V t = negate(n_o) / n_d;
+  return select(surrounds(t, t_min, t_max), t, V::splat(__builtin_inff()));
+}
+
+// shapes::intersect_ellipsoid after the rotation into object space; a
+// negative (or NaN) discriminant makes every root NaN, which no interval
+// surrounds: the scalar early return as a mask.
+template <class V>
+inline V ellipsoid_t(const PacketObject& e, const RayLanes<V>& r, V t_min, V t_max) {
+  const V wx = r.o[0] - V::splat(e.position[0]);
+  const V wy = r.o[1] - V::splat(e.position[1]);
+  const V wz = r.o[2] - V::splat(e.position[2]);
+  const V sx = V::splat(e.size[0]), sy = V::splat(e.size[1]), sz = V::splat(e.size[2]);
+  const V osx = mat_row(e.m, 0, wx, wy, wz) * sx;
+  const V osy = mat_row(e.m, 1, wx, wy, wz) * sy;
+  const V osz = mat_row(e.m, 2, wx, wy, wz) * sz;
+  const V dsx = mat_row(e.m, 0, r.d[0], r.d[1], r.d[2]) * sx;
+  const V dsy = mat_row(e.m, 1, r.d[0], r.d[1], r.d[2]) * sy;
+  const V dsz = mat_row(e.m, 2, r.d[0], r.d[1], r.d[2]) * sz;
+  const V a = (dsx * dsx + dsy * dsy) + dsz * dsz;
+  const V b = (osx * dsx + osy * dsy) + osz * dsz;
+  const V c = ((osx * osx + osy * osy) + osz * osz) - V::splat(1.0f);
+  const V disc = b * b - a * c;
+  const V s = sqrt(disc);
+  const V nb = negate(b);
+  const V t1 = (nb - s) / a;
+  const V t2 = (nb + s) / a;
+  const V miss = V::splat(__builtin_inff());
+  return select(surrounds(t1, t_min, t_max), t1, select(surrounds(t2, t_min, t_max), t2, miss));
+}
+
+// std::fmax / std::fmin: a NaN operand yields the other one. maxps returns
+// its second operand when either is NaN, so only a NaN b needs fixing.
+template <class V>
+inline V fmax(V a, V b) {
+  return select(unordered(b, b), a, max(a, b));
+}
+template <class V>
+inline V fmin(V a, V b) {
+  return select(unordered(b, b), a, min(a, b));
+}
+
+// shapes::intersect_box after the rotation into object space.
+template <class V>
+inline V box_t(const PacketObject& b, const RayLanes<V>& r, V t_min, V t_max) {
+  const V wx = r.o[0] - V::splat(b.position[0]);
+  const V wy = r.o[1] - V::splat(b.position[1]);
+  const V wz = r.o[2] - V::splat(b.position[2]);
+  V lo[3], hi[3];
+  for (int k = 0; k < 3; ++k) {
+    const V o = mat_row(b.m, k, wx, wy, wz);
+    const V inv_d = V::splat(1.0f) / mat_row(b.m, k, r.d[0], r.d[1], r.d[2]);
+    const V s = V::splat(b.size[k]);
+    const V t1 = (negate(s) - o) * inv_d;
+    const V t2 = (s - o) * inv_d;
+    lo[k] = min(t2, t1);  // glm::min(t1, t2) = t2 < t1 ? t2 : t1
+    hi[k] = max(t2, t1);  // glm::max(t1, t2) = t1 < t2 ? t2 : t1
+  }
+  const V t_near = fmax(fmax(lo[0], lo[1]), lo[2]);
+  const V t_far = fmin(fmin(hi[0], hi[1]), hi[2]);
+  const V miss = V::splat(__builtin_inff());
+  const V t = select(surrounds(t_near, t_min, t_max), t_near, select(surrounds(t_far, t_min, t_max), t_far, miss));
+  return select(gt(t_near, t_far), miss, t);
+}
+
+template <class V>
+inline V object_t(const PacketObject& o, const RayLanes<V>& r, V t_min, V t_max) {
+  switch (o.shape) {
+    case ShapeType::plane: return plane_t(o, r, t_min, t_max);
+    case ShapeType::ellipsoid: return ellipsoid_t(o, r, t_min, t_max);
+    case ShapeType::box: break;
+  }
+  return box_t(o, r, t_min, t_max);
+}
+
+// Nearest hits of V::kWidth rays: every object in scene order with a strict
+// `<`, so the nearest t wins and an equal t keeps the lower index, as the
+// tree's traversal decides. Each shape returns its nearest root inside
+// (0, inf), which is below the best so far exactly when the traversal's
+// narrower range would have let it through; a bounded object counts only in
+// the lanes that meet its box, as only those reach it through the tree.
+// t[l] is +inf and k[l] is -1 where lane l hits nothing.
+template <class V>
+inline void nearest(const PacketObject* objects, std::size_t count, const RayLanes<V>& r, V& best_t, V& best_k) {
+  const V t_min = V::zero(), t_max = V::splat(__builtin_inff());
+  best_t = t_max;
+  best_k = V::all_ones();
+  for (std::size_t k = 0; k < count; ++k) {
+    const PacketObject& o = objects[k];
+    V live = V::all_ones();
+    if (o.shape != ShapeType::plane) {
+      live = box_mask(o, r, t_min, best_t);
+      if (movemask(live) == 0) continue;
+    }
+    const V t = object_t(o, r, t_min, t_max);
+    const V closer = lt(t, best_t) & live;
+    best_t = select(closer, t, best_t);
+    best_k = select(closer, V::index(static_cast<std::int32_t>(k)), best_k);
+  }
+}
+
+// The mask of the lanes in `lanes` whose shadow ray meets an object with
+// 0 < t < t_max; stops once all of them are blocked.
+template <class V>
+inline int occluded(const PacketObject* objects, std::size_t count, const RayLanes<V>& r, V t_max, int lanes) {
+  const V t_min = V::zero();
+  int mask = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const PacketObject& o = objects[k];
+    V live = V::all_ones();
+    if (o.shape != ShapeType::plane) {
+      live = box_mask(o, r, t_min, t_max);
+      if ((movemask(live) & ~mask & lanes) == 0) continue;
+    }
+    mask |= movemask(lt(object_t(o, r, t_min, t_max), t_max) & live);
+    if ((mask & lanes) == lanes) break;
+  }
+  return mask & lanes;
+}
+
+// Up to four rays in SSE lanes; lanes from n on repeat ray 0 (their answers
+// are dropped). Two 16-byte loads a ray, both inside its 24 bytes (origin
+// and direction.x; origin.z and direction), and two 4x4 transposes.
+inline RayLanes<F4> gather4(const Ray* rays, int n) {
+  static_assert(sizeof(Ray) == 24 && offsetof(Ray, direction) == 12);
+  __m128 lo[4], hi[4];
+  for (int l = 0; l < 4; ++l) {
+    const float* f = &rays[l < n ? l : 0].origin.x;
+    lo[l] = _mm_loadu_ps(f);
+    hi[l] = _mm_loadu_ps(f + 2);
+  }
+  _MM_TRANSPOSE4_PS(lo[0], lo[1], lo[2], lo[3]);  // rows: origin x, y, z, direction x
+  _MM_TRANSPOSE4_PS(hi[0], hi[1], hi[2], hi[3]);  // rows: origin z, direction x, y, z
+  RayLanes<F4> r;
+  for (int a = 0; a < 3; ++a) {
+    r.o[a] = F4{lo[a]};
+    r.d[a] = F4{hi[a + 1]};
+    r.inv[a] = clamped_reciprocal(r.d[a]);
+  }
+  return r;
+}
+
+// Whether this CPU runs the AVX2 packets below (checked once per World).
+[[nodiscard]] bool avx2_available();
+
+// The same for packets of n <= 8 rays (core/world_avx2.cpp, built with
+// -mavx2; call only where avx2_available()): t[l] and k[l] as nearest()
+// leaves them, and occluded()'s mask.
+void nearest8(const PacketObject* objects, std::size_t count, const Ray* rays, int n, float* t, std::int32_t* k);
+[[nodiscard]] int occluded8(const PacketObject* objects, std::size_t count, const Ray* rays, const float* t_max,
+                            int n);
+
+}  // namespace rt::lanes
