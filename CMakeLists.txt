@@ -29,7 +29,10 @@ find_package(Threads REQUIRED)
 add_subdirectory(core)
 add_subdirectory(api)
 add_subdirectory(server)
-if(EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
+# The sanitizer presets leave the benchmark out: nothing tests it, and it
+# only costs them build time.
+option(RT_BENCH "Build rt-bench" ON)
+if(RT_BENCH AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
 

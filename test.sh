@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
-# Installs what the tests need, builds, and runs every test through CTest:
-# unit, golden-image, server integration, Redis cluster, load (wrk, 10 s),
-# fuzz-regression replay and browser tests in build/ (stage "main", the
-# default). On request, more stages: each libFuzzer target for 30 s
-# (build-fuzz/), and the unit and server tests under ASan + UBSan
-# (build-asan/) and ThreadSanitizer (build-tsan/). Each stage prints how long
-# it took; a failed stage does not stop the others, and the script fails if
-# any did.
+# Installs what the tests need, builds, and runs every test in four stages:
+#   main  unit, golden-image, server integration, Redis cluster, load (wrk,
+#         10 s), fuzz-regression replay and browser tests (build/)
+#   fuzz  each libFuzzer target for 30 s, one per core (build-fuzz/, clang)
+#   asan  the unit and server tests under ASan + UBSan (build-asan/)
+#   tsan  the same under ThreadSanitizer (build-tsan/)
+# Each stage prints how long it took; a failed stage does not stop the
+# others, and the script fails if any did. About 25 min on 2 cores from a
+# clean clone (README: "Tests").
 #
-#   ./test.sh                      the main stage
-#   ./test.sh -L server            extra arguments go to the main ctest run
-#   RT_TEST_STAGES="main fuzz asan tsan" ./test.sh   more stages
+#   ./test.sh                        every stage
+#   ./test.sh -L server              extra arguments go to the main ctest run
+#   RT_TEST_STAGES=main ./test.sh    some stages only
 set -euo pipefail
 cd "$(dirname "$0")"
 source scripts/deps.sh
@@ -64,9 +65,7 @@ sanitizer_tests() {
 
 ensure_packages
 failed=0
-# The sanitizer and fuzz stages are not yet proven green on a clean machine
-# within CI's time: they run on request (RT_TEST_STAGES="main fuzz asan tsan").
-for s in ${RT_TEST_STAGES:-main}; do
+for s in ${RT_TEST_STAGES:-main fuzz asan tsan}; do
   case "$s" in
     main) stage "main: build and every test (build/)" main_tests "$@" || failed=1 ;;
     fuzz) stage "fuzz: each target 30 s (build-fuzz/)" fuzz_tests || failed=1 ;;
