@@ -253,6 +253,15 @@ void WhittedIntegrator::li_batch(const Ray* rays, int n, glm::vec3* out) {
   for (int i = 0; i < n; ++i) out[i] = wf.nodes[static_cast<std::size_t>(i)].value;
 }
 
+void flat_colors(const World& world, const Ray* rays, int n, glm::vec3* out) {
+  std::array<std::optional<Hit>, WhittedIntegrator::kBatch> hits;
+  world.intersect_n(rays, n, hits.data());
+  for (int i = 0; i < n; ++i) {
+    const std::optional<Hit>& hit = hits[static_cast<std::size_t>(i)];
+    out[i] = hit ? world.scene().objects[hit->object].color : world.scene().background;
+  }
+}
+
 glm::vec3 flat_color(const World& world, const Ray& ray) {
   const std::optional<Hit> hit = world.intersect(ray);
   return hit ? world.scene().objects[hit->object].color : world.scene().background;

@@ -44,14 +44,19 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
   WhittedIntegrator whitted(world, options);
   RectStats stats;
   std::uint64_t flat_rays = 0;
-  // Whitted pixels go through li_batch kBatch at a time in row-major order
-  // (the same values as li() per pixel); flat ones one by one.
+  // Pixels go kBatch at a time in row-major order through li_batch or
+  // flat_colors (the same values as li() or flat_color() per pixel).
   std::array<Ray, WhittedIntegrator::kBatch> rays;
   std::array<glm::vec3, WhittedIntegrator::kBatch> colors;
   std::array<float*, WhittedIntegrator::kBatch> dest;
   int n = 0;
   auto flush = [&] {
-    if (scene.integrator != Integrator::flat) whitted.li_batch(rays.data(), n, colors.data());
+    if (scene.integrator == Integrator::flat) {
+      flat_colors(world, rays.data(), n, colors.data());
+      flat_rays += static_cast<std::uint64_t>(n);
+    } else {
+      whitted.li_batch(rays.data(), n, colors.data());
+    }
     for (int i = 0; i < n; ++i) {
       dest[i][0] = colors[i].r;
       dest[i][1] = colors[i].g;
@@ -69,10 +74,6 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
       }
       rays[n] = camera.at(x, y);
       dest[n] = row + static_cast<std::size_t>(x - rect.x0) * 3;
-      if (scene.integrator == Integrator::flat) {
-        colors[n] = flat_color(world, rays[n]);
-        ++flat_rays;
-      }
       if (++n == WhittedIntegrator::kBatch) flush();
     }
   }
