@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "core/camera_rays.h"
+#include "core/light_sample.h"
 #include "core/optics.h"
 
 namespace rt::bench {
@@ -64,19 +65,9 @@ class Recorder {
     int light_index = 0;
     for (const Light& light : world_.lights()) {
       const int key = light_index++;
-      glm::vec3 l;
-      float t_max;
-      if (light.type == LightType::directional) {
-        l = light.direction;
-        t_max = std::numeric_limits<float>::infinity();
-      } else {
-        const glm::vec3 to_light = light.position - hit.point;
-        const float r = glm::length(to_light);
-        l = to_light / r;
-        t_max = r;
-      }
-      if (glm::dot(l, hit.normal) <= 0.0f) continue;
-      out_.shadow.push_back(TraceRay{spawn_ray(hit.point, hit.normal, l), 0.0f, t_max});
+      const LightSample s = sample_light(light, hit);
+      if (s.cos_theta <= 0.0f) continue;
+      out_.shadow.push_back(TraceRay{spawn_ray(hit.point, hit.normal, s.l), 0.0f, s.t_max});
       shadow_key_.push_back(key);
     }
   }

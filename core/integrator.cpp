@@ -7,6 +7,7 @@
 #include <optional>
 #include <vector>
 
+#include "core/light_sample.h"
 #include "core/optics.h"
 
 namespace rt {
@@ -18,25 +19,11 @@ WhittedIntegrator::WhittedIntegrator(const World& world, const RenderOptions& op
                                                                         : world.scene().background) {}
 
 void WhittedIntegrator::add_light(const Light& light, const Hit& hit, glm::vec3& sum) {
-  glm::vec3 l;
-  float t_max;
-  glm::vec3 intensity = light.intensity;
-  if (light.type == LightType::directional) {
-    l = light.direction;
-    t_max = std::numeric_limits<float>::infinity();
-  } else {
-    const glm::vec3 to_light = light.position - hit.point;
-    const float r = glm::length(to_light);
-    l = to_light / r;
-    t_max = r;
-    const glm::vec3& c = light.attenuation;
-    intensity /= c.x + c.y * r + c.z * r * r;
-  }
-  const float cos_theta = glm::dot(l, hit.normal);
-  if (cos_theta <= 0.0f) return;  // behind the surface: no light, no shadow ray needed
+  const LightSample s = sample_light(light, hit);
+  if (s.cos_theta <= 0.0f) return;  // behind the surface: no light, no shadow ray needed
   ++rays_;
-  if (world_.occluded(spawn_ray(hit.point, hit.normal, l), t_max)) return;
-  sum += intensity * cos_theta;
+  if (world_.occluded(spawn_ray(hit.point, hit.normal, s.l), s.t_max)) return;
+  sum += s.term;
 }
 
 glm::vec3 WhittedIntegrator::direct(const Hit& hit) {
@@ -194,27 +181,13 @@ void WhittedIntegrator::li_batch(const Ray* rays, int n, glm::vec3* out) {
         for (std::size_t j = 0; j < count; ++j) {
           if (wf.nodes[begin + j].kind != kDiffuse) continue;
           const Hit& hit = *wf.hits[j];
-          glm::vec3 l;
-          float t_max;
-          glm::vec3 intensity = light.intensity;
-          if (light.type == LightType::directional) {
-            l = light.direction;
-            t_max = std::numeric_limits<float>::infinity();
-          } else {
-            const glm::vec3 to_light = light.position - hit.point;
-            const float dist = glm::length(to_light);
-            l = to_light / dist;
-            t_max = dist;
-            const glm::vec3& c = light.attenuation;
-            intensity /= c.x + c.y * dist + c.z * dist * dist;
-          }
-          const float cos_theta = glm::dot(l, hit.normal);
-          if (cos_theta <= 0.0f) continue;  // behind the surface: no light, no shadow ray needed
-          wf.shadow[shadows].origin = spawn_ray(hit.point, hit.normal, l).origin;
-          wf.shadow[shadows].direction = l;
-          wf.shadow_t[shadows] = t_max;
+          const LightSample ls = sample_light(light, hit);
+          if (ls.cos_theta <= 0.0f) continue;  // behind the surface: no light, no shadow ray needed
+          wf.shadow[shadows].origin = spawn_ray(hit.point, hit.normal, ls.l).origin;
+          wf.shadow[shadows].direction = ls.l;
+          wf.shadow_t[shadows] = ls.t_max;
           wf.shadow_of[shadows] = static_cast<std::uint32_t>(j);
-          wf.shadow_term[shadows] = intensity * cos_theta;
+          wf.shadow_term[shadows] = ls.term;
           ++shadows;
         }
         rays_ += shadows;

@@ -105,12 +105,21 @@ inline V box_mask(const PacketObject& b, const RayLanes<V>& r, V t_min, V t_max)
   return le(t_near, t_far);
 }
 
+template <class V>
+struct Vec3Lanes {
+  V x, y, z;
+};
+
+// The rays' origins relative to the object's position (world axes).
+template <class V>
+inline Vec3Lanes<V> offset(const PacketObject& p, const RayLanes<V>& r) {
+  return {r.o[0] - V::splat(p.position[0]), r.o[1] - V::splat(p.position[1]), r.o[2] - V::splat(p.position[2])};
+}
+
 // shapes::intersect_plane of World::plane_t: -dot(n, o - p) / dot(n, d).
 template <class V>
 inline V plane_t(const PacketObject& p, const RayLanes<V>& r, V t_min, V t_max) {
-  const V wx = r.o[0] - V::splat(p.position[0]);
-  const V wy = r.o[1] - V::splat(p.position[1]);
-  const V wz = r.o[2] - V::splat(p.position[2]);
+  const auto [wx, wy, wz] = offset(p, r);
   const V nx = V::splat(p.size[0]), ny = V::splat(p.size[1]), nz = V::splat(p.size[2]);
   const V n_o = (nx * wx + ny * wy) + nz * wz;
   const V n_d = (nx * r.d[0] + ny * r.d[1]) + nz * r.d[2];
@@ -123,9 +132,7 @@ inline V plane_t(const PacketObject& p, const RayLanes<V>& r, V t_min, V t_max) 
 // surrounds: the scalar early return as a mask.
 template <class V>
 inline V ellipsoid_t(const PacketObject& e, const RayLanes<V>& r, V t_min, V t_max) {
-  const V wx = r.o[0] - V::splat(e.position[0]);
-  const V wy = r.o[1] - V::splat(e.position[1]);
-  const V wz = r.o[2] - V::splat(e.position[2]);
+  const auto [wx, wy, wz] = offset(e, r);
   const V sx = V::splat(e.size[0]), sy = V::splat(e.size[1]), sz = V::splat(e.size[2]);
   const V osx = mat_row(e.m, 0, wx, wy, wz) * sx;
   const V osy = mat_row(e.m, 1, wx, wy, wz) * sy;
@@ -159,9 +166,7 @@ inline V fmin(V a, V b) {
 // shapes::intersect_box after the rotation into object space.
 template <class V>
 inline V box_t(const PacketObject& b, const RayLanes<V>& r, V t_min, V t_max) {
-  const V wx = r.o[0] - V::splat(b.position[0]);
-  const V wy = r.o[1] - V::splat(b.position[1]);
-  const V wz = r.o[2] - V::splat(b.position[2]);
+  const auto [wx, wy, wz] = offset(b, r);
   V lo[3], hi[3];
   for (int k = 0; k < 3; ++k) {
     const V o = mat_row(b.m, k, wx, wy, wz);
