@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "core/bvh.h"
 #include "core/ray.h"
 #include "core/scene.h"
 
@@ -25,6 +26,19 @@ struct PacketObject {
   float lo[3], hi[3]; // the padded world box (bounded shapes only)
   ShapeType shape = ShapeType::ellipsoid;
 };
+
+// Where a test reads an object's numbers: a PacketObject's, or the same
+// fields of World's per-object record (to_local, position, size in a row).
+struct ShapeRef {
+  const float* m;         // 9 floats, m[c * 3 + r] = to_local[c][r]
+  const float* position;  // 3 floats
+  const float* size;      // 3 floats
+  ShapeType shape;
+};
+
+// Always inlined: world_avx2.cpp includes this header too, and no
+// out-of-line copy built with AVX may stand in for the SSE files' one.
+[[gnu::always_inline]] inline ShapeRef ref(const PacketObject& o) { return {o.m, o.position, o.size, o.shape}; }
 
 // SSE lanes.
 struct F4 {
@@ -112,13 +126,13 @@ struct Vec3Lanes {
 
 // The rays' origins relative to the object's position (world axes).
 template <class V>
-inline Vec3Lanes<V> offset(const PacketObject& p, const RayLanes<V>& r) {
+inline Vec3Lanes<V> offset(const ShapeRef& p, const RayLanes<V>& r) {
   return {r.o[0] - V::splat(p.position[0]), r.o[1] - V::splat(p.position[1]), r.o[2] - V::splat(p.position[2])};
 }
 
 // shapes::intersect_plane of World::plane_t: -dot(n, o - p) / dot(n, d).
 template <class V>
-inline V plane_t(const PacketObject& p, const RayLanes<V>& r, V t_min, V t_max) {
+inline V plane_t(const ShapeRef& p, const RayLanes<V>& r, V t_min, V t_max) {
   const auto [wx, wy, wz] = offset(p, r);
   const V nx = V::splat(p.size[0]), ny = V::splat(p.size[1]), nz = V::splat(p.size[2]);
   const V n_o = (nx * wx + ny * wy) + nz * wz;
@@ -131,7 +145,7 @@ inline V plane_t(const PacketObject& p, const RayLanes<V>& r, V t_min, V t_max) 
 // negative (or NaN) discriminant makes every root NaN, which no interval
 // surrounds: the scalar early return as a mask.
 template <class V>
-inline V ellipsoid_t(const PacketObject& e, const RayLanes<V>& r, V t_min, V t_max) {
+inline V ellipsoid_t(const ShapeRef& e, const RayLanes<V>& r, V t_min, V t_max) {
   const auto [wx, wy, wz] = offset(e, r);
   const V sx = V::splat(e.size[0]), sy = V::splat(e.size[1]), sz = V::splat(e.size[2]);
   const V osx = mat_row(e.m, 0, wx, wy, wz) * sx;
@@ -165,7 +179,7 @@ inline V fmin(V a, V b) {
 
 // shapes::intersect_box after the rotation into object space.
 template <class V>
-inline V box_t(const PacketObject& b, const RayLanes<V>& r, V t_min, V t_max) {
+inline V box_t(const ShapeRef& b, const RayLanes<V>& r, V t_min, V t_max) {
   const auto [wx, wy, wz] = offset(b, r);
   V lo[3], hi[3];
   for (int k = 0; k < 3; ++k) {
@@ -185,7 +199,7 @@ inline V box_t(const PacketObject& b, const RayLanes<V>& r, V t_min, V t_max) {
 }
 
 template <class V>
-inline V object_t(const PacketObject& o, const RayLanes<V>& r, V t_min, V t_max) {
+inline V object_t(const ShapeRef& o, const RayLanes<V>& r, V t_min, V t_max) {
   switch (o.shape) {
     case ShapeType::plane: return plane_t(o, r, t_min, t_max);
     case ShapeType::ellipsoid: return ellipsoid_t(o, r, t_min, t_max);
@@ -213,7 +227,7 @@ inline void nearest(const PacketObject* objects, std::size_t count, const RayLan
       live = box_mask(o, r, t_min, best_t);
       if (movemask(live) == 0) continue;
     }
-    const V t = object_t(o, r, t_min, t_max);
+    const V t = object_t(ref(o), r, t_min, t_max);
     const V closer = lt(t, best_t) & live;
     best_t = select(closer, t, best_t);
     best_k = select(closer, V::index(static_cast<std::int32_t>(k)), best_k);
@@ -233,7 +247,7 @@ inline int occluded(const PacketObject* objects, std::size_t count, const RayLan
       live = box_mask(o, r, t_min, t_max);
       if ((movemask(live) & ~mask & lanes) == 0) continue;
     }
-    mask |= movemask(lt(object_t(o, r, t_min, t_max), t_max) & live);
+    mask |= movemask(lt(object_t(ref(o), r, t_min, t_max), t_max) & live);
     if ((mask & lanes) == lanes) break;
   }
   return mask & lanes;
@@ -261,6 +275,24 @@ inline RayLanes<F4> gather4(const Ray* rays, int n) {
   return r;
 }
 
+// What the tree's packet traversal reads of a World, as plain arrays.
+// Records are World::Prim: 16 floats, to_local (9), position (3), size (3)
+// and the tag (a uint32: scene index | shape << kRecordShapeShift).
+struct TreeView {
+  const Bvh4Node* nodes = nullptr;
+  const float* singles = nullptr;            // one-object leaves' records
+  const float* block_records = nullptr;      // block b's lane l at record b * 4 + l
+  const std::uint8_t* block_used = nullptr;  // lanes in use per block
+  const PacketObject* planes = nullptr;      // tested before the tree, in scene order
+  const std::uint32_t* plane_index = nullptr;
+  std::size_t plane_count = 0;
+};
+inline constexpr int kRecordFloats = 16;
+inline constexpr int kRecordShapeShift = 30;
+// Which object a lane hit: kind << kKindShift | index into singles (0),
+// block records (1) or planes (2); -1 for none.
+inline constexpr int kKindShift = 28;
+
 // Whether this CPU runs the AVX2 packets below (checked once per World).
 [[nodiscard]] bool avx2_available();
 
@@ -270,5 +302,11 @@ inline RayLanes<F4> gather4(const Ray* rays, int n) {
 void nearest8(const PacketObject* objects, std::size_t count, const Ray* rays, int n, float* t, std::int32_t* k);
 [[nodiscard]] int occluded8(const PacketObject* objects, std::size_t count, const Ray* rays, const float* t_max,
                             int n);
+// World::intersect and World::occluded of n <= 8 rays through the tree in
+// one traversal (core/world_avx2.cpp): the same answers, lane by lane (see
+// there). t[l] and k[l] (as kKindShift describes) for the nearest hits;
+// the blocked lanes' mask for the shadow rays.
+void tree_nearest8(const TreeView& w, const Ray* rays, int n, float* t, std::int32_t* k);
+[[nodiscard]] int tree_occluded8(const TreeView& w, const Ray* rays, const float* t_max, int n);
 
 }  // namespace rt::lanes

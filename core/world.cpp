@@ -253,6 +253,38 @@ World::World(const Scene& scene, Mode mode) : scene_(scene) {
   }
   lights_ = scene.lights;
   for (Light& l : lights_) l.direction = glm::normalize(l.direction);
+
+  tree_wide_ = !packets && mode == Mode::best && lanes::avx2_available();
+  if (tree_wide_) {
+    static_assert(sizeof(Prim) == lanes::kRecordFloats * sizeof(float) && offsetof(Prim, to_local) == 0 &&
+                  offsetof(Prim, position) == 9 * sizeof(float) && offsetof(Prim, size) == 12 * sizeof(float) &&
+                  offsetof(Prim, tag) == 15 * sizeof(float) && kShapeShift == lanes::kRecordShapeShift);
+    for (const Prim& p : planes_) {
+      lanes::PacketObject b;
+      b.shape = ShapeType::plane;
+      for (int a = 0; a < 3; ++a) {
+        b.position[a] = p.position[a];
+        b.size[a] = p.size[a];
+      }
+      plane_objects_.push_back(b);
+      plane_index_.push_back(p.index());
+    }
+    block_used_.assign(blocks_.size(), 0);
+    for (std::size_t b = 0; b < blocks_.size(); ++b) {
+      alignas(16) float x[4];
+      _mm_store_ps(x, blocks_[b].lanes.position[0]);
+      for (int l = 0; l < kLanes; ++l) {
+        if (!std::isnan(x[l])) ++block_used_[b];  // lanes fill from 0
+      }
+    }
+    tree_view_.nodes = bvh_.nodes.empty() ? nullptr : bvh_.nodes.data();
+    tree_view_.singles = reinterpret_cast<const float*>(singles_.data());
+    tree_view_.block_records = reinterpret_cast<const float*>(prims_.data());
+    tree_view_.block_used = block_used_.data();
+    tree_view_.planes = plane_objects_.data();
+    tree_view_.plane_index = plane_index_.data();
+    tree_view_.plane_count = plane_objects_.size();
+  }
 }
 
 // Planes are tested in world space: the normal was rotated once at build time.
@@ -440,7 +472,26 @@ int World::packet_occluded(const Ray* rays, const float* t_max, int n) const {
 
 void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
   if (!packets()) {
-    for (int i = 0; i < n; ++i) out[i] = intersect(rays[i]);
+    int i = 0;
+    if (tree_wide_) {
+      alignas(32) float t[8];
+      alignas(32) std::int32_t k[8];
+      for (; n - i >= 4; i += 8) {
+        const int m = std::min(8, n - i);
+        lanes::tree_nearest8(tree_view_, rays + i, m, t, k);
+        for (int l = 0; l < m; ++l) {
+          if (k[l] < 0) {
+            out[i + l] = std::nullopt;
+            continue;
+          }
+          const auto index = static_cast<std::size_t>(k[l] & ((1 << lanes::kKindShift) - 1));
+          const int kind = k[l] >> lanes::kKindShift;
+          const Prim& p = kind == 0 ? singles_[index] : kind == 1 ? prims_[index] : planes_[index];
+          make_hit(p, rays[i + l], t[l], out[i + l].emplace());
+        }
+      }
+    }
+    for (; i < n; ++i) out[i] = intersect(rays[i]);
     return;
   }
   int i = 0;
@@ -464,7 +515,15 @@ void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
 
 void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const {
   if (!packets()) {
-    for (int i = 0; i < n; ++i) blocked[i] = occluded(rays[i], t_max[i]);
+    int i = 0;
+    if (tree_wide_) {
+      for (; n - i >= 4; i += 8) {
+        const int m = std::min(8, n - i);
+        const int mask = lanes::tree_occluded8(tree_view_, rays + i, t_max + i, m);
+        for (int l = 0; l < m; ++l) blocked[i + l] = ((mask >> l) & 1) != 0;
+      }
+    }
+    for (; i < n; ++i) blocked[i] = occluded(rays[i], t_max[i]);
     return;
   }
   int i = 0;

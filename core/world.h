@@ -49,6 +49,9 @@ class World {
   // one), 1 when every query goes through the tree.
   [[nodiscard]] int packet_width() const { return packet_objects_.empty() ? 1 : wide_ ? 8 : 4; }
   [[nodiscard]] bool packets() const { return !packet_objects_.empty(); }
+  // Whether the *_n queries of a large scene send 8 rays at a time through
+  // the tree (AVX2) rather than one by one.
+  [[nodiscard]] bool tree_packets() const { return tree_wide_; }
 
   [[nodiscard]] const Scene& scene() const { return scene_; }
   // The scene's lights with unit directions.
@@ -92,6 +95,11 @@ class World {
   const Scene& scene_;
   std::vector<lanes::PacketObject> packet_objects_;  // scene order; empty on the tree path
   bool wide_ = false;                                // packets of 8 (AVX2)
+  bool tree_wide_ = false;                           // tree traversal 8 rays at a time (AVX2)
+  lanes::TreeView tree_view_;                        // what that traversal reads
+  std::vector<lanes::PacketObject> plane_objects_;   // planes_ for it
+  std::vector<std::uint32_t> plane_index_;           // their scene indices
+  std::vector<std::uint8_t> block_used_;             // lanes in use per block
   std::vector<Prim> ordered_;              // scene order, what make_hit needs of packet hits
   std::vector<Prim> planes_;         // tested against every ray, in scene order
   // A BVH leaf is one object, code kLeafBit | index into singles_, or a run

@@ -6,6 +6,10 @@
 
 #include <immintrin.h>
 
+#include <bit>
+#include <cstring>
+#include <limits>
+
 #include "core/lanes.h"
 
 namespace rt::lanes {
@@ -32,6 +36,7 @@ struct F8 {
   friend F8 sqrt(F8 a) { return {_mm256_sqrt_ps(a.v)}; }
   // Ordered, non-signalling compares: cmpltps, cmpleps, cmpgtps (as _CMP_GT_OS), cmpunordps.
   friend F8 lt(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LT_OS)}; }
+  friend F8 eq(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_EQ_OQ)}; }
   friend F8 le(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OS)}; }
   friend F8 gt(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OS)}; }
   friend F8 unordered(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_UNORD_Q)}; }
@@ -59,7 +64,192 @@ RayLanes<F8> gather8(const Ray* rays, int n) {
   return r;
 }
 
+// The lanes below n, and an int mask of lanes as a vector mask.
+F8 lanes_below(int n) {
+  return F8{_mm256_castsi256_ps(
+      _mm256_cmpgt_epi32(_mm256_set1_epi32(n), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)))};
+}
+F8 lanes_of(int mask) {
+  const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  return F8{_mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(mask), bit), bit))};
+}
+
+ShapeRef record_ref(const float* record) {
+  std::uint32_t tag;
+  std::memcpy(&tag, record + 15, sizeof tag);
+  return {record, record + 9, record + 12, static_cast<ShapeType>(tag >> kRecordShapeShift)};
+}
+std::int32_t record_index(const float* record) {
+  std::uint32_t tag;
+  std::memcpy(&tag, record + 15, sizeof tag);
+  return static_cast<std::int32_t>(tag & ((1u << kRecordShapeShift) - 1));
+}
+
+// World::intersect's best hit per lane: (t, scene index), replaced when a
+// t is smaller or equal with a lower index.
+struct Best {
+  F8 t = F8::splat(std::numeric_limits<float>::infinity());
+  __m256i index = _mm256_setzero_si256();
+  __m256i code = _mm256_set1_epi32(-1);
+
+  void accept(F8 t_new, std::int32_t scene_index, std::int32_t code_new, F8 active) {
+    const __m256i idx = _mm256_set1_epi32(scene_index);
+    const F8 lower{_mm256_castsi256_ps(_mm256_cmpgt_epi32(index, idx))};
+    const F8 closer = (lt(t_new, t) | (eq(t_new, t) & lower)) & active;
+    t = select(closer, t_new, t);
+    const __m256i m = _mm256_castps_si256(closer.v);
+    index = _mm256_blendv_epi8(index, idx, m);
+    code = _mm256_blendv_epi8(code, _mm256_set1_epi32(code_new), m);
+  }
+};
+
+// The tree node's slab test of child slot c, per lane: entry distances and
+// the lanes that meet its box within [t_min, t_max] (BoxRay::test's
+// arithmetic; min / max of the two planes pick the sign-ordered ones).
+F8 child_hit(const Bvh4Node& node, int c, const RayLanes<F8>& r, F8 t_min, F8 t_max, F8& t_near) {
+  F8 n[3], f[3];
+  for (int a = 0; a < 3; ++a) {
+    const F8 t0 = (F8::splat(node.bounds[a * 2][c]) - r.o[a]) * r.inv[a];
+    const F8 t1 = (F8::splat(node.bounds[a * 2 + 1][c]) - r.o[a]) * r.inv[a];
+    n[a] = min(t0, t1);
+    f[a] = max(t0, t1);
+  }
+  t_near = max(max(n[0], n[1]), max(n[2], t_min));
+  const F8 t_far = min(min(f[0], f[1]), min(f[2], t_max));
+  return le(t_near, t_far);
+}
+
+constexpr std::int32_t kKindBlock = 1 << kKindShift;
+constexpr std::int32_t kKindPlane = 2 << kKindShift;
+
 }  // namespace
+
+// One traversal for up to eight rays. Every lane sees what its own ray
+// would see in World::intersect: the planes first, then a child only where
+// the lane meets the child's box within (0, its best t), a popped subtree
+// only while its entry distance is within the lane's best t, and each
+// object through the same shape test, accepted by the same rule (smaller t,
+// or equal t and lower index). Only the order of visits is shared, and the
+// rule makes the answer independent of it.
+void tree_nearest8(const TreeView& w, const Ray* rays, int n, float* t, std::int32_t* k) {
+  const RayLanes<F8> r = gather8(rays, n);
+  const F8 zero = F8::zero(), inf = F8::splat(std::numeric_limits<float>::infinity());
+  const F8 valid = lanes_below(n);
+  Best best;
+  for (std::size_t p = 0; p < w.plane_count; ++p) {
+    best.accept(plane_t(ref(w.planes[p]), r, zero, inf), static_cast<std::int32_t>(w.plane_index[p]),
+                kKindPlane | static_cast<std::int32_t>(p), valid);
+  }
+  if (w.nodes != nullptr) {
+    struct Entry {
+      F8 t_near, active;
+      std::uint32_t code;
+    };
+    Entry stack[kTraversalStack];
+    int sp = 0;
+    stack[sp++] = Entry{zero, valid, 0};
+    while (sp > 0) {
+      const Entry e = stack[--sp];
+      const F8 active = e.active & le(e.t_near, best.t);
+      if (movemask(active) == 0) continue;
+      const std::uint32_t code = e.code;
+      if ((code & kLeafBit) != 0) {
+        const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+        if (count == 0) {
+          const float* rec = w.singles + static_cast<std::size_t>(first) * kRecordFloats;
+          best.accept(object_t(record_ref(rec), r, zero, inf), record_index(rec), static_cast<std::int32_t>(first),
+                      active);
+        }
+        for (std::uint32_t b = first; b < first + count; ++b) {
+          for (std::uint32_t l = 0; l < w.block_used[b]; ++l) {
+            const std::uint32_t slot = b * 4 + l;
+            const float* rec = w.block_records + static_cast<std::size_t>(slot) * kRecordFloats;
+            best.accept(object_t(record_ref(rec), r, zero, inf), record_index(rec),
+                        kKindBlock | static_cast<std::int32_t>(slot), active);
+          }
+        }
+        continue;
+      }
+      const Bvh4Node& node = w.nodes[code];
+      Entry kids[4];
+      float key[4];
+      int nk = 0;
+      for (int c = 0; c < 4 && node.child[c] != 0; ++c) {  // unused slots (code 0) come last
+        F8 t_near;
+        const F8 hit = child_hit(node, c, r, zero, best.t, t_near) & active;
+        const int m = movemask(hit);
+        if (m == 0) continue;
+        alignas(32) float near[8];
+        _mm256_store_ps(near, t_near.v);
+        // Nearest first by the first live lane's entry distance.
+        const float d = near[std::countr_zero(static_cast<unsigned>(m))];
+        int j = nk++;
+        while (j > 0 && key[j - 1] < d) {
+          kids[j] = kids[j - 1];
+          key[j] = key[j - 1];
+          --j;
+        }
+        kids[j] = Entry{t_near, hit, node.child[c]};
+        key[j] = d;
+      }
+      for (int i = 0; i < nk; ++i) stack[sp++] = kids[i];
+    }
+  }
+  _mm256_storeu_ps(t, best.t.v);
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(k), best.code);
+}
+
+// World::occluded for up to eight rays: a lane is blocked by what blocks
+// its own ray there (planes, then objects in the boxes it meets within
+// (0, t_max)); blocked lanes leave the traversal.
+int tree_occluded8(const TreeView& w, const Ray* rays, const float* t_max, int n) {
+  const RayLanes<F8> r = gather8(rays, n);
+  alignas(32) float limit[8];
+  for (int l = 0; l < 8; ++l) limit[l] = t_max[l < n ? l : 0];
+  const F8 zero = F8::zero(), t_max8{_mm256_load_ps(limit)};
+  const int lanes = (1 << n) - 1;
+  int blocked = 0;
+  for (std::size_t p = 0; p < w.plane_count; ++p) {
+    blocked |= movemask(lt(plane_t(ref(w.planes[p]), r, zero, t_max8), t_max8));
+    if ((blocked & lanes) == lanes) return lanes;
+  }
+  if (w.nodes == nullptr) return blocked & lanes;
+  struct Entry {
+    F8 active;
+    std::uint32_t code;
+  };
+  Entry stack[kTraversalStack];
+  int sp = 0;
+  stack[sp++] = Entry{lanes_below(n), 0};
+  while (sp > 0) {
+    const Entry e = stack[--sp];
+    const F8 active = andnot(lanes_of(blocked), e.active);
+    if (movemask(active) == 0) continue;
+    const std::uint32_t code = e.code;
+    if ((code & kLeafBit) != 0) {
+      const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+      if (count == 0) {
+        const float* rec = w.singles + static_cast<std::size_t>(first) * kRecordFloats;
+        blocked |= movemask(lt(object_t(record_ref(rec), r, zero, t_max8), t_max8) & active);
+      }
+      for (std::uint32_t b = first; b < first + count; ++b) {
+        for (std::uint32_t l = 0; l < w.block_used[b]; ++l) {
+          const float* rec = w.block_records + static_cast<std::size_t>(b * 4 + l) * kRecordFloats;
+          blocked |= movemask(lt(object_t(record_ref(rec), r, zero, t_max8), t_max8) & active);
+        }
+      }
+      if ((blocked & lanes) == lanes) return lanes;
+      continue;
+    }
+    const Bvh4Node& node = w.nodes[code];
+    for (int c = 0; c < 4 && node.child[c] != 0; ++c) {
+      F8 t_near;
+      const F8 hit = child_hit(node, c, r, zero, t_max8, t_near) & active;
+      if (movemask(hit) != 0) stack[sp++] = Entry{hit, node.child[c]};
+    }
+  }
+  return blocked & lanes;
+}
 
 void nearest8(const PacketObject* objects, std::size_t count, const Ray* rays, int n, float* t, std::int32_t* k) {
   F8 best_t, best_k;

@@ -1,5 +1,6 @@
-// Cancel a long render: a 4000x3000 practice2 with RAY_DEPTH 10 on one render
-// thread takes long enough to watch it run and cancel it.
+// Cancel a long render: a 4000x3000 practice2 with RAY_DEPTH 64 on one render
+// thread takes long enough to watch it run and cancel it (about 14 s of CPU
+// here; RAY_DEPTH 10 took under 2 s once the core traced packets).
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { withApp, openApp, pickExample, waitForState, screenshot } from './harness.mjs';
@@ -12,7 +13,7 @@ test('cancel a long render; a queued job; a full queue', { timeout: 100000 }, as
     await pickExample(page, 'practice2.txt');
     const big = (await page.inputValue('#source'))
       .replace('DIMENSIONS 1920 1080', 'DIMENSIONS 4000 3000')
-      .replace('RAY_DEPTH 8', 'RAY_DEPTH 10');
+      .replace('RAY_DEPTH 8', 'RAY_DEPTH 64');
     await page.fill('#source', big);
     await page.click('#render');
 
@@ -46,7 +47,7 @@ test('cancel a long render; a queued job; a full queue', { timeout: 100000 }, as
     await page.click('#render');
     await waitForState(page, 'running', 30000);
     // the queued one is big too, so that it cannot finish before it is cancelled
-    await page.fill('#source', big.replace('RAY_DEPTH 10', 'RAY_DEPTH 9'));
+    await page.fill('#source', big.replace('RAY_DEPTH 64', 'RAY_DEPTH 63'));
     await page.click('#render');
     await waitForState(page, 'queued', 10000);
     assert.match(await page.textContent('#viewer-empty'), /Queued/);

@@ -261,12 +261,13 @@ TEST(SpawnRay, grazing_reflections_never_rehit) {
 // not multiples of four, and single rays. From ~10^4 units on, float error
 // outgrows the boxes' padding and the two may pick different hits a few
 // units apart; neither is more right there.
-void check_packets(World::Mode mode, int expected_width) {
+// `extra` objects on top of 1..16 (17 and more: a large scene, on the tree).
+void check_packets(World::Mode mode, int expected_width, int extra = 0) {
   Random rnd(5150u);
   int scenes = 0, hits = 0, blocked = 0, total = 0;
   for (int s = 0; s < 300; ++s) {
     Scene scene;
-    const int count = 1 + s % 16;
+    const int count = 1 + s % 16 + extra;
     for (int i = 0; i < count; ++i) {
       if (i > 0 && rnd.chance(0.15f)) {
         scene.objects.push_back(scene.objects[static_cast<std::size_t>(i - 1)]);
@@ -279,6 +280,7 @@ void check_packets(World::Mode mode, int expected_width) {
     const World world(scene, mode);
     const World tree(scene, World::Mode::tree);
     ASSERT_EQ(world.packet_width(), expected_width) << count << " objects";
+    ASSERT_EQ(world.tree_packets(), extra > 0 && mode == World::Mode::best) << count << " objects";
     ASSERT_EQ(tree.packet_width(), 1);
     ++scenes;
     constexpr int kRays = 61;
@@ -341,6 +343,13 @@ TEST(Packets, sse_answers_exactly_what_the_tree_answers) { check_packets(World::
 TEST(Packets, widest_answers_exactly_what_the_tree_answers) {
   if (!lanes::avx2_available()) GTEST_SKIP() << "no AVX2 on this CPU: packets are SSE's 4 (tested above)";
   check_packets(World::Mode::best, 8);
+}
+
+// A large scene's rays go through the tree 8 at a time with AVX2: every
+// lane's answer is its own ray's answer in the tree.
+TEST(Packets, tree_packets_answer_exactly_what_single_rays_answer) {
+  if (!lanes::avx2_available()) GTEST_SKIP() << "no AVX2 on this CPU: large scenes go ray by ray";
+  check_packets(World::Mode::best, 1, 24);
 }
 
 // A scene past the packet size goes ray by ray through the tree.
