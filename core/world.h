@@ -1,8 +1,10 @@
 #pragma once
-// The render-ready form of a Scene: object-space transforms precomputed, the
-// bounded objects in a 4-wide BVH (unbounded planes beside it), the
-// nearest-hit query and the shadow query. Built once per render, read-only
-// and shared by all render threads afterwards.
+// The render-ready form of a Scene: object-space transforms precomputed;
+// a small scene's objects as packet records (core/lanes.h), a large one's
+// bounded objects in a 4-wide BVH (unbounded planes beside it); the
+// nearest-hit and shadow queries for one ray or a batch. Every path gives
+// the same answers to the bit. Built once per render, read-only and shared
+// by all render threads afterwards.
 
 #include <cstddef>
 #include <cstdint>
@@ -41,8 +43,8 @@ class World {
   // intersect(rays[i]) into out[i] for i < n, and occluded(rays[i], t_max[i])
   // into blocked[i]. A small scene is tested a packet of rays at a time
   // against every object (one SIMD lane a ray, each object's box first),
-  // which beats the tree when there is little to cull; a large one goes ray
-  // by ray.
+  // which beats the tree when there is little to cull; a large one's rays go
+  // through the tree 8 at a time with AVX2, else one by one.
   void intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const;
   void occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const;
   // Rays per packet: 8 or 4 on the packet path (a single ray is a packet of
