@@ -2,17 +2,44 @@
 // Framebuffers: linear HDR radiance and the 8-bit image made from it.
 
 #include <cstdint>
+#include <memory>
+#include <new>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "core/scene.h"
 
 namespace rt {
 
+// An allocator whose value-initialisation leaves a float as it is, so that
+// resize(n) does not zero a framebuffer the render overwrites anyway (25 MB
+// at 1920x1080, zeroed on one thread before the render threads start);
+// resize(n, value) and assign still fill.
+template <class T>
+struct DefaultInitAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = DefaultInitAllocator<U>;
+  };
+  using std::allocator<T>::allocator;
+  template <class U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+
+using FloatBuffer = std::vector<float, DefaultInitAllocator<float>>;
+
 // Linear RGB radiance, rows top to bottom, 3 floats a pixel.
 struct HdrImage {
   int width = 0;
   int height = 0;
-  std::vector<float> rgb;
+  FloatBuffer rgb;
 };
 
 // 8-bit RGB, rows top to bottom, 3 bytes a pixel.

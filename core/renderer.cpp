@@ -20,11 +20,12 @@ struct TileGrid {
   [[nodiscard]] int count() const { return cols * rows; }
 };
 
-// Sizes `rgb` to n zeros. A 1920x1080 framebuffer is 25 MB: touched in 4 KiB
-// pages that is ~6000 page faults, serial, before any thread starts (tens
-// of ms on a VM). Asking for transparent huge pages before the first touch
-// turns them into a dozen.
-void allocate_framebuffer(std::vector<float>& rgb, std::size_t n) {
+// Sizes `rgb` to n floats, left unwritten: every pixel is written by its
+// tile (a cancelled render's image is never used), so the pages are first
+// touched by the render threads, in parallel. A 1920x1080 framebuffer is
+// 25 MB: in 4 KiB pages that is ~6000 page faults; asking for transparent
+// huge pages before the first touch turns them into a dozen.
+void allocate_framebuffer(FloatBuffer& rgb, std::size_t n) {
   rgb.clear();
   rgb.reserve(n);
   constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;
@@ -32,7 +33,7 @@ void allocate_framebuffer(std::vector<float>& rgb, std::size_t n) {
   const std::uintptr_t first = (begin + kHugePage - 1) & ~(kHugePage - 1);
   const std::uintptr_t last = (begin + n * sizeof(float)) & ~(kHugePage - 1);
   if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);  // advice only
-  rgb.resize(n, 0.0f);
+  rgb.resize(n);
 }
 
 }  // namespace

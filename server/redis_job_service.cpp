@@ -406,7 +406,7 @@ std::shared_ptr<const api::RenderResult> RedisJobService::fetch_result(RedisClie
   auto res = std::make_shared<api::RenderResult>();
   res->hdr.width = g.width;
   res->hdr.height = g.height;
-  res->hdr.rgb.resize(static_cast<std::size_t>(g.width) * g.height * 3);
+  res->hdr.rgb.resize(static_cast<std::size_t>(g.width) * g.height * 3, 0.0f);
   std::string error;
   const TileRead read =
       read_tiles(c, k("result:" + rid + ":hdr"), g, 3 * sizeof(float), reinterpret_cast<char*>(res->hdr.rgb.data()), error);
