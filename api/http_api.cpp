@@ -123,6 +123,10 @@ struct HttpApi::Impl {
     return [fn = std::move(fn)](const Request& req, Response& res) {
       try {
         fn(req, res);
+      } catch (const ServiceUnavailable& e) {
+        res = Response{};
+        write_problem(res, problem(ErrorKind::unavailable, e.what()));
+        res.set_header("Retry-After", "1");
       } catch (const std::exception& e) {
         res = Response{};
         write_problem(res, problem(ErrorKind::internal, e.what()));

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -106,6 +107,14 @@ struct QueueStats {
 };
 
 inline constexpr double kRenderSecondsBuckets[] = {0.01, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30, 60, 300};
+
+// Thrown by a JobService whose shared store cannot be reached right now
+// (e.g. Redis down or restarting): the routes answer 503 with Retry-After,
+// since the same request may well succeed in a moment.
+class ServiceUnavailable : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 class JobService {
  public:

@@ -1099,6 +1099,11 @@ constexpr std::string_view kOpenApi = R"json(
         "description": "The server is shutting down and accepts no new jobs.",
         "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}
       },
+      "StoreUnavailable": {
+        "description": "With --redis: the shared job store cannot be reached right now (Redis down or restarting). Retry after the given seconds.",
+        "headers": {"Retry-After": {"$ref": "#/components/headers/RetryAfter"}},
+        "content": {"application/problem+json": {"schema": {"$ref": "#/components/schemas/Problem"}}}
+      },
       "NotModified": {
         "description": "The If-None-Match tag matches: the client's copy is current. No body.",
         "headers": {
@@ -1343,6 +1348,24 @@ json build_openapi() {
   rebase_refs(scene, "#/$defs/", "#/components/schemas/Scene/$defs/");
   doc["components"]["schemas"]["Scene"] = std::move(scene);
   doc["info"]["x-renderer-version"] = kRendererVersion;
+  // Every route that reads or writes jobs can meet an unreachable job store
+  // (api::ServiceUnavailable); where 503 already has a meaning, its
+  // description says this one too.
+  for (auto& [path, ops] : doc["paths"].items()) {
+    const bool jobs = path.rfind("/v1/jobs", 0) == 0 || path == "/v1/render" || path == "/metrics" || path == "/readyz";
+    if (!jobs) continue;
+    for (auto& [method, op] : ops.items()) {
+      if (!op.is_object() || !op.contains("responses")) continue;
+      json& responses = op["responses"];
+      if (!responses.contains("503")) {
+        responses["503"] = {{"$ref", "#/components/responses/StoreUnavailable"}};
+      } else if (responses["503"].contains("description")) {
+        responses["503"]["description"] =
+            responses["503"]["description"].get<std::string>() +
+            " With --redis also: the shared job store cannot be reached right now (Retry-After).";
+      }
+    }
+  }
   return doc;
 }
 

@@ -62,7 +62,7 @@
 // and arm64 are both little-endian).
 //
 // When Redis cannot be reached, the JobService calls the HTTP routes make
-// throw RedisUnavailable (the routes' guard answers 500 with its message);
+// throw RedisUnavailable (the routes' guard answers 503 with Retry-After and its message);
 // wait_for_change() never throws, as it runs inside an event stream.
 
 #include <atomic>
@@ -98,9 +98,9 @@ struct RedisQueueConfig {
   std::chrono::milliseconds io_timeout{3000};  // connect / socket timeout of each Redis call
 };
 
-class RedisUnavailable : public std::runtime_error {
+class RedisUnavailable : public api::ServiceUnavailable {
  public:
-  using std::runtime_error::runtime_error;
+  using api::ServiceUnavailable::ServiceUnavailable;
 };
 
 class RedisJobService final : public api::JobService {

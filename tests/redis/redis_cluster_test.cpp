@@ -17,7 +17,7 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // Polls until the job is terminal, riding out answers other than 200 (a
-// server whose Redis is restarting answers 500 for a moment): the last
+// server whose Redis is restarting answers 503 for a moment): the last
 // status, or {"state": "timeout"}.
 json poll_terminal(httplib::Client& c, const std::string& id, std::chrono::seconds timeout) {
   const auto deadline = Clock::now() + timeout;
@@ -263,7 +263,8 @@ TEST(RedisCluster, RedisRestartedMidJobServersReconnectAndTheJobEnds) {
   EXPECT_EQ(health->status, 200);
   auto down = cb.Get(("/v1/jobs/" + id).c_str());
   ASSERT_TRUE(down);
-  EXPECT_EQ(down->status, 500);
+  EXPECT_EQ(down->status, 503);
+  EXPECT_EQ(down->get_header_value("Retry-After"), "1");
   EXPECT_NE(down->body.find("unreachable"), std::string::npos) << down->body;
 
   redis.start();  // same port, empty: no persistence
