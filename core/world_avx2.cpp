@@ -122,6 +122,19 @@ F8 child_hit(const Bvh4Node& node, int c, const RayLanes<F8>& r, F8 t_min, F8 t_
 constexpr std::int32_t kKindBlock = 1 << kKindShift;
 constexpr std::int32_t kKindPlane = 2 << kKindShift;
 
+// fn(record, what a hit on it is reported as) for every object of a leaf.
+template <class Fn>
+void for_each_record(const TreeView& w, std::uint32_t code, Fn&& fn) {
+  const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+  if (count == 0) fn(w.singles + static_cast<std::size_t>(first) * kRecordFloats, static_cast<std::int32_t>(first));
+  for (std::uint32_t b = first; b < first + count; ++b) {
+    for (std::uint32_t l = 0; l < w.block_used[b]; ++l) {
+      const std::uint32_t slot = b * 4 + l;
+      fn(w.block_records + static_cast<std::size_t>(slot) * kRecordFloats, kKindBlock | static_cast<std::int32_t>(slot));
+    }
+  }
+}
+
 }  // namespace
 
 // One traversal for up to eight rays. Every lane sees what its own ray
@@ -154,20 +167,9 @@ void tree_nearest8(const TreeView& w, const Ray* rays, int n, float* t, std::int
       if (movemask(active) == 0) continue;
       const std::uint32_t code = e.code;
       if ((code & kLeafBit) != 0) {
-        const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
-        if (count == 0) {
-          const float* rec = w.singles + static_cast<std::size_t>(first) * kRecordFloats;
-          best.accept(object_t(record_ref(rec), r, zero, inf), record_index(rec), static_cast<std::int32_t>(first),
-                      active);
-        }
-        for (std::uint32_t b = first; b < first + count; ++b) {
-          for (std::uint32_t l = 0; l < w.block_used[b]; ++l) {
-            const std::uint32_t slot = b * 4 + l;
-            const float* rec = w.block_records + static_cast<std::size_t>(slot) * kRecordFloats;
-            best.accept(object_t(record_ref(rec), r, zero, inf), record_index(rec),
-                        kKindBlock | static_cast<std::int32_t>(slot), active);
-          }
-        }
+        for_each_record(w, code, [&](const float* rec, std::int32_t hit_code) {
+          best.accept(object_t(record_ref(rec), r, zero, inf), record_index(rec), hit_code, active);
+        });
         continue;
       }
       const Bvh4Node& node = w.nodes[code];
@@ -227,17 +229,9 @@ int tree_occluded8(const TreeView& w, const Ray* rays, const float* t_max, int n
     if (movemask(active) == 0) continue;
     const std::uint32_t code = e.code;
     if ((code & kLeafBit) != 0) {
-      const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
-      if (count == 0) {
-        const float* rec = w.singles + static_cast<std::size_t>(first) * kRecordFloats;
+      for_each_record(w, code, [&](const float* rec, std::int32_t) {
         blocked |= movemask(lt(object_t(record_ref(rec), r, zero, t_max8), t_max8) & active);
-      }
-      for (std::uint32_t b = first; b < first + count; ++b) {
-        for (std::uint32_t l = 0; l < w.block_used[b]; ++l) {
-          const float* rec = w.block_records + static_cast<std::size_t>(b * 4 + l) * kRecordFloats;
-          blocked |= movemask(lt(object_t(record_ref(rec), r, zero, t_max8), t_max8) & active);
-        }
-      }
+      });
       if ((blocked & lanes) == lanes) return lanes;
       continue;
     }

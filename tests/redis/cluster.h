@@ -40,37 +40,15 @@ inline int free_port() {
 class Child {
  public:
   Child(std::vector<std::string> argv_s, const std::string& ready, const std::string& log_name) {
-    std::vector<char*> argv;
-    for (auto& a : argv_s) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    int out[2];
-    if (pipe(out) != 0) throw std::runtime_error("pipe");
-    const std::filesystem::path logs = std::filesystem::path(RT_TEST_ARTIFACTS) / "server-logs";
-    std::filesystem::create_directories(logs);
-    log_path_ = (logs / (log_name + ".log")).string();
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_adddup2(&fa, out[1], STDOUT_FILENO);
-    posix_spawn_file_actions_addclose(&fa, out[0]);
-    posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int rc = posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    close(out[1]);
-    out_fd_ = out[0];
-    if (rc != 0) throw std::runtime_error("cannot start " + argv_s[0]);
-    std::string text;
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while (text.find(ready) == std::string::npos && std::chrono::steady_clock::now() < deadline) {
-      pollfd p{out_fd_, POLLIN, 0};
-      if (poll(&p, 1, 100) <= 0) continue;
-      char buf[512];
-      const ssize_t n = read(out_fd_, buf, sizeof buf);
-      if (n <= 0) break;
-      text.append(buf, static_cast<std::size_t>(n));
-    }
+    const std::string program = argv_s[0];
+    const Spawned child = spawn_logged(std::move(argv_s), log_name);
+    pid_ = child.pid;
+    out_fd_ = child.out_fd;
+    log_path_ = child.log_path;
+    const std::string text = read_until(out_fd_, ready);
     if (text.find(ready) == std::string::npos) {
       kill9();
-      throw std::runtime_error(argv_s[0] + " did not get ready: '" + text + "' (see " + log_path_ + ")");
+      throw std::runtime_error(program + " did not get ready: '" + text + "' (see " + log_path_ + ")");
     }
   }
   ~Child() {
