@@ -80,9 +80,9 @@ enum PathKind : std::uint8_t {
   kGlassOutside  // dielectric from outside: the refracted part tinted by the colour
 };
 
-// A batch's rays grow level by level up to this many nodes (about 500 KB of
-// buffers per thread); a specular hit that would go past it is finished by the recursive
-// trace() on the spot, so memory stays bounded for any depth.
+// A batch's rays grow level by level up to this many nodes (about 600 KB of
+// buffers per thread); a specular hit that would go past it is finished by
+// the recursive trace() on the spot, so memory stays bounded for any depth.
 constexpr std::size_t kMaxPathNodes = 4096;
 
 // Per thread and reused by every batch: sized once, so nothing here
