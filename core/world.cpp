@@ -141,6 +141,21 @@ struct StackEntry {
 
 bool lanes::avx2_available() { return __builtin_cpu_supports("avx2") != 0; }
 
+lanes::PacketObject World::packet_object(const Prim& p, const Aabb& box) {
+  lanes::PacketObject b;
+  b.shape = p.shape();
+  for (int c = 0; c < 3; ++c) {
+    for (int r = 0; r < 3; ++r) b.m[c * 3 + r] = p.to_local[c][r];
+  }
+  for (int a = 0; a < 3; ++a) {
+    b.position[a] = p.position[a];
+    b.size[a] = p.size[a];
+    b.lo[a] = box.lo[a];
+    b.hi[a] = box.hi[a];
+  }
+  return b;
+}
+
 World::World(const Scene& scene, Mode mode) : scene_(scene) {
   const bool packets = mode != Mode::tree && scene.objects.size() <= kPacketMaxObjects;
   wide_ = packets && mode == Mode::best && lanes::avx2_available();
@@ -167,19 +182,8 @@ World::World(const Scene& scene, Mode mode) : scene_(scene) {
       case ShapeType::box: p.size = o.size; break;
     }
     if (packets) {
-      lanes::PacketObject b;
-      b.shape = o.shape;
-      for (int c = 0; c < 3; ++c) {
-        for (int r = 0; r < 3; ++r) b.m[c * 3 + r] = p.to_local[c][r];
-      }
-      const Aabb box = o.shape == ShapeType::plane ? Aabb{} : object_box(o, to_world, scene_extent);
-      for (int a = 0; a < 3; ++a) {
-        b.position[a] = p.position[a];
-        b.size[a] = p.size[a];
-        b.lo[a] = box.lo[a];
-        b.hi[a] = box.hi[a];
-      }
-      packet_objects_.push_back(b);
+      packet_objects_.push_back(
+          packet_object(p, o.shape == ShapeType::plane ? Aabb{} : object_box(o, to_world, scene_extent)));
       ordered_.push_back(p);
     }
     if (o.shape == ShapeType::plane) {
@@ -260,13 +264,7 @@ World::World(const Scene& scene, Mode mode) : scene_(scene) {
                   offsetof(Prim, position) == 9 * sizeof(float) && offsetof(Prim, size) == 12 * sizeof(float) &&
                   offsetof(Prim, tag) == 15 * sizeof(float) && kShapeShift == lanes::kRecordShapeShift);
     for (const Prim& p : planes_) {
-      lanes::PacketObject b;
-      b.shape = ShapeType::plane;
-      for (int a = 0; a < 3; ++a) {
-        b.position[a] = p.position[a];
-        b.size[a] = p.size[a];
-      }
-      plane_objects_.push_back(b);
+      plane_objects_.push_back(packet_object(p, Aabb{}));
       plane_index_.push_back(p.index());
     }
     block_used_.assign(blocks_.size(), 0);
@@ -445,6 +443,27 @@ std::optional<Hit> World::intersect(const Ray& ray, Interval range) const {
   return hit;
 }
 
+template <class PrimOf>
+void World::write_hits(const float* t, const std::int32_t* k, const Ray* rays, int n, std::optional<Hit>* out,
+                       PrimOf&& prim_of) {
+  for (int l = 0; l < n; ++l) {
+    if (k[l] < 0) {
+      out[l] = std::nullopt;
+    } else {
+      make_hit(prim_of(k[l]), rays[l], t[l], out[l].emplace());
+    }
+  }
+}
+
+namespace {
+
+// blocked[l] for lanes l < n from a packet test's mask of blocked lanes.
+void write_blocked(int mask, int n, bool* blocked) {
+  for (int l = 0; l < n; ++l) blocked[l] = ((mask >> l) & 1) != 0;
+}
+
+}  // namespace
+
 void World::packet_nearest(const Ray* rays, int n, std::optional<Hit>* out) const {
   const lanes::RayLanes<lanes::F4> r = lanes::gather4(rays, n);
   lanes::F4 best_t, best_k;
@@ -453,13 +472,7 @@ void World::packet_nearest(const Ray* rays, int n, std::optional<Hit>* out) cons
   alignas(16) std::int32_t k[4];
   _mm_store_ps(t, best_t.v);
   _mm_store_si128(reinterpret_cast<__m128i*>(k), _mm_castps_si128(best_k.v));
-  for (int l = 0; l < n; ++l) {
-    if (k[l] < 0) {
-      out[l] = std::nullopt;
-    } else {
-      make_hit(ordered_[static_cast<std::size_t>(k[l])], rays[l], t[l], out[l].emplace());
-    }
-  }
+  write_hits(t, k, rays, n, out, [&](std::int32_t i) -> const Prim& { return ordered_[static_cast<std::size_t>(i)]; });
 }
 
 int World::packet_occluded(const Ray* rays, const float* t_max, int n) const {
@@ -470,74 +483,62 @@ int World::packet_occluded(const Ray* rays, const float* t_max, int n) const {
                          (1 << n) - 1);
 }
 
+// With 8-wide packets, a tail of up to 4 rays goes to the SSE packet (small
+// scenes) or ray by ray (the tree: a packet of fewer rays than that costs
+// more than their single traversals).
 void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
+  alignas(32) float t[8];
+  alignas(32) std::int32_t k[8];
+  int i = 0;
   if (!packets()) {
-    int i = 0;
     if (tree_wide_) {
-      alignas(32) float t[8];
-      alignas(32) std::int32_t k[8];
+      auto prim_of = [&](std::int32_t code) -> const Prim& {
+        const auto index = static_cast<std::size_t>(code & ((1 << lanes::kKindShift) - 1));
+        const int kind = code >> lanes::kKindShift;
+        return kind == 0 ? singles_[index] : kind == 1 ? prims_[index] : planes_[index];
+      };
       for (; n - i >= 4; i += 8) {
         const int m = std::min(8, n - i);
         lanes::tree_nearest8(tree_view_, rays + i, m, t, k);
-        for (int l = 0; l < m; ++l) {
-          if (k[l] < 0) {
-            out[i + l] = std::nullopt;
-            continue;
-          }
-          const auto index = static_cast<std::size_t>(k[l] & ((1 << lanes::kKindShift) - 1));
-          const int kind = k[l] >> lanes::kKindShift;
-          const Prim& p = kind == 0 ? singles_[index] : kind == 1 ? prims_[index] : planes_[index];
-          make_hit(p, rays[i + l], t[l], out[i + l].emplace());
-        }
+        write_hits(t, k, rays + i, m, out + i, prim_of);
       }
     }
     for (; i < n; ++i) out[i] = intersect(rays[i]);
     return;
   }
-  int i = 0;
   if (wide_) {
-    alignas(32) float t[8];
-    alignas(32) std::int32_t k[8];
+    auto prim_of = [&](std::int32_t index) -> const Prim& { return ordered_[static_cast<std::size_t>(index)]; };
     for (; n - i > 4; i += 8) {
       const int m = std::min(8, n - i);
       lanes::nearest8(packet_objects_.data(), packet_objects_.size(), rays + i, m, t, k);
-      for (int l = 0; l < m; ++l) {
-        if (k[l] < 0) {
-          out[i + l] = std::nullopt;
-        } else {
-          make_hit(ordered_[static_cast<std::size_t>(k[l])], rays[i + l], t[l], out[i + l].emplace());
-        }
-      }
+      write_hits(t, k, rays + i, m, out + i, prim_of);
     }
   }
   for (; i < n; i += 4) packet_nearest(rays + i, std::min(4, n - i), out + i);
 }
 
 void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const {
+  int i = 0;
   if (!packets()) {
-    int i = 0;
     if (tree_wide_) {
       for (; n - i >= 4; i += 8) {
         const int m = std::min(8, n - i);
-        const int mask = lanes::tree_occluded8(tree_view_, rays + i, t_max + i, m);
-        for (int l = 0; l < m; ++l) blocked[i + l] = ((mask >> l) & 1) != 0;
+        write_blocked(lanes::tree_occluded8(tree_view_, rays + i, t_max + i, m), m, blocked + i);
       }
     }
     for (; i < n; ++i) blocked[i] = occluded(rays[i], t_max[i]);
     return;
   }
-  int i = 0;
   if (wide_) {
     for (; n - i > 4; i += 8) {
       const int m = std::min(8, n - i);
-      const int mask = lanes::occluded8(packet_objects_.data(), packet_objects_.size(), rays + i, t_max + i, m);
-      for (int l = 0; l < m; ++l) blocked[i + l] = ((mask >> l) & 1) != 0;
+      write_blocked(lanes::occluded8(packet_objects_.data(), packet_objects_.size(), rays + i, t_max + i, m), m,
+                    blocked + i);
     }
   }
   for (; i < n; i += 4) {
     const int m = std::min(4, n - i);
-    const int mask = packet_occluded(rays + i, t_max + i, m);
-    for (int l = 0; l < m; ++l) blocked[i + l] = ((mask >> l) & 1) != 0;
+    write_blocked(packet_occluded(rays + i, t_max + i, m), m, blocked + i);
   }
 }
 

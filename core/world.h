@@ -92,6 +92,13 @@ class World {
   void packet_nearest(const Ray* rays, int n, std::optional<Hit>* out) const;
   [[nodiscard]] int packet_occluded(const Ray* rays, const float* t_max, int n) const;
   static void make_hit(const Prim& p, const Ray& ray, float t, Hit& h);
+  // out[l] for lanes l < n from a packet test's nearest t[l] and hit code
+  // k[l] (< 0: nothing hit; else prim_of(k[l]) is the object).
+  template <class PrimOf>
+  static void write_hits(const float* t, const std::int32_t* k, const Ray* rays, int n, std::optional<Hit>* out,
+                         PrimOf&& prim_of);
+  // A Prim as the packet tests read it, with its padded box (empty for planes).
+  [[nodiscard]] static lanes::PacketObject packet_object(const Prim& p, const Aabb& box);
   void prefetch(std::uint32_t code) const;
 
   const Scene& scene_;
