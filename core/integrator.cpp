@@ -235,9 +235,4 @@ void flat_colors(const World& world, const Ray* rays, int n, glm::vec3* out) {
   }
 }
 
-glm::vec3 flat_color(const World& world, const Ray& ray) {
-  const std::optional<Hit> hit = world.intersect(ray);
-  return hit ? world.scene().objects[hit->object].color : world.scene().background;
-}
-
 }  // namespace rt

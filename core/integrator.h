@@ -45,9 +45,8 @@ class WhittedIntegrator {
   std::uint64_t rays_ = 0;
 };
 
-// Lecture 1: the colour of the nearest object, or the background.
-[[nodiscard]] glm::vec3 flat_color(const World& world, const Ray& ray);
-// flat_color() of n <= WhittedIntegrator::kBatch rays in one World::intersect_n.
+// Lecture 1: the colour of the nearest object, or the background, for
+// n <= WhittedIntegrator::kBatch rays in one World::intersect_n.
 void flat_colors(const World& world, const Ray* rays, int n, glm::vec3* out);
 
 }  // namespace rt

@@ -46,7 +46,7 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
   RectStats stats;
   std::uint64_t flat_rays = 0;
   // Pixels go kBatch at a time in row-major order through li_batch or
-  // flat_colors (the same values as li() or flat_color() per pixel).
+  // flat_colors (li_batch: the same values as li() per pixel).
   std::array<Ray, WhittedIntegrator::kBatch> rays;
   std::array<glm::vec3, WhittedIntegrator::kBatch> colors;
   std::array<float*, WhittedIntegrator::kBatch> dest;

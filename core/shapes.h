@@ -154,20 +154,6 @@ inline __m128 negate(__m128 v) { return _mm_xor_ps(v, _mm_set1_ps(-0.0f)); }
   return select(surrounds(t1, t_min, t_max), t1, select(surrounds(t2, t_min, t_max), t2, miss));
 }
 
-// intersect_plane for four planes: size holds the world unit normals, and
-// the origin is taken relative to position first, as World::plane_t does.
-[[nodiscard]] [[gnu::always_inline]] inline __m128 intersect_plane4(const Lanes4& p, const Ray4& r, __m128 t_min, __m128 t_max) {
-  using namespace detail;
-  const __m128 wx = _mm_sub_ps(r.o[0], p.position[0]);
-  const __m128 wy = _mm_sub_ps(r.o[1], p.position[1]);
-  const __m128 wz = _mm_sub_ps(r.o[2], p.position[2]);
-  const __m128 n_o = _mm_add_ps(_mm_add_ps(_mm_mul_ps(p.size[0], wx), _mm_mul_ps(p.size[1], wy)), _mm_mul_ps(p.size[2], wz));
-  const __m128 n_d =
-      _mm_add_ps(_mm_add_ps(_mm_mul_ps(p.size[0], r.d[0]), _mm_mul_ps(p.size[1], r.d[1])), _mm_mul_ps(p.size[2], r.d[2]));
-  const __m128 t = _mm_div_ps(negate(n_o), n_d);
-  return select(surrounds(t, t_min, t_max), t, _mm_set1_ps(kMiss));
-}
-
 // intersect_box for four boxes.
 [[nodiscard]] [[gnu::always_inline]] inline __m128 intersect_box4(const Lanes4& b, const Ray4& r, __m128 t_min, __m128 t_max) {
   using namespace detail;
