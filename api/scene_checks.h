@@ -38,8 +38,14 @@ inline constexpr double kFloatMax = 3.4028234663852886e38;
   return {};
 }
 
+// Checked as the float the scene stores: a double just below pi (or just
+// above 0) rounds to a float at pi (or 0), which the canonical encodings
+// would then write and no decoder accept.
 [[nodiscard]] inline std::string fov(double v) {
-  if (!(v > 0.0 && v < 3.14159265358979323846)) return "must be between 0 and pi radians (exclusive)";
+  const auto f = static_cast<float>(v);
+  if (!(f > 0.0f && static_cast<double>(f) < 3.14159265358979323846)) {
+    return "must be between 0 and pi radians (exclusive)";
+  }
   return {};
 }
 

@@ -200,6 +200,19 @@ TEST(SceneJson, non_finite_and_overflowing_numbers_are_named) {
   EXPECT_FALSE(decode_json_scene(with_literal("/objects/0/position/2", "Infinity")).ok());
 }
 
+// Found by the scene_json fuzzer: 3.141592653589723 < pi as a double, but
+// its float is above pi, so the accepted scene's canonical JSON did not decode.
+TEST(SceneJson, fov_is_checked_as_the_stored_float) {
+  for (const double v : {3.141592653589723, 1e-50}) {
+    json j = example();
+    j["camera"]["fov_x"] = v;
+    EXPECT_TRUE(fails_at(decode(j), "/camera/fov_x", "between 0 and pi")) << v;
+  }
+  json j = example();
+  j["camera"]["fov_x"] = 3.1415925;  // its float is below pi
+  EXPECT_TRUE(decode(j).ok());
+}
+
 TEST(SceneJson, zero_vectors_are_named) {
   json j = example();
   j["camera"]["forward"] = {0, 0, 0};
