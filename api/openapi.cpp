@@ -170,10 +170,10 @@ constexpr std::string_view kSceneSchema = R"json(
         },
         "fov_x": {
           "title": "fov_x",
-          "description": "Horizontal field of view. Type: number. Unit: radians. Required, 0 < fov_x < pi.",
+          "description": "Horizontal field of view. Type: number. Unit: radians. Required, 0 < fov_x < pi as the single-precision float the renderer stores (so at most 3.1415925 and at least 1e-45 here; values in between those and the exact bounds round onto 0 or past pi).",
           "$ref": "#/$defs/number",
-          "exclusiveMinimum": 0,
-          "exclusiveMaximum": 3.141592653589793,
+          "minimum": 1e-45,
+          "maximum": 3.1415925,
           "examples": [1.5708]
         }
       }
