@@ -12,7 +12,8 @@
 
 namespace rt {
 
-enum class Integrator : std::uint8_t { whitted, flat };
+// How radiance is computed (SCENE.md §1, §8). Name <-> value: core/integrator_name.h.
+enum class Integrator : std::uint8_t { whitted, flat, path };
 enum class ShapeType : std::uint8_t { plane, ellipsoid, box };
 enum class Material : std::uint8_t { diffuse, metallic, dielectric };
 enum class LightType : std::uint8_t { directional, point };
@@ -42,6 +43,7 @@ struct Object {
   glm::vec3 color{1.0f};
   Material material = Material::diffuse;
   float ior = 1.5f;  // dielectric only
+  glm::vec3 emission{0.0f};  // path integrator: emitted radiance Le (SCENE.md §8); unbounded
 };
 
 struct Scene {
@@ -54,6 +56,7 @@ struct Scene {
   std::vector<Light> lights;
   std::vector<Object> objects;
   Integrator integrator = Integrator::whitted;
+  int samples = 1;  // samples per pixel (SCENE.md §7), >= 1; 1 is the pixel-centre ray
 };
 
 }  // namespace rt
