@@ -1,24 +1,50 @@
-add_executable(rt-render rt_render.cpp)
+# server/ by concern: jobs/ (the JobService implementations), http/ (the HTTP
+# server, rt-server's settings, its log), cli/ (one file per executable),
+# web/ (the frontend, served from disk), examples/ (scenes the frontend offers).
+include(${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake)
+
+add_executable(rt-render cli/rt_render.cpp)
 target_link_libraries(rt-render PRIVATE rt_scene_codecs rt_core rt_warnings)
 
-add_executable(rt-compare rt_compare.cpp)
+add_executable(rt-compare cli/rt_compare.cpp)
 target_link_libraries(rt-compare PRIVATE rt_core rt_warnings)
 
 # The shared queue (--redis) talks to Redis through hiredis.
 pkg_check_modules(HIREDIS REQUIRED IMPORTED_TARGET hiredis)
 
 add_library(rt_server_lib STATIC
-  config.cpp
-  http_server.cpp
-  local_job_service.cpp
-  log.cpp
-  redis_client.cpp
-  redis_job_service.cpp
+  http/config.cpp
+  http/http_server.cpp
+  http/log.cpp
+  jobs/local_job_service.cpp
+  jobs/redis_assembler.cpp
+  jobs/redis_client.cpp
+  jobs/redis_job_service.cpp
+  jobs/redis_recovery.cpp
+  jobs/redis_tile_queue.cpp
+  jobs/redis_tile_worker.cpp
 )
 target_link_libraries(rt_server_lib
   PUBLIC rt_api rt_core nlohmann_json::nlohmann_json
   PRIVATE rt_warnings PkgConfig::HIREDIS)
 target_compile_definitions(rt_server_lib PRIVATE RT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The Redis job store's Lua scripts, compiled in as lua::kPrelude, lua::kSubmit, ...
+rt_embed_text(rt_server_lib HEADER server/jobs/redis_lua.h NAMESPACE rt::server::lua FILES
+  jobs/lua/prelude.lua
+  jobs/lua/cancel.lua
+  jobs/lua/evict.lua
+  jobs/lua/fail.lua
+  jobs/lua/finish.lua
+  jobs/lua/release.lua
+  jobs/lua/renew.lua
+  jobs/lua/restore.lua
+  jobs/lua/stats.lua
+  jobs/lua/status.lua
+  jobs/lua/submit.lua
+  jobs/lua/tile_begin.lua
+  jobs/lua/tile_done.lua
+  jobs/lua/trim.lua
+)
 
-add_executable(rt-server rt_server.cpp)
+add_executable(rt-server cli/rt_server.cpp)
 target_link_libraries(rt-server PRIVATE rt_server_lib rt_api PkgConfig::HTTPLIB rt_warnings)

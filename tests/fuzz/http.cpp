@@ -27,7 +27,7 @@
 
 #include "api/http_api.h"
 #include "fuzz_support.h"
-#include "server/local_job_service.h"
+#include "server/jobs/local_job_service.h"
 
 namespace {
 

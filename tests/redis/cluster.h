@@ -16,7 +16,7 @@
 
 #include "../server/server_process.h"
 #include "../server/test_helpers.h"
-#include "server/redis_client.h"
+#include "server/jobs/redis_client.h"
 
 namespace rt::test {
 

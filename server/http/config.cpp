@@ -1,4 +1,4 @@
-#include "server/config.h"
+#include "server/http/config.h"
 
 #include <charconv>
 #include <cstdlib>

@@ -1,4 +1,4 @@
-#include "server/log.h"
+#include "server/http/log.h"
 
 #include <cstdio>
 

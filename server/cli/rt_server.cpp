@@ -20,11 +20,11 @@
 #include <thread>
 
 #include "api/http_api.h"
-#include "server/config.h"
-#include "server/http_server.h"
-#include "server/local_job_service.h"
-#include "server/log.h"
-#include "server/redis_job_service.h"
+#include "server/http/config.h"
+#include "server/http/http_server.h"
+#include "server/jobs/local_job_service.h"
+#include "server/http/log.h"
+#include "server/jobs/redis_job_service.h"
 
 namespace {
 
@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
   cfg.queue.log = log_fn;
   cfg.api.log = log_fn;
 
-  // The in-process queue, or with --redis the shared one (server/redis_job_service.h).
+  // The in-process queue, or with --redis the shared one (server/jobs/redis_job_service.h).
   std::unique_ptr<rt::api::JobService> service;
   if (cfg.redis_url.empty()) {
     service = std::make_unique<rt::server::LocalJobService>(cfg.queue);
@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
     service = std::move(redis);
   }
   rt::api::JobService& jobs = *service;
-  // Idle keep-alive connections wait without a thread (server/http_server.h);
+  // Idle keep-alive connections wait without a thread (server/http/http_server.h);
   // each costs a descriptor, so they are capped at half the raised limit.
   const int pool = cfg.http_threads + cfg.api.max_streams;
   rt::server::HttpServerOptions http;

@@ -1,4 +1,4 @@
-#include "server/redis_client.h"
+#include "server/jobs/redis_client.h"
 
 #include <hiredis/hiredis.h>
 #include <sys/time.h>

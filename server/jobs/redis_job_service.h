@@ -82,8 +82,8 @@
 #include <nlohmann/json.hpp>
 
 #include "api/job_service.h"
-#include "server/local_job_service.h"
-#include "server/redis_client.h"
+#include "server/jobs/local_job_service.h"
+#include "server/jobs/redis_client.h"
 
 namespace rt::server {
 
@@ -165,7 +165,7 @@ class RedisJobService final : public api::JobService {
 
   [[nodiscard]] static double cost_units(const Scene& scene);
   [[nodiscard]] TileGeometry tiling(const Scene& scene) const;
-  // Runs one of the scripts of redis_lua.h (by its address), with the key prefix as ARGV[1].
+  // Runs one of the scripts of jobs/lua/ (lua::k..., by its address), with the key prefix as ARGV[1].
   RedisReply eval(RedisClient& c, const char* script, std::vector<std::string> args);
   [[noreturn]] void unavailable(const RedisReply& r) const;
   api::StatusLookup fetch_status(RedisClient& c, const std::string& id);

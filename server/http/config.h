@@ -7,9 +7,9 @@
 #include <string>
 
 #include "api/http_api.h"
-#include "server/local_job_service.h"
-#include "server/log.h"
-#include "server/redis_job_service.h"
+#include "server/jobs/local_job_service.h"
+#include "server/http/log.h"
+#include "server/jobs/redis_job_service.h"
 
 namespace rt::server {
 

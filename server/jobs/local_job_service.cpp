@@ -1,4 +1,4 @@
-#include "server/local_job_service.h"
+#include "server/jobs/local_job_service.h"
 
 #include <algorithm>
 #include <cstdio>
