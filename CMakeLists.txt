@@ -26,6 +26,9 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(glm REQUIRED)
 find_package(Threads REQUIRED)
 
+# Data files compiled in (Lua scripts, the OpenAPI document, the scene schema).
+include(cmake/embed_text.cmake)
+
 add_subdirectory(core)
 add_subdirectory(api)
 add_subdirectory(server)

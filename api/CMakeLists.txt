@@ -8,6 +8,12 @@ add_library(rt_scene_codecs STATIC
 target_link_libraries(rt_scene_codecs
   PUBLIC rt_core nlohmann_json::nlohmann_json
   PRIVATE rt_warnings)
+# The documents themselves are data (openapi.json, scene.schema.json);
+# openapi.cpp only fills in the renderer version and the default limits.
+rt_embed_text(rt_scene_codecs HEADER api/openapi_documents.h NAMESPACE rt::api::documents FILES
+  openapi.json
+  scene.schema.json
+)
 
 find_package(OpenSSL REQUIRED)
 

@@ -1,7 +1,6 @@
 # server/ by concern: jobs/ (the JobService implementations), http/ (the HTTP
 # server, rt-server's settings, its log), cli/ (one file per executable),
 # web/ (the frontend, served from disk), examples/ (scenes the frontend offers).
-include(${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake)
 
 add_executable(rt-render cli/rt_render.cpp)
 target_link_libraries(rt-render PRIVATE rt_scene_codecs rt_core rt_warnings)

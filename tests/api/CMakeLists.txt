@@ -1,4 +1,4 @@
-# The OpenAPI document and the scene JSON Schema (api/openapi.cpp): against the
+# The OpenAPI document and the scene JSON Schema (api/openapi.json, api/scene.schema.json): against the
 # route table and the JSON scene decoder (rt_openapi_tests), and through a real
 # JSON Schema validator, python3-jsonschema (validate_openapi.py).
 
@@ -14,7 +14,7 @@ endif()
 add_executable(rt_openapi_tests openapi_test.cpp)
 target_link_libraries(rt_openapi_tests PRIVATE GTest::gtest_main ${RT_OPENAPI_TEST_LIBS} rt_warnings)
 target_compile_definitions(rt_openapi_tests PRIVATE ${RT_OPENAPI_TEST_DEFS})
-gtest_discover_tests(rt_openapi_tests PROPERTIES TIMEOUT 60)
+gtest_discover_tests(rt_openapi_tests PROPERTIES TIMEOUT 60 LABELS api)
 
 # Writes the documents (and decodes scenes) for validate_openapi.py.
 add_executable(rt-dump-openapi dump_openapi.cpp)
@@ -36,4 +36,4 @@ add_test(NAME openapi.jsonschema
     --data ${CMAKE_CURRENT_SOURCE_DIR}/data
     --scenes ${RT_TEST_DATA}/scenes
     --course ${RT_TEST_DATA}/course)
-set_tests_properties(openapi.jsonschema PROPERTIES TIMEOUT 300)
+set_tests_properties(openapi.jsonschema PROPERTIES TIMEOUT 300 LABELS api)

@@ -265,16 +265,17 @@ TEST(OpenApi, DocumentsTheDetailsTheServerImplements) {
     const json& op = paths[p]["get"];
     EXPECT_TRUE(has(codes(op), {"200", "304", "404", "409", "410"})) << p;
     EXPECT_TRUE(param_names(op, paths[p]).count("If-None-Match")) << p;
-    EXPECT_TRUE(op["responses"]["200"]["headers"].contains("ETag")) << p;
-    EXPECT_TRUE(op["responses"]["200"]["headers"].contains("X-Image-Channels")) << p;
+    const json& ok = deref(doc, op["responses"]["200"]);  // the image routes share their 200s as components
+    EXPECT_TRUE(ok["headers"].contains("ETag")) << p;
+    EXPECT_TRUE(ok["headers"].contains("X-Image-Channels")) << p;
     EXPECT_TRUE(deref(doc, op["responses"]["409"])["content"]["application/problem+json"].dump().find("state") !=
                 std::string::npos)
         << p;
   }
-  EXPECT_TRUE(paths["/v1/jobs/{id}/image.png"]["get"]["responses"]["200"]["content"].contains("image/png"));
-  EXPECT_TRUE(paths["/v1/jobs/{id}/image.ppm"]["get"]["responses"]["200"]["content"].contains("image/x-portable-pixmap"));
-  EXPECT_TRUE(paths["/v1/jobs/{id}/image.pfm"]["get"]["responses"]["200"]["content"].contains("image/x-portable-floatmap"));
-  EXPECT_TRUE(paths["/v1/jobs/{id}/image.f32"]["get"]["responses"]["200"]["content"].contains("application/octet-stream"));
+  EXPECT_TRUE(deref(doc, paths["/v1/jobs/{id}/image.png"]["get"]["responses"]["200"])["content"].contains("image/png"));
+  EXPECT_TRUE(deref(doc, paths["/v1/jobs/{id}/image.ppm"]["get"]["responses"]["200"])["content"].contains("image/x-portable-pixmap"));
+  EXPECT_TRUE(deref(doc, paths["/v1/jobs/{id}/image.pfm"]["get"]["responses"]["200"])["content"].contains("image/x-portable-floatmap"));
+  EXPECT_TRUE(deref(doc, paths["/v1/jobs/{id}/image.f32"]["get"]["responses"]["200"])["content"].contains("application/octet-stream"));
 
   const json& events = paths["/v1/jobs/{id}/events"]["get"];
   EXPECT_TRUE(events["responses"]["200"]["content"].contains("text/event-stream"));
