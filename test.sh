@@ -32,6 +32,10 @@ main_tests() {
   if [ -f tests/browser/package.json ]; then
     (cd tests/browser && { [ -d node_modules/playwright-core ] || npm ci --no-audit --no-fund --loglevel=error >&2; })
   fi
+  # The OpenAPI lint (openapi.redocly_lint) runs the Redocly CLI pinned there.
+  if [ -f tests/api/package.json ]; then
+    (cd tests/api && { [ -d node_modules/@redocly/cli ] || npm ci --no-audit --no-fund --loglevel=error >&2; })
+  fi
   ctest --test-dir build --output-on-failure -j"$(nproc)" "$@"
 }
 

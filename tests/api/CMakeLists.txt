@@ -37,3 +37,19 @@ add_test(NAME openapi.jsonschema
     --scenes ${RT_TEST_DATA}/scenes
     --course ${RT_TEST_DATA}/course)
 set_tests_properties(openapi.jsonschema PROPERTIES TIMEOUT 300 LABELS api)
+
+# The served document through the ecosystem's linter: Redocly CLI, the version
+# pinned in package.json (./test.sh runs npm ci here), recommended rules
+# (redocly.yaml); any error or warning fails.
+find_program(RT_NODE node)
+if(RT_NODE)
+  add_test(NAME openapi.redocly_lint
+    COMMAND ${RT_OPENAPI_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/redocly_lint.py
+      --tool $<TARGET_FILE:rt-dump-openapi>
+      --work ${CMAKE_CURRENT_BINARY_DIR}/redocly-lint
+      --redocly ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/.bin/redocly
+      --config ${CMAKE_CURRENT_SOURCE_DIR}/redocly.yaml)
+  set_tests_properties(openapi.redocly_lint PROPERTIES TIMEOUT 300 LABELS api)
+else()
+  message(STATUS "openapi.redocly_lint: node not found, not registered")
+endif()

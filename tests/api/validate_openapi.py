@@ -365,11 +365,19 @@ def check_defaults_and_examples(scene_schema):
 
 # ---- 3 and 4. scenes against the schema and the decoder -----------------
 
+def components_resolver(doc):
+    """A resolver for the document's "#/components/..." refs. Only the
+    components are handed over: python3-jsonschema's RefResolver takes every
+    object with an "$id" member for a schema with an id, and the paths hold a
+    schema whose properties name "$id" (GET /v1/scene.schema.json)."""
+    return jsonschema.RefResolver("", {"components": doc["components"]})
+
+
 class SceneValidators:
     def __init__(self, doc, scene_schema):
         self.standalone = Draft202012Validator(scene_schema)
         # components/schemas/Scene, resolved inside the OpenAPI document.
-        resolver = jsonschema.RefResolver("", doc)
+        resolver = components_resolver(doc)
         self.component = Draft202012Validator(doc["components"]["schemas"]["Scene"], resolver=resolver)
 
     def valid(self, scene, name, both=True):
@@ -546,7 +554,7 @@ def check_samples(args, doc, work):
         return 0
     check(r.returncode == 0, "rt-dump-openapi samples: %s" % r.stderr)
     samples = load(out)
-    resolver = jsonschema.RefResolver("", doc)
+    resolver = components_resolver(doc)
     schemas = dict(doc["components"]["schemas"])
     schemas["NotReadyProblem"] = deref(doc, doc["components"]["responses"]["NotReady"])[
         "content"]["application/problem+json"]["schema"]
