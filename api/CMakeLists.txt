@@ -1,5 +1,6 @@
 # Scene codecs (course text, JSON) and their schema/OpenAPI description.
 add_library(rt_scene_codecs STATIC
+  nearest_name.cpp
   openapi.cpp
   scene_codec.cpp
   scene_json.cpp
@@ -17,6 +18,7 @@ add_library(rt_api STATIC
   job_json.cpp
   metrics.cpp
   problem.cpp
+  problem_types.cpp
 )
 target_link_libraries(rt_api
   PUBLIC rt_scene_codecs rt_core nlohmann_json::nlohmann_json PkgConfig::HTTPLIB

@@ -48,7 +48,7 @@ nlohmann::json Problem::to_json() const {
 nlohmann::json issue_to_json(const SceneIssue& issue) {
   nlohmann::json j;
   if (issue.line > 0) j["line"] = issue.line;
-  else j["path"] = issue.pointer;
+  else if (!issue.scene_wide) j["path"] = issue.pointer;  // a scene-wide text issue has no place
   j["message"] = issue.message;
   return j;
 }

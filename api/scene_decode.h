@@ -12,9 +12,12 @@
 namespace rt::api {
 
 struct SceneIssue {
-  int line = 0;          // text scenes: 1-based line; 0 for JSON
+  int line = 0;          // text scenes: 1-based line; 0 for JSON and for scene_wide
   std::string pointer;   // JSON scenes: RFC 6901 pointer of the value
   std::string message;
+  // Text scenes: about the scene as a whole (a command it lacks), no line to
+  // point at. Such an issue has neither a line nor a pointer.
+  bool scene_wide = false;
 };
 
 struct DecodeOptions {
@@ -31,7 +34,8 @@ struct SceneDecode {
   [[nodiscard]] bool ok() const { return scene.has_value(); }
 };
 
-// "line 12: ..." / "/objects/3/radii: ..." for logs and the CLI.
+// "line 12: ..." / "/objects/3/radii: ..." / the bare message of a
+// scene-wide issue, for logs and the CLI.
 [[nodiscard]] std::string describe(const SceneIssue& issue);
 
 }  // namespace rt::api

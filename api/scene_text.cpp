@@ -1,19 +1,25 @@
 #include "api/scene_text.h"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <initializer_list>
 #include <optional>
+#include <span>
 #include <string>
+#include <vector>
 
 #include <glm/geometric.hpp>
 
+#include "api/nearest_name.h"
 #include "api/number_format.h"
 #include "api/scene_checks.h"
 
 namespace rt::api {
 
 std::string describe(const SceneIssue& issue) {
+  if (issue.scene_wide) return issue.message;
   if (!issue.pointer.empty() || issue.line == 0) {
     return (issue.pointer.empty() ? std::string("(root)") : issue.pointer) + ": " + issue.message;
   }
@@ -24,6 +30,7 @@ namespace {
 
 constexpr std::size_t kMaxArgs = 8;  // more than any command takes; the rest only counts
 constexpr std::size_t kMaxErrors = 50;
+constexpr std::size_t kMaxTypos = 64;  // unknown commands kept to explain a missing one
 
 struct Line {
   int number = 0;
@@ -34,6 +41,8 @@ struct Line {
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
+// A token starting with '#' starts a comment that runs to the end of the line
+// (no number or command starts with '#'): "# note" and "COLOR 1 0 0 # red".
 Line split(std::string_view s, int number) {
   Line l;
   l.number = number;
@@ -41,7 +50,7 @@ Line split(std::string_view s, int number) {
   bool first = true;
   while (i < s.size()) {
     while (i < s.size() && is_space(s[i])) ++i;
-    if (i >= s.size()) break;
+    if (i >= s.size() || s[i] == '#') break;
     const std::size_t b = i;
     while (i < s.size() && !is_space(s[i])) ++i;
     const std::string_view tok = s.substr(b, i - b);
@@ -63,8 +72,6 @@ class TextDecoder {
   SceneDecode run() {
     int number = 0;
     std::size_t pos = 0;
-    // The empty rest after a final newline is not a line: "the scene has no
-    // DIMENSIONS" is reported on the last line an editor shows.
     while ((pos < text_.size() || number == 0) && !stop_) {
       std::size_t nl = text_.find('\n', pos);
       if (nl == std::string_view::npos) nl = text_.size();
@@ -74,13 +81,30 @@ class TextDecoder {
       if (nl == text_.size()) break;
       pos = nl + 1;
     }
-    last_line_ = number;
     if (!stop_) finish();
     if (out_.errors.empty()) out_.scene = std::move(scene_);
     return std::move(out_);
   }
 
  private:
+  using Handler = void (TextDecoder::*)(const Line&);
+  struct Command {
+    std::string_view name;
+    Handler handle;
+  };
+  // Every command of the format (SCENE.md §3), one row each; a new command is
+  // one row here and one handler below.
+  static std::span<const Command> commands();
+  static std::span<const std::string_view> command_names();
+
+  void command(const Line& l) {
+    for (const Command& c : commands()) {
+      if (c.name == l.command) return (this->*c.handle)(l);
+    }
+    unknown(l);
+  }
+
+  // ------------------------------------------------------------- reporting
   void error(int line, std::string msg, bool limit = false) {
     if (limit) {
       out_.over_limit = true;
@@ -97,6 +121,45 @@ class TextDecoder {
     else warn(line, std::move(msg) + " (" + std::string(what_skipped) + ")");
   }
 
+  void unknown(const Line& l) {
+    const std::string name(l.command.substr(0, 64));
+    const auto near = nearest_name(l.command, command_names());
+    std::string msg = "unknown command '" + name + "'";
+    if (near) msg += ": did you mean " + std::string(*near) + "?";
+    lenient(l.number, std::move(msg));
+    if (near && typos_.size() < kMaxTypos) typos_.push_back({l.number, *near, name, false});
+  }
+
+  // Something required is missing (`missing` says what). If a mistyped
+  // command after `from_line` looks like one of `names`, that line is the
+  // mistake: one error there, listed before the others, replacing the
+  // unknown-command report of the line. Otherwise the error is at `line`
+  // (0: scene-wide, no line).
+  void missing(std::initializer_list<std::string_view> names, int from_line, int line, const std::string& what) {
+    for (Typo& t : typos_) {
+      if (t.used || t.line <= from_line || std::find(names.begin(), names.end(), t.near) == names.end()) continue;
+      t.used = true;
+      auto& list = opt_.strict ? out_.errors : out_.warnings;
+      for (auto it = list.begin(); it != list.end(); ++it) {
+        if (it->line == t.line) {
+          list.erase(it);
+          break;
+        }
+      }
+      out_.errors.insert(out_.errors.begin() + static_cast<std::ptrdiff_t>(explained_++),
+                         {t.line, {}, "unknown command '" + t.name + "': did you mean " + std::string(t.near) +
+                                          "? (" + what + ")"});
+      if (out_.errors.size() >= kMaxErrors) stop_ = true;
+      return;
+    }
+    if (line > 0) error(line, what);
+    else {
+      out_.errors.push_back({0, {}, what, true});
+      if (out_.errors.size() >= kMaxErrors) stop_ = true;
+    }
+  }
+
+  // ------------------------------------------------------------- arguments
   std::optional<double> number(const Line& l, std::size_t i) {
     std::string_view s = l.args[i];
     if (!s.empty() && s[0] == '+') s.remove_prefix(1);
@@ -142,6 +205,10 @@ class TextDecoder {
     return ok;
   }
 
+  void no_arguments(const Line& l) {
+    if (l.argc > 0) lenient(l.number, std::string(l.command) + " takes no arguments", "the extra skipped");
+  }
+
   bool vec3(const Line& l, glm::vec3& v) {
     std::array<double, 3> a{};
     if (!numbers(l, a)) return false;
@@ -171,6 +238,19 @@ class TextDecoder {
     return true;
   }
 
+  // An integer count in [1, limit]; a value over the limit is an over-limit error.
+  bool count(const Line& l, std::int64_t limit, int& out) {
+    std::array<double, 1> a{};
+    if (!numbers(l, a)) return false;
+    const std::string e = checks::integer_in(a[0], 1, limit);
+    if (!e.empty()) {
+      error(l.number, std::string(l.command) + " " + e, e.find("limit") != std::string::npos);
+      return false;
+    }
+    out = static_cast<int>(a[0]);
+    return true;
+  }
+
   Object* object(const Line& l) {
     if (scene_.objects.empty()) {
       error(l.number, std::string(l.command) + " before any NEW_PRIMITIVE");
@@ -187,6 +267,76 @@ class TextDecoder {
     return &scene_.lights.back();
   }
 
+  // ------------------------------------------------------- scene commands
+  void dimensions(const Line& l) {
+    have_dimensions_ = true;  // even when its values are refused below: that error says enough
+    std::array<double, 2> a{};
+    if (!numbers(l, a)) return;
+    const std::string ew = checks::integer_in(a[0], 1, opt_.limits.max_width);
+    const std::string eh = checks::integer_in(a[1], 1, opt_.limits.max_height);
+    if (!ew.empty()) return error(l.number, "DIMENSIONS width " + ew, ew.find("limit") != std::string::npos);
+    if (!eh.empty()) return error(l.number, "DIMENSIONS height " + eh, eh.find("limit") != std::string::npos);
+    if (a[0] * a[1] > static_cast<double>(opt_.limits.max_pixels)) {
+      return error(l.number, "DIMENSIONS " + std::to_string(static_cast<long long>(a[0])) + "x" +
+                                 std::to_string(static_cast<long long>(a[1])) + " exceeds the limit of " +
+                                 std::to_string(opt_.limits.max_pixels) + " pixels",
+                   true);
+    }
+    scene_.width = static_cast<int>(a[0]);
+    scene_.height = static_cast<int>(a[1]);
+  }
+
+  void bg_color(const Line& l) { vec3(l, scene_.background); }
+
+  void ray_depth(const Line& l) {
+    whitted_hint_ = true;
+    count(l, opt_.limits.max_ray_depth, scene_.ray_depth);
+  }
+
+  void ambient_light(const Line& l) {
+    whitted_hint_ = true;
+    vec3(l, scene_.ambient);
+  }
+
+  // Each camera command is marked seen even when its value is refused: that
+  // error was reported on its own line already.
+  void camera_position(const Line& l) {
+    cam_[0] = true;
+    vec3(l, scene_.camera.position);
+  }
+  void camera_right(const Line& l) {
+    cam_[1] = true;
+    nonzero_vec3(l, scene_.camera.right);
+  }
+  void camera_up(const Line& l) {
+    cam_[2] = true;
+    nonzero_vec3(l, scene_.camera.up);
+  }
+  void camera_forward(const Line& l) {
+    cam_[3] = true;
+    nonzero_vec3(l, scene_.camera.forward);
+  }
+  void camera_fov_x(const Line& l) {
+    cam_[4] = true;
+    std::array<double, 1> a{};
+    if (!numbers(l, a)) return;
+    if (std::string e = checks::fov(a[0]); !e.empty()) return error(l.number, "CAMERA_FOV_X " + e);
+    scene_.camera.fov_x = static_cast<float>(a[0]);
+  }
+
+  // ------------------------------------------------------ object commands
+  void new_primitive(const Line& l) {
+    no_arguments(l);
+    close_object();
+    if (static_cast<std::int64_t>(scene_.objects.size()) >= opt_.limits.max_objects) {
+      return error(l.number, "more than " + std::to_string(opt_.limits.max_objects) + " primitives (the limit)",
+                   true);
+    }
+    scene_.objects.emplace_back();
+    object_line_.push_back(l.number);
+    object_shape_line_.push_back(0);
+  }
+
   void shape(const Line& l, ShapeType type) {
     Object* o = object(l);
     if (o == nullptr) return;
@@ -197,193 +347,200 @@ class TextDecoder {
       return;
     }
     if (object_shape_line_.back() != 0) {
-      warn(l.number, "a second shape for the primitive of line " +
-                         std::to_string(object_line_.back()) + " replaces the first");
+      warn(l.number, "a second shape for the primitive of line " + std::to_string(object_line_.back()) +
+                         " replaces the first");
     }
     o->shape = type;
     o->size = v;  // a plane's normal is normalised when the render is prepared
     object_shape_line_.back() = l.number;
   }
+  void plane(const Line& l) { shape(l, ShapeType::plane); }
+  void ellipsoid(const Line& l) { shape(l, ShapeType::ellipsoid); }
+  void box(const Line& l) { shape(l, ShapeType::box); }
 
-  void command(const Line& l) {
-    const std::string_view c = l.command;
-    if (c == "DIMENSIONS") {
-      have_dimensions_ = true;  // even when its values are refused below: that error says enough
-      std::array<double, 2> a{};
-      if (!numbers(l, a)) return;
-      const std::string ew = checks::integer_in(a[0], 1, opt_.limits.max_width);
-      const std::string eh = checks::integer_in(a[1], 1, opt_.limits.max_height);
-      if (!ew.empty()) return error(l.number, "DIMENSIONS width " + ew, ew.find("limit") != std::string::npos);
-      if (!eh.empty()) return error(l.number, "DIMENSIONS height " + eh, eh.find("limit") != std::string::npos);
-      if (a[0] * a[1] > static_cast<double>(opt_.limits.max_pixels)) {
-        return error(l.number, "DIMENSIONS " + std::to_string(static_cast<long long>(a[0])) + "x" +
-                                   std::to_string(static_cast<long long>(a[1])) +
-                                   " exceeds the limit of " + std::to_string(opt_.limits.max_pixels) +
-                                   " pixels",
-                     true);
-      }
-      scene_.width = static_cast<int>(a[0]);
-      scene_.height = static_cast<int>(a[1]);
-      have_dimensions_ = true;
-    } else if (c == "BG_COLOR") {
-      vec3(l, scene_.background);
-    } else if (c == "RAY_DEPTH") {
-      whitted_hint_ = true;
-      std::array<double, 1> a{};
-      if (!numbers(l, a)) return;
-      const std::string e = checks::integer_in(a[0], 1, opt_.limits.max_ray_depth);
-      if (!e.empty()) return error(l.number, "RAY_DEPTH " + e, e.find("limit") != std::string::npos);
-      scene_.ray_depth = static_cast<int>(a[0]);
-    } else if (c == "AMBIENT_LIGHT") {
-      whitted_hint_ = true;
-      vec3(l, scene_.ambient);
-    } else if (c == "CAMERA_POSITION") {
-      vec3(l, scene_.camera.position);
-      cam_[0] = true;  // seen: a bad value was reported on its own line already
-    } else if (c == "CAMERA_RIGHT") {
-      nonzero_vec3(l, scene_.camera.right);
-      cam_[1] = true;
-    } else if (c == "CAMERA_UP") {
-      nonzero_vec3(l, scene_.camera.up);
-      cam_[2] = true;
-    } else if (c == "CAMERA_FORWARD") {
-      nonzero_vec3(l, scene_.camera.forward);
-      cam_[3] = true;
-    } else if (c == "CAMERA_FOV_X") {
-      cam_[4] = true;
-      std::array<double, 1> a{};
-      if (!numbers(l, a)) return;
-      if (std::string e = checks::fov(a[0]); !e.empty()) return error(l.number, "CAMERA_FOV_X " + e);
-      scene_.camera.fov_x = static_cast<float>(a[0]);
-      cam_[4] = true;
-    } else if (c == "NEW_PRIMITIVE") {
-      if (l.argc > 0) lenient(l.number, "NEW_PRIMITIVE takes no arguments", "the extra skipped");
-      close_object();
-      if (static_cast<std::int64_t>(scene_.objects.size()) >= opt_.limits.max_objects) {
-        return error(l.number, "more than " + std::to_string(opt_.limits.max_objects) + " primitives (the limit)", true);
-      }
-      scene_.objects.emplace_back();
-      object_line_.push_back(l.number);
-      object_shape_line_.push_back(0);
-    } else if (c == "PLANE") {
-      shape(l, ShapeType::plane);
-    } else if (c == "ELLIPSOID") {
-      shape(l, ShapeType::ellipsoid);
-    } else if (c == "BOX") {
-      shape(l, ShapeType::box);
-    } else if (c == "POSITION") {
-      if (Object* o = object(l)) vec3(l, o->position);
-    } else if (c == "ROTATION") {
-      Object* o = object(l);
-      if (o == nullptr) return;
-      std::array<double, 4> a{};
-      if (!numbers(l, a)) return;
-      const glm::quat q(static_cast<float>(a[3]), static_cast<float>(a[0]), static_cast<float>(a[1]),
-                        static_cast<float>(a[2]));
-      if (q.x == 0.0f && q.y == 0.0f && q.z == 0.0f && q.w == 0.0f) {
-        return error(l.number, "ROTATION must not be a zero quaternion");
-      }
-      o->rotation = q;  // normalised when the render is prepared
-    } else if (c == "COLOR") {
-      if (Object* o = object(l)) vec3(l, o->color);
-    } else if (c == "METALLIC" || c == "DIELECTRIC") {
-      Object* o = object(l);
-      if (o == nullptr) return;
-      if (l.argc > 0) lenient(l.number, std::string(c) + " takes no arguments", "the extra skipped");
-      o->material = c == "METALLIC" ? Material::metallic : Material::dielectric;
-    } else if (c == "IOR") {
-      Object* o = object(l);
-      if (o == nullptr) return;
-      std::array<double, 1> a{};
-      if (!numbers(l, a)) return;
-      if (std::string e = checks::positive(a[0]); !e.empty()) return error(l.number, "IOR " + e);
-      o->ior = static_cast<float>(a[0]);
-    } else if (c == "NEW_LIGHT") {
-      whitted_hint_ = true;
-      if (l.argc > 0) lenient(l.number, "NEW_LIGHT takes no arguments", "the extra skipped");
-      close_light();
-      if (static_cast<std::int64_t>(scene_.lights.size()) >= opt_.limits.max_lights) {
-        return error(l.number, "more than " + std::to_string(opt_.limits.max_lights) + " lights (the limit)", true);
-      }
-      scene_.lights.emplace_back();
-      light_line_ = l.number;
-      light_kind_ = false;
-      light_intensity_ = false;
-    } else if (c == "LIGHT_INTENSITY") {
-      if (Light* li = light(l)) {
-        vec3(l, li->intensity);
-        light_intensity_ = true;  // seen, even if refused: one error per mistake
-      }
-    } else if (c == "LIGHT_DIRECTION") {
-      Light* li = light(l);
-      if (li == nullptr) return;
-      light_kind_ = true;
-      glm::vec3 d;
-      if (!nonzero_vec3(l, d)) return;
-      li->type = LightType::directional;
-      li->direction = d;  // normalised when the render is prepared
-      light_kind_ = true;
-    } else if (c == "LIGHT_POSITION") {
-      Light* li = light(l);
-      if (li == nullptr) return;
-      light_kind_ = true;
-      if (!vec3(l, li->position)) return;
-      li->type = LightType::point;
-      light_kind_ = true;
-    } else if (c == "LIGHT_ATTENUATION") {
-      Light* li = light(l);
-      if (li == nullptr) return;
-      glm::vec3 a;
-      if (!vec3(l, a)) return;
-      if (a.x < 0.0f || a.y < 0.0f || a.z < 0.0f || !checks::nonzero(a)) {
-        return error(l.number, "LIGHT_ATTENUATION must be non-negative and not all zero");
-      }
-      li->attenuation = a;
-    } else {
-      lenient(l.number, "unknown command '" + std::string(c.substr(0, 64)) + "'");
+  void position(const Line& l) {
+    if (Object* o = object(l)) vec3(l, o->position);
+  }
+
+  void rotation(const Line& l) {
+    Object* o = object(l);
+    if (o == nullptr) return;
+    std::array<double, 4> a{};
+    if (!numbers(l, a)) return;
+    const glm::quat q(static_cast<float>(a[3]), static_cast<float>(a[0]), static_cast<float>(a[1]),
+                      static_cast<float>(a[2]));
+    if (q.x == 0.0f && q.y == 0.0f && q.z == 0.0f && q.w == 0.0f) {
+      return error(l.number, "ROTATION must not be a zero quaternion");
+    }
+    o->rotation = q;  // normalised when the render is prepared
+  }
+
+  void color(const Line& l) {
+    if (Object* o = object(l)) vec3(l, o->color);
+  }
+
+  void material(const Line& l, Material m) {
+    Object* o = object(l);
+    if (o == nullptr) return;
+    no_arguments(l);
+    o->material = m;
+  }
+  void metallic(const Line& l) { material(l, Material::metallic); }
+  void dielectric(const Line& l) { material(l, Material::dielectric); }
+
+  void ior(const Line& l) {
+    Object* o = object(l);
+    if (o == nullptr) return;
+    std::array<double, 1> a{};
+    if (!numbers(l, a)) return;
+    if (std::string e = checks::positive(a[0]); !e.empty()) return error(l.number, "IOR " + e);
+    o->ior = static_cast<float>(a[0]);
+  }
+
+  // ------------------------------------------------------- light commands
+  void new_light(const Line& l) {
+    whitted_hint_ = true;
+    no_arguments(l);
+    close_light();
+    if (static_cast<std::int64_t>(scene_.lights.size()) >= opt_.limits.max_lights) {
+      return error(l.number, "more than " + std::to_string(opt_.limits.max_lights) + " lights (the limit)", true);
+    }
+    scene_.lights.emplace_back();
+    light_line_ = l.number;
+    light_kind_ = false;
+    light_intensity_ = false;
+  }
+
+  void light_intensity(const Line& l) {
+    if (Light* li = light(l)) {
+      light_intensity_ = true;  // seen, even if refused: one error per mistake
+      vec3(l, li->intensity);
     }
   }
 
+  void light_direction(const Line& l) {
+    Light* li = light(l);
+    if (li == nullptr) return;
+    light_kind_ = true;
+    glm::vec3 d;
+    if (!nonzero_vec3(l, d)) return;
+    li->type = LightType::directional;
+    li->direction = d;  // normalised when the render is prepared
+  }
+
+  void light_position(const Line& l) {
+    Light* li = light(l);
+    if (li == nullptr) return;
+    light_kind_ = true;
+    if (!vec3(l, li->position)) return;
+    li->type = LightType::point;
+  }
+
+  void light_attenuation(const Line& l) {
+    Light* li = light(l);
+    if (li == nullptr) return;
+    glm::vec3 a;
+    if (!vec3(l, a)) return;
+    if (a.x < 0.0f || a.y < 0.0f || a.z < 0.0f || !checks::nonzero(a)) {
+      return error(l.number, "LIGHT_ATTENUATION must be non-negative and not all zero");
+    }
+    li->attenuation = a;
+  }
+
+  // ------------------------------------------------- what must be present
+  // A primitive or light lacking a command is an error at its NEW_ line.
   void close_object() {
     if (!scene_.objects.empty() && object_shape_line_.back() == 0) {
-      error(object_line_.back(), "NEW_PRIMITIVE has no shape (PLANE, ELLIPSOID or BOX)");
+      missing({"PLANE", "ELLIPSOID", "BOX"}, object_line_.back(), object_line_.back(),
+              "NEW_PRIMITIVE has no shape (PLANE, ELLIPSOID or BOX)");
     }
   }
 
   void close_light() {
     if (scene_.lights.empty()) return;
-    if (!light_kind_) error(light_line_, "NEW_LIGHT has neither LIGHT_DIRECTION nor LIGHT_POSITION");
-    if (!light_intensity_) error(light_line_, "NEW_LIGHT has no LIGHT_INTENSITY");
+    if (!light_kind_) {
+      missing({"LIGHT_DIRECTION", "LIGHT_POSITION"}, light_line_, light_line_,
+              "NEW_LIGHT has neither LIGHT_DIRECTION nor LIGHT_POSITION");
+    }
+    if (!light_intensity_) missing({"LIGHT_INTENSITY"}, light_line_, light_line_, "NEW_LIGHT has no LIGHT_INTENSITY");
   }
 
+  // A scene-wide command the scene lacks has no line to point at (the last
+  // line would blame an innocent command), unless a typo explains it.
   void finish() {
     close_object();
     close_light();
-    const int end = last_line_;
-    if (!have_dimensions_) error(end, "the scene has no DIMENSIONS");
-    static constexpr const char* kCam[] = {"CAMERA_POSITION", "CAMERA_RIGHT", "CAMERA_UP",
-                                           "CAMERA_FORWARD", "CAMERA_FOV_X"};
-    for (int i = 0; i < 5; ++i) {
-      if (!cam_[i]) error(end, std::string("the scene has no ") + kCam[i]);
+    if (!have_dimensions_) missing({"DIMENSIONS"}, 0, 0, "the scene has no DIMENSIONS");
+    static constexpr std::string_view kCam[] = {"CAMERA_POSITION", "CAMERA_RIGHT", "CAMERA_UP", "CAMERA_FORWARD",
+                                                "CAMERA_FOV_X"};
+    for (std::size_t i = 0; i < cam_.size(); ++i) {
+      if (!cam_[i]) missing({kCam[i]}, 0, 0, "the scene has no " + std::string(kCam[i]));
     }
     scene_.integrator = whitted_hint_ ? Integrator::whitted : Integrator::flat;
   }
+
+  struct Typo {
+    int line;
+    std::string_view near;  // the known command it looks like (a row of commands())
+    std::string name;       // as written, at most 64 characters
+    bool used;              // already explains a missing command
+  };
 
   std::string_view text_;
   const DecodeOptions& opt_;
   Scene scene_;
   SceneDecode out_;
   bool stop_ = false;
-  int last_line_ = 0;
   bool have_dimensions_ = false;
   bool whitted_hint_ = false;  // RAY_DEPTH, AMBIENT_LIGHT or NEW_LIGHT seen
-  std::array<bool, 5> cam_{};
+  std::array<bool, 5> cam_{};  // CAMERA_POSITION, _RIGHT, _UP, _FORWARD, _FOV_X seen
   std::vector<int> object_line_;        // NEW_PRIMITIVE line of each object
   std::vector<int> object_shape_line_;  // its shape command's line, 0 = none yet
   int light_line_ = 0;
   bool light_kind_ = false;
   bool light_intensity_ = false;
+  std::vector<Typo> typos_;     // unknown commands close to a known one, at most kMaxTypos
+  std::size_t explained_ = 0;   // errors at the front of out_.errors that a typo explains
 };
+
+std::span<const TextDecoder::Command> TextDecoder::commands() {
+  static constexpr Command kTable[] = {
+      {"DIMENSIONS", &TextDecoder::dimensions},
+      {"BG_COLOR", &TextDecoder::bg_color},
+      {"RAY_DEPTH", &TextDecoder::ray_depth},
+      {"AMBIENT_LIGHT", &TextDecoder::ambient_light},
+      {"CAMERA_POSITION", &TextDecoder::camera_position},
+      {"CAMERA_RIGHT", &TextDecoder::camera_right},
+      {"CAMERA_UP", &TextDecoder::camera_up},
+      {"CAMERA_FORWARD", &TextDecoder::camera_forward},
+      {"CAMERA_FOV_X", &TextDecoder::camera_fov_x},
+      {"NEW_PRIMITIVE", &TextDecoder::new_primitive},
+      {"PLANE", &TextDecoder::plane},
+      {"ELLIPSOID", &TextDecoder::ellipsoid},
+      {"BOX", &TextDecoder::box},
+      {"POSITION", &TextDecoder::position},
+      {"ROTATION", &TextDecoder::rotation},
+      {"COLOR", &TextDecoder::color},
+      {"METALLIC", &TextDecoder::metallic},
+      {"DIELECTRIC", &TextDecoder::dielectric},
+      {"IOR", &TextDecoder::ior},
+      {"NEW_LIGHT", &TextDecoder::new_light},
+      {"LIGHT_INTENSITY", &TextDecoder::light_intensity},
+      {"LIGHT_DIRECTION", &TextDecoder::light_direction},
+      {"LIGHT_POSITION", &TextDecoder::light_position},
+      {"LIGHT_ATTENUATION", &TextDecoder::light_attenuation},
+  };
+  return kTable;
+}
+
+std::span<const std::string_view> TextDecoder::command_names() {
+  static const std::vector<std::string_view> names = [] {
+    std::vector<std::string_view> v;
+    for (const Command& c : commands()) v.push_back(c.name);
+    return v;
+  }();
+  return names;
+}
 
 }  // namespace
 

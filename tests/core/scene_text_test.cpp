@@ -294,9 +294,81 @@ TEST(SceneText, incomplete_primitives_lights_and_camera_are_errors) {
   EXPECT_TRUE(fails_at(decode_text_scene(with_inserted(13, "NEW_PRIMITIVE")), 13, "has no shape"));
   EXPECT_TRUE(fails_at(decode_text_scene(with_line(11, "")), 10, "neither LIGHT_DIRECTION nor LIGHT_POSITION"));
   EXPECT_TRUE(fails_at(decode_text_scene(with_line(12, "")), 10, "no LIGHT_INTENSITY"));
-  // Missing whole-scene commands are reported on the last line.
-  EXPECT_TRUE(fails_at(decode_text_scene(with_line(1, "")), 16, "no DIMENSIONS"));
-  EXPECT_TRUE(fails_at(decode_text_scene(with_line(9, "")), 16, "no CAMERA_FOV_X"));
+  // Missing whole-scene commands have no line: the last line is innocent.
+  for (const auto& [line, what] : {std::pair{1, "the scene has no DIMENSIONS"}, {9, "the scene has no CAMERA_FOV_X"}}) {
+    const SceneDecode d = decode_text_scene(with_line(line, ""));
+    ASSERT_EQ(d.errors.size(), 1u) << issues(d.errors);
+    EXPECT_TRUE(d.errors[0].scene_wide);
+    EXPECT_EQ(d.errors[0].line, 0);
+    EXPECT_EQ(d.errors[0].message, what);
+    EXPECT_EQ(api::describe(d.errors[0]), what);  // no "line N: ", no "(root): "
+  }
+}
+
+// The issue's case: a mistyped required command is the error, at its own
+// line, first in the list, with the name it was meant to be; no error blames
+// the last line and no warning repeats it.
+TEST(SceneText, a_typo_of_a_missing_command_is_the_error_at_its_line) {
+  auto lines = kBase;
+  lines[4] = "CAMERA_POSITON 0 1.5 0";  // line 5
+  lines.push_back("LIGHT_DIR 1 2 3");    // line 17: unknown, like nothing: stays a warning
+  for (const bool strict : {false, true}) {
+    DecodeOptions o;
+    o.strict = strict;
+    const SceneDecode d = decode_text_scene(join(lines), o);
+    ASSERT_FALSE(d.errors.empty());
+    EXPECT_EQ(d.errors[0].line, 5) << issues(d.errors);
+    EXPECT_EQ(d.errors[0].message,
+              "unknown command 'CAMERA_POSITON': did you mean CAMERA_POSITION? (the scene has no CAMERA_POSITION)");
+    for (const auto& e : d.errors) EXPECT_NE(e.line, 16) << issues(d.errors);
+    for (const auto& w : d.warnings) EXPECT_NE(w.line, 5) << issues(d.warnings);
+    EXPECT_EQ(d.errors.size(), strict ? 2u : 1u) << issues(d.errors);  // strict: LIGHT_DIR too
+  }
+}
+
+TEST(SceneText, typos_inside_a_primitive_or_light_explain_what_it_lacks) {
+  const SceneDecode shape = decode_text_scene(with_line(14, "ELIPSOID 1 2 3"));
+  ASSERT_EQ(shape.errors.size(), 1u) << issues(shape.errors);
+  EXPECT_TRUE(fails_at(shape, 14, "did you mean ELLIPSOID? (NEW_PRIMITIVE has no shape"));
+  const SceneDecode light = decode_text_scene(with_line(12, "LIGHT_INTENSITI 1 1 1"));
+  ASSERT_EQ(light.errors.size(), 1u) << issues(light.errors);
+  EXPECT_TRUE(fails_at(light, 12, "did you mean LIGHT_INTENSITY? (NEW_LIGHT has no LIGHT_INTENSITY)"));
+}
+
+TEST(SceneText, unknown_commands_close_to_a_known_one_suggest_it) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"COLOUR 1 1 1", "did you mean COLOR?"},     {"color 1 1 1", "did you mean COLOR?"},
+      {"POSITOIN 0 0 0", "did you mean POSITION?"}, {"IOT 1.5", "did you mean IOR?"},
+  };
+  for (const auto& [text, hint] : cases) {
+    const SceneDecode d = decode_text_scene(with_inserted(17, text));
+    ASSERT_TRUE(d.ok()) << text << issues(d.errors);
+    ASSERT_EQ(d.warnings.size(), 1u) << text;
+    EXPECT_NE(d.warnings[0].message.find(hint), std::string::npos) << d.warnings[0].message;
+  }
+  for (const char* far : {"SHININESS 3", "XY 1", "LIGHT_DIR 1 2 3"}) {
+    const SceneDecode d = decode_text_scene(with_inserted(17, far));
+    ASSERT_EQ(d.warnings.size(), 1u) << far;
+    EXPECT_EQ(d.warnings[0].message.find("did you mean"), std::string::npos) << d.warnings[0].message;
+  }
+}
+
+// '#' starts a comment, on its own line or after a command: never a warning,
+// never an error, also when strict.
+TEST(SceneText, hash_starts_a_comment) {
+  auto lines = kBase;
+  lines.insert(lines.begin() + 2, "# a comment");
+  lines.insert(lines.begin() + 3, "   #NEW_PRIMITIVE");
+  lines.back() = "COLOR 1 0 0 # red";
+  for (const bool strict : {false, true}) {
+    DecodeOptions o;
+    o.strict = strict;
+    const SceneDecode d = decode_text_scene(join(lines), o);
+    ASSERT_TRUE(d.ok()) << issues(d.errors);
+    EXPECT_TRUE(d.warnings.empty()) << issues(d.warnings);
+    EXPECT_EQ(d.scene->objects.size(), 1u);
+    expect_vec3_eq(d.scene->objects[0].color, {1.0f, 0.0f, 0.0f}, "color");
+  }
 }
 
 // A refused value is one mistake: it must not also count as the command
@@ -318,8 +390,8 @@ TEST(SceneText, one_error_per_bad_line) {
 std::string messy_scene() {
   auto lines = kBase;
   lines.insert(lines.begin() + 4, "LIGHT_DIR 1 2 3");      // line 5: unknown command
-  lines.insert(lines.begin() + 5, "# a comment");          // line 6
-  lines.insert(lines.begin() + 6, "#NEW_PRIMITIVE");       // line 7
+  lines.insert(lines.begin() + 5, "# a comment");          // line 6: a comment
+  lines.insert(lines.begin() + 6, "SHININESS 7");          // line 7: unknown command
   lines[11] = "CAMERA_FOV_X 1.5708 1.75217";               // line 12: extra argument
   lines.push_back("COLOR 0.5 0.25 1 7");                   // line 20: extra argument
   return join(lines);
@@ -330,16 +402,15 @@ TEST(SceneText, lenient_reading_warns_with_line_numbers) {
   ASSERT_TRUE(d.ok()) << issues(d.errors);
   std::vector<int> lines;
   for (const auto& w : d.warnings) lines.push_back(w.line);
-  EXPECT_EQ(lines, (std::vector<int>{5, 6, 7, 12, 20})) << issues(d.warnings);
-  ASSERT_EQ(d.warnings.size(), 5u);
+  EXPECT_EQ(lines, (std::vector<int>{5, 7, 12, 20})) << issues(d.warnings);
+  ASSERT_EQ(d.warnings.size(), 4u);
   EXPECT_NE(d.warnings[0].message.find("unknown command 'LIGHT_DIR'"), std::string::npos);
-  EXPECT_NE(d.warnings[2].message.find("'#NEW_PRIMITIVE'"), std::string::npos);
-  EXPECT_NE(d.warnings[3].message.find("CAMERA_FOV_X takes 1 argument, got 2"), std::string::npos);
+  EXPECT_NE(d.warnings[1].message.find("'SHININESS'"), std::string::npos);
+  EXPECT_NE(d.warnings[2].message.find("CAMERA_FOV_X takes 1 argument, got 2"), std::string::npos);
   EXPECT_EQ(api::describe(d.warnings[0]).rfind("line 5: ", 0), 0u) << api::describe(d.warnings[0]);
   // The extra arguments are skipped, the rest of the command is kept.
   EXPECT_EQ(d.scene->camera.fov_x, 1.5708f);
   expect_vec3_eq(d.scene->objects[0].color, {0.5f, 0.25f, 1.0f}, "color");
-  // '#NEW_PRIMITIVE' did not start a primitive.
   EXPECT_EQ(d.scene->objects.size(), 1u);
 }
 
@@ -349,7 +420,8 @@ TEST(SceneText, strict_reading_turns_warnings_into_errors) {
   const SceneDecode d = decode_text_scene(messy_scene(), strict);
   EXPECT_FALSE(d.ok());
   EXPECT_FALSE(d.over_limit);
-  for (const int line : {5, 6, 7, 12, 20}) EXPECT_TRUE(fails_at(d, line, "")) << "line " << line;
+  for (const int line : {5, 7, 12, 20}) EXPECT_TRUE(fails_at(d, line, "")) << "line " << line;
+  EXPECT_EQ(d.errors.size(), 4u) << issues(d.errors);
   EXPECT_TRUE(d.warnings.empty()) << issues(d.warnings);
   // And a clean scene is still fine when strict.
   EXPECT_TRUE(decode_text_scene(join(kBase), strict).ok());

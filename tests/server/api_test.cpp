@@ -62,10 +62,12 @@ TEST_F(Api, PostJobAnswers202WithLocationAndStatus) {
 }
 
 TEST_F(Api, PostJobReturnsLenientWarningsWithLines) {
-  const json j = submit("# a comment\n" + small_scene(16, 16, 2) + "FOO 1 2\n");
-  ASSERT_EQ(j["warnings"].size(), 2u) << j.dump();
-  EXPECT_EQ(j["warnings"][0]["line"], 1);
-  EXPECT_NE(j["warnings"][1]["message"].get<std::string>().find("FOO"), std::string::npos);
+  // A '#' line is a comment, not a warning; FOO is the one warning, at its line.
+  const std::string scene = "# a comment\n" + small_scene(16, 16, 2);
+  const json j = submit(scene + "FOO 1 2\n");
+  ASSERT_EQ(j["warnings"].size(), 1u) << j.dump();
+  EXPECT_EQ(j["warnings"][0]["line"], static_cast<int>(std::count(scene.begin(), scene.end(), '\n')) + 1);
+  EXPECT_NE(j["warnings"][0]["message"].get<std::string>().find("FOO"), std::string::npos);
 }
 
 TEST_F(Api, StrictTextSceneRejectsUnknownCommandWithItsLine) {
