@@ -5,7 +5,9 @@ add_library(rt_core STATIC
   image.cpp
   image_compare.cpp
   image_io.cpp
+  image_thumbnail.cpp
   integrator.cpp
+  pfm_decode.cpp
   renderer.cpp
   world.cpp
   world_avx2.cpp

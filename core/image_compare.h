@@ -25,7 +25,16 @@ struct CompareResult {
 [[nodiscard]] CompareResult compare_images(const Image8& actual, const Image8& expected, int threshold = 8);
 
 // Where the images differ: black where equal, pixels within the threshold in
-// dark blue, pixels over it in red scaled by the difference.
+// dark blue, pixels over it in red scaled by the difference (128 + the largest
+// channel difference). So that a few isolated pixels stay visible in a large
+// image, each differing pixel is also marked by the square of radius
+// diff_mark_radius() around it: dark blue (0, 0, 96) around pixels within the
+// threshold, red (200, 0, 0) around pixels over it (red wins); the differing
+// pixels themselves keep their own colour.
 [[nodiscard]] Image8 diff_image(const Image8& actual, const Image8& expected, int threshold = 8);
+
+// The mark radius in pixels: max(width, height) / 480, so 0 (no squares) up to
+// 479 pixels, 4 at 1920x1080 (9x9 squares, ~3 screen pixels when shown 600 wide).
+[[nodiscard]] int diff_mark_radius(int width, int height);
 
 }  // namespace rt

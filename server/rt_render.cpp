@@ -1,17 +1,21 @@
 // rt-render: the command-line renderer, as the course's grading bot calls it
 // (`run.sh <scene> <out.ppm>`). Exit codes: 0 success, 2 bad scene, 1 otherwise.
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <charconv>
 #include <cstdio>
-#include <fstream>
+#include <cstring>
 #include <iostream>
-#include <iterator>
 #include <mutex>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "api/scene_codec.h"
 #include "core/image_io.h"
@@ -32,154 +36,231 @@ bool ends_with(std::string_view s, std::string_view suffix) {
   return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
 }
 
-std::optional<std::string> read_all(const std::string& path) {
-  if (path == "-") {
-    std::ostringstream ss;
-    ss << std::cin.rdbuf();
-    return ss.str();
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-}  // namespace
-
-int main(int argc, char** argv) {
+struct Args {
   std::string scene_path, out_path;
   std::optional<rt::ImageFormat> format;
   std::optional<rt::Integrator> integrator;
   rt::RenderOptions options;
   rt::api::DecodeOptions decode;
+};
 
+// One option with its value (argv[i + 1]); false after saying what is wrong.
+bool parse_option(std::string_view a, std::string_view v, Args& out) {
+  if (a == "--format") {
+    out.format = rt::image_format_from_name(v);
+    if (!out.format) std::cerr << "rt-render: unknown format '" << v << "'\n";
+    return out.format.has_value();
+  }
+  if (a == "--threads") {
+    int t = -1;
+    const auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), t);
+    if (ec != std::errc() || p != v.data() + v.size() || t < 0 || t > 1024) {
+      std::cerr << "rt-render: --threads takes a number from 0 (all) to 1024\n";
+      return false;
+    }
+    out.options.threads = t;
+    return true;
+  }
+  if (a == "--depth-limit-color") {
+    if (v == "background") out.options.depth_limit_color = rt::DepthLimitColor::background;
+    else if (v == "black") out.options.depth_limit_color = rt::DepthLimitColor::black;
+    else {
+      std::cerr << "rt-render: --depth-limit-color is background or black\n";
+      return false;
+    }
+    return true;
+  }
+  // --integrator
+  if (v == "whitted") out.integrator = rt::Integrator::whitted;
+  else if (v == "flat") out.integrator = rt::Integrator::flat;
+  else {
+    std::cerr << "rt-render: --integrator is flat or whitted\n";
+    return false;
+  }
+  return true;
+}
+
+// nullopt: parsed; otherwise the exit code (after --help or a mistake).
+std::optional<int> parse_args(int argc, char** argv, Args& out) {
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
-    auto value = [&](std::string_view name) -> std::optional<std::string_view> {
-      if (i + 1 >= argc) {
-        std::cerr << "rt-render: " << name << " needs a value\n";
-        return std::nullopt;
-      }
-      return std::string_view(argv[++i]);
-    };
     if (a == "-h" || a == "--help") {
       usage(std::cout);
       return kExitOk;
-    } else if (a == "--format") {
-      const auto v = value(a);
-      if (!v) return kExitFailure;
-      format = rt::image_format_from_name(*v);
-      if (!format) {
-        std::cerr << "rt-render: unknown format '" << *v << "'\n";
+    }
+    if (a == "--format" || a == "--threads" || a == "--depth-limit-color" || a == "--integrator") {
+      if (i + 1 >= argc) {
+        std::cerr << "rt-render: " << a << " needs a value\n";
         return kExitFailure;
       }
-    } else if (a == "--threads") {
-      const auto v = value(a);
-      if (!v) return kExitFailure;
-      try {
-        options.threads = std::stoi(std::string(*v));
-      } catch (...) {
-        options.threads = -1;
-      }
-      if (options.threads < 0 || options.threads > 1024) {
-        std::cerr << "rt-render: --threads takes a number from 0 (all) to 1024\n";
-        return kExitFailure;
-      }
-    } else if (a == "--depth-limit-color") {
-      const auto v = value(a);
-      if (!v) return kExitFailure;
-      if (*v == "background") options.depth_limit_color = rt::DepthLimitColor::background;
-      else if (*v == "black") options.depth_limit_color = rt::DepthLimitColor::black;
-      else {
-        std::cerr << "rt-render: --depth-limit-color is background or black\n";
-        return kExitFailure;
-      }
-    } else if (a == "--integrator") {
-      const auto v = value(a);
-      if (!v) return kExitFailure;
-      if (*v == "whitted") integrator = rt::Integrator::whitted;
-      else if (*v == "flat") integrator = rt::Integrator::flat;
-      else {
-        std::cerr << "rt-render: --integrator is flat or whitted\n";
-        return kExitFailure;
-      }
+      if (!parse_option(a, argv[++i], out)) return kExitFailure;
     } else if (a == "--strict") {
-      decode.strict = true;
-    } else if (a.size() > 1 && a[0] == '-' && a != "-") {
+      out.decode.strict = true;
+    } else if (a.size() > 1 && a[0] == '-') {
       std::cerr << "rt-render: unknown option '" << a << "'\n";
       usage(std::cerr);
       return kExitFailure;
-    } else if (scene_path.empty()) {
-      scene_path = a;
-    } else if (out_path.empty()) {
-      out_path = a;
+    } else if (out.scene_path.empty()) {
+      out.scene_path = a;
+    } else if (out.out_path.empty()) {
+      out.out_path = a;
     } else {
       usage(std::cerr);
       return kExitFailure;
     }
   }
-  if (scene_path.empty() || out_path.empty()) {
+  if (out.scene_path.empty() || out.out_path.empty()) {
     usage(std::cerr);
     return kExitFailure;
   }
-  if (!format) {
+  if (!out.format) {
     for (auto f : {rt::ImageFormat::png, rt::ImageFormat::ppm, rt::ImageFormat::pfm, rt::ImageFormat::f32}) {
-      if (ends_with(out_path, std::string(".") + std::string(rt::image_format_name(f)))) format = f;
+      if (ends_with(out.out_path, std::string(".") + std::string(rt::image_format_name(f)))) out.format = f;
     }
-    if (!format) {
-      std::cerr << "rt-render: cannot tell the format of '" << out_path << "': use --format\n";
+    if (!out.format) {
+      std::cerr << "rt-render: cannot tell the format of '" << out.out_path << "': use --format\n";
       return kExitFailure;
     }
   }
+  return std::nullopt;
+}
 
-  const auto body = read_all(scene_path);
-  if (!body) {
-    std::cerr << "rt-render: cannot read '" << scene_path << "'\n";
-    return kExitFailure;
+// The output file, opened before the render so that a path it cannot write
+// fails at once, not after the render's seconds. Opened without truncating:
+// an existing image stays as it was until the new one is written; a file this
+// run created is removed again if the run fails before writing it.
+class OutputFile {
+ public:
+  explicit OutputFile(std::string path) : path_(std::move(path)) {}
+  OutputFile(const OutputFile&) = delete;
+  OutputFile& operator=(const OutputFile&) = delete;
+  ~OutputFile() {
+    if (fd_ >= 0) ::close(fd_);
+    if (created_ && !written_) ::unlink(path_.c_str());
   }
-  const auto encoding = ends_with(scene_path, ".json") ? rt::api::SceneEncoding::json
-                        : ends_with(scene_path, ".txt") ? rt::api::SceneEncoding::text
-                                                        : rt::api::sniff_encoding(*body);
-  rt::api::SceneDecode decoded = rt::api::decode_scene(*body, encoding, decode);
-  for (const auto& w : decoded.warnings) std::cerr << scene_path << ": warning: " << rt::api::describe(w) << "\n";
+
+  bool open() {
+    fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd_ >= 0) created_ = true;
+    else if (errno == EEXIST) fd_ = ::open(path_.c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd_ < 0) return fail();
+    return true;
+  }
+
+  bool write(const std::string& bytes) {
+    struct stat st {};
+    if (::fstat(fd_, &st) == 0 && S_ISREG(st.st_mode) && ::ftruncate(fd_, 0) != 0) return fail();  // not a pipe
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+      const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) return fail();
+      done += static_cast<std::size_t>(n);
+    }
+    const int fd = std::exchange(fd_, -1);
+    if (::close(fd) != 0) return fail();
+    written_ = true;
+    return true;
+  }
+
+ private:
+  bool fail() const {
+    std::cerr << "rt-render: cannot write '" << path_ << "': " << std::strerror(errno) << "\n";
+    return false;
+  }
+
+  std::string path_;
+  int fd_ = -1;
+  bool created_ = false;
+  bool written_ = false;
+};
+
+std::optional<std::string> read_scene(const std::string& path) {
+  if (path == "-") {
+    std::ostringstream ss;
+    ss << std::cin.rdbuf();
+    return ss.str();
+  }
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) {
+    std::cerr << "rt-render: cannot read '" << path << "': " << std::strerror(errno) << "\n";
+    return std::nullopt;
+  }
+  std::string body;
+  char buf[1 << 16];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) body.append(buf, n);
+  const int err = std::ferror(f) != 0 ? errno : 0;
+  std::fclose(f);
+  if (err != 0) {
+    std::cerr << "rt-render: cannot read '" << path << "': " << std::strerror(err) << "\n";
+    return std::nullopt;
+  }
+  return body;
+}
+
+// The scene, or nullopt after printing its errors. Warnings are printed too.
+std::optional<rt::Scene> decode(const Args& a, const std::string& body) {
+  const auto encoding = ends_with(a.scene_path, ".json") ? rt::api::SceneEncoding::json
+                        : ends_with(a.scene_path, ".txt") ? rt::api::SceneEncoding::text
+                                                          : rt::api::sniff_encoding(body);
+  rt::api::SceneDecode decoded = rt::api::decode_scene(body, encoding, a.decode);
+  for (const auto& w : decoded.warnings) std::cerr << a.scene_path << ": warning: " << rt::api::describe(w) << "\n";
   if (!decoded.ok()) {
-    for (const auto& e : decoded.errors) std::cerr << scene_path << ": error: " << rt::api::describe(e) << "\n";
-    return kExitBadScene;
+    for (const auto& e : decoded.errors) std::cerr << a.scene_path << ": error: " << rt::api::describe(e) << "\n";
+    return std::nullopt;
   }
-  rt::Scene& scene = *decoded.scene;
-  if (integrator) scene.integrator = *integrator;
+  if (a.integrator) decoded.scene->integrator = *a.integrator;
+  return std::move(*decoded.scene);
+}
 
-  rt::ProgressFn progress;
+// A progress bar on standard error when it is a terminal.
+rt::ProgressFn progress_bar(std::mutex& mu) {
+  if (isatty(STDERR_FILENO) == 0) return {};
+  return [&mu](int done, int total, std::uint64_t) {
+    const std::lock_guard lock(mu);
+    const int width = 40, filled = done * width / total;
+    std::fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################", width - filled, "",
+                 done * 100 / total);
+    if (done == total) std::fputc('\n', stderr);
+  };
+}
+
+std::string encode(const rt::HdrImage& hdr, rt::Integrator integrator, rt::ImageFormat format) {
+  switch (format) {
+    case rt::ImageFormat::png: return rt::encode_png(rt::to_8bit(hdr, integrator));
+    case rt::ImageFormat::ppm: return rt::encode_ppm(rt::to_8bit(hdr, integrator));
+    case rt::ImageFormat::pfm: return rt::encode_pfm(hdr);
+    case rt::ImageFormat::f32: return rt::encode_f32(hdr);
+  }
+  return {};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  if (const auto exit_code = parse_args(argc, argv, args)) return *exit_code;
+
+  std::optional<OutputFile> out;
+  if (args.out_path != "-") {
+    out.emplace(args.out_path);
+    if (!out->open()) return kExitFailure;
+  }
+  const auto body = read_scene(args.scene_path);
+  if (!body) return kExitFailure;
+  const auto scene = decode(args, *body);
+  if (!scene) return kExitBadScene;
+
   std::mutex progress_mutex;
-  if (isatty(STDERR_FILENO) != 0) {
-    progress = [&](int done, int total, std::uint64_t) {
-      const std::lock_guard lock(progress_mutex);
-      const int width = 40, filled = done * width / total;
-      std::fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################",
-                   width - filled, "", done * 100 / total);
-      if (done == total) std::fputc('\n', stderr);
-    };
-  }
   rt::RenderStats stats;
-  const rt::HdrImage hdr = rt::render(scene, options, progress, nullptr, &stats);
+  const rt::HdrImage hdr = rt::render(*scene, args.options, progress_bar(progress_mutex), nullptr, &stats);
+  const std::string bytes = encode(hdr, scene->integrator, *args.format);
 
-  std::string bytes;
-  switch (*format) {
-    case rt::ImageFormat::png: bytes = rt::encode_png(rt::to_8bit(hdr, scene.integrator)); break;
-    case rt::ImageFormat::ppm: bytes = rt::encode_ppm(rt::to_8bit(hdr, scene.integrator)); break;
-    case rt::ImageFormat::pfm: bytes = rt::encode_pfm(hdr); break;
-    case rt::ImageFormat::f32: bytes = rt::encode_f32(hdr); break;
-  }
-  if (out_path == "-") {
+  if (!out) {
     std::cout.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     std::cout.flush();
     return std::cout ? kExitOk : kExitFailure;
   }
-  std::ofstream out(out_path, std::ios::binary | std::ios::trunc);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  if (!out) {
-    std::cerr << "rt-render: cannot write '" << out_path << "'\n";
-    return kExitFailure;
-  }
-  return kExitOk;
+  return out->write(bytes) ? kExitOk : kExitFailure;
 }

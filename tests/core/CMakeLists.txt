@@ -21,7 +21,8 @@ target_link_libraries(rt_cli_tests PRIVATE GTest::gtest_main rt_core rt_scene_co
 target_compile_definitions(rt_cli_tests PRIVATE
   RT_TEST_DATA="${RT_TEST_DATA}"
   RT_TEST_ARTIFACTS="${RT_TEST_ARTIFACTS}"
-  RT_RENDER_BIN="$<TARGET_FILE:rt-render>")
+  RT_RENDER_BIN="$<TARGET_FILE:rt-render>"
+  RT_COMPARE_BIN="$<TARGET_FILE:rt-compare>")
 # A generator expression in a compile definition adds no build-order edge.
-add_dependencies(rt_cli_tests rt-render)
+add_dependencies(rt_cli_tests rt-render rt-compare)
 gtest_discover_tests(rt_cli_tests PROPERTIES TIMEOUT 60 LABELS core cli)

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <cstring>
 #include <string>
 
@@ -240,6 +241,63 @@ TEST_F(Cli, other_failures_exit_1) {
   EXPECT_EQ(run(quote(small_) + " " + quote(path("out.png")) + " --integrator path").exit_code, 1);
   EXPECT_EQ(run(quote(small_) + " " + quote(path("no-such-dir/out.png"))).exit_code, 1);
   EXPECT_EQ(run("--help").exit_code, 0);
+}
+
+// The output is checked before anything is read or rendered: a bad scene with
+// an unwritable output exits 1 on the output, naming the system's reason.
+TEST_F(Cli, an_unwritable_output_fails_before_the_render_with_the_reason) {
+  const std::string bad_scene = small_with_line(1, "DIMENSIONS x 54");
+  const CliRun r = run(quote(bad_scene) + " " + quote(path("no-such-dir/out.png")));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("cannot write '" + path("no-such-dir/out.png") + "': No such file or directory"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find("error: line 1"), std::string::npos) << "the scene was read: " << r.err;
+  const CliRun missing = run(quote(path("missing.txt")) + " " + quote(path("out.png")));
+  EXPECT_NE(missing.err.find("cannot read '" + path("missing.txt") + "': No such file or directory"),
+            std::string::npos)
+      << missing.err;
+}
+
+// Checking the output early neither clobbers an existing image nor leaves an
+// empty file behind when the scene turns out bad.
+TEST_F(Cli, a_failed_run_leaves_the_output_as_it_was) {
+  const std::string bad_scene = small_with_line(1, "DIMENSIONS x 54");
+  ASSERT_TRUE(write_file(path("old.png"), "old bytes"));
+  EXPECT_EQ(run(quote(bad_scene) + " " + quote(path("old.png"))).exit_code, 2);
+  EXPECT_EQ(read_file(path("old.png")).value_or(""), "old bytes");
+  EXPECT_EQ(run(quote(bad_scene) + " " + quote(path("new.png"))).exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(path("new.png")));
+  // and a good run replaces the old bytes entirely
+  ASSERT_EQ(run(quote(small_) + " " + quote(path("old.png"))).exit_code, 0);
+  EXPECT_EQ(decode_png_or_fail(read_file(path("old.png")).value_or("")).width, 96);
+}
+
+// rt-compare: --help is not a mistake, and a PFM compares as the PNG the
+// renderer writes for it (tone-mapped the same way).
+TEST_F(Cli, rt_compare_reads_pfm_and_helps) {
+  const auto compare = [&](const std::string& args) {
+    const std::string out = path("cmp.out"), err = path("cmp.err");
+    const int status = std::system((quote(RT_COMPARE_BIN) + " " + args + " > " + quote(out) + " 2> " + quote(err)).c_str());
+    return CliRun{WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_file(out).value_or(""), read_file(err).value_or("")};
+  };
+  const CliRun help = compare("--help");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("usage: rt-compare"), std::string::npos) << help.out;
+  EXPECT_EQ(compare("").exit_code, 1);
+  ASSERT_EQ(run(quote(small_) + " " + quote(path("a.pfm"))).exit_code, 0);
+  ASSERT_EQ(run(quote(small_) + " " + quote(path("a.png"))).exit_code, 0);
+  const CliRun same = compare(quote(path("a.pfm")) + " " + quote(path("a.png")) + " " + quote(path("d.png")));
+  EXPECT_EQ(same.exit_code, 0) << same.err;
+  EXPECT_EQ(same.out.rfind("exact=100.0000% ", 0), 0u) << same.out;
+  EXPECT_TRUE(std::filesystem::exists(path("d.png")));
+  const CliRun missing = compare(quote(path("nope.png")) + " " + quote(path("a.png")));
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("No such file or directory"), std::string::npos) << missing.err;
+  ASSERT_TRUE(write_file(path("short.pfm"), "PF\n4 4\n-1.0\nabc"));
+  const CliRun short_pfm = compare(quote(path("short.pfm")) + " " + quote(path("a.png")));
+  EXPECT_EQ(short_pfm.exit_code, 1);
+  EXPECT_NE(short_pfm.err.find("the header promises 192"), std::string::npos) << short_pfm.err;
 }
 
 TEST_F(Cli, rendering_options_reach_the_renderer) {

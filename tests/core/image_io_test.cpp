@@ -7,10 +7,13 @@
 #include <random>
 #include <string>
 
+#include <utility>
+
 #include <gtest/gtest.h>
 
 #include "core/image_compare.h"
 #include "core/image_io.h"
+#include "core/image_thumbnail.h"
 #include "test_support.h"
 
 namespace rt::test {
@@ -216,7 +219,75 @@ TEST(CompareImages, counts_exact_and_over_threshold_pixels) {
   const Image8 d = diff_image(b, a);
   EXPECT_GT(d.rgb[0], 128);  // over: red
   EXPECT_EQ(d.rgb[5], 96);   // within: dark blue
-  EXPECT_EQ(d.rgb[6] + d.rgb[7] + d.rgb[8], 0);  // equal: black
+  EXPECT_EQ(d.rgb[6] + d.rgb[7] + d.rgb[8], 0);  // equal: black (no marks below 480 pixels)
+}
+
+// At 1080p a lone differing pixel is a 9x9 square (radius 4), not one pixel
+// lost in 2 million: the black diff.png with isolated pixels.
+TEST(ImageCompare, diff_marks_isolated_pixels_visibly_at_1080p) {
+  Image8 a;
+  a.width = 1920;
+  a.height = 1080;
+  a.rgb.assign(static_cast<std::size_t>(a.width) * a.height * 3, 50);
+  Image8 b = a;
+  auto at = [&](const Image8& im, int x, int y, int c) { return im.rgb[(static_cast<std::size_t>(y) * im.width + x) * 3 + c]; };
+  b.rgb[(static_cast<std::size_t>(500) * a.width + 1000) * 3] = 90;  // (1000, 500): over the threshold
+  b.rgb[(static_cast<std::size_t>(20) * a.width + 20) * 3 + 1] = 53;  // (20, 20): within it
+  ASSERT_EQ(diff_mark_radius(a.width, a.height), 4);
+  const Image8 d = diff_image(b, a);
+  EXPECT_EQ(at(d, 1000, 500, 0), 128 + 40);  // the pixel keeps its own colour
+  for (const auto& [x, y] : {std::pair{996, 496}, {1004, 504}, {1000, 496}, {996, 504}}) {
+    EXPECT_EQ(at(d, x, y, 0), 200) << x << "," << y;  // its square's corners and edges
+  }
+  for (const auto& [x, y] : {std::pair{995, 500}, {1005, 500}, {1000, 495}, {1000, 505}}) {
+    EXPECT_EQ(at(d, x, y, 0) + at(d, x, y, 2), 0) << x << "," << y;  // outside: black
+  }
+  EXPECT_EQ(at(d, 24, 24, 2), 96);
+  EXPECT_EQ(at(d, 24, 24, 0), 0);
+  EXPECT_EQ(at(d, 25, 20, 2), 0);
+  std::size_t marked = 0;
+  for (std::size_t i = 0; i < d.rgb.size(); i += 3) marked += (d.rgb[i] | d.rgb[i + 2]) != 0 ? 1 : 0;
+  EXPECT_EQ(marked, 2u * 81u);
+}
+
+// The gallery's thumbnails: longest side 256, aspect kept, pixels the mean of
+// what they cover (a 2x2 checker of 0 and 255 averages to 128).
+TEST(ImageThumbnail, longest_side_within_the_limit_and_means_of_blocks) {
+  Image8 big;
+  big.width = 1024;
+  big.height = 512;
+  big.rgb.resize(static_cast<std::size_t>(big.width) * big.height * 3);
+  for (int y = 0; y < big.height; ++y) {
+    for (int x = 0; x < big.width; ++x) {
+      std::uint8_t* p = &big.rgb[(static_cast<std::size_t>(y) * big.width + x) * 3];
+      p[0] = ((x + y) % 2) != 0 ? 255 : 0;  // checker: 4x4 blocks average to 127.5
+      p[1] = x < big.width / 2 ? 10 : 200;  // left half / right half
+      p[2] = 77;
+    }
+  }
+  const Image8 t = thumbnail(big, 256);
+  ASSERT_EQ(t.width, 256);
+  ASSERT_EQ(t.height, 128);
+  ASSERT_EQ(t.rgb.size(), 256u * 128u * 3u);
+  for (int x : {0, 127, 128, 255}) {
+    const std::uint8_t* p = &t.rgb[(static_cast<std::size_t>(64) * t.width + x) * 3];
+    EXPECT_EQ(p[0], 128) << x;
+    EXPECT_EQ(p[1], x < 128 ? 10 : 200) << x;
+    EXPECT_EQ(p[2], 77) << x;
+  }
+  Image8 tall = big;
+  tall.width = 3;
+  tall.height = 1000;
+  tall.rgb.assign(3u * 1000u * 3u, 9);
+  const Image8 tt = thumbnail(tall, 256);
+  EXPECT_EQ(tt.height, 256);
+  EXPECT_EQ(tt.width, 1);  // 3 * 0.256 rounds to 1: never 0
+  EXPECT_EQ(tt.rgb[0], 9);
+  Image8 small;
+  small.width = 200;
+  small.height = 100;
+  small.rgb.assign(200u * 100u * 3u, 3);
+  EXPECT_EQ(thumbnail(small, 256).width, 200);  // within the limit: unchanged
 }
 
 }  // namespace
