@@ -19,23 +19,27 @@ RUN apt-get update \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
-RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF \
- && cmake --build build -j"$(nproc)" --target rt-server rt-render
+# Out of tree (/build): a build/ directory that came in with the context (a
+# builder that ignores .dockerignore) cannot leave its CMakeCache.txt in the way.
+RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF \
+ && cmake --build /build -j"$(nproc)" --target rt-server rt-render
 # The runtime packages: whatever owns the shared libraries the binaries load.
 RUN mkdir -p /out \
- && for lib in $(ldd build/bin/rt-server build/bin/rt-render | awk '/=>/ { print $3 }' | sort -u); do \
+ && for lib in $(ldd /build/bin/rt-server /build/bin/rt-render | awk '/=>/ { print $3 }' | sort -u); do \
       dpkg -S "$lib" 2>/dev/null || dpkg -S "$(readlink -f "$lib")" 2>/dev/null || true; \
     done | cut -d: -f1 | sort -u > /out/runtime-packages.txt \
  && cat /out/runtime-packages.txt
 
 FROM debian:bookworm-slim
 COPY --from=build /out/runtime-packages.txt /tmp/runtime-packages.txt
-# curl only for the HEALTHCHECK.
+# curl only for the HEALTHCHECK. uid 10001 is outside the system range
+# (useradd --system with it warns), so a plain user without a home.
 RUN apt-get update \
  && xargs -a /tmp/runtime-packages.txt apt-get install -y --no-install-recommends curl \
  && rm -rf /var/lib/apt/lists/* /tmp/runtime-packages.txt \
- && useradd --system --uid 10001 --no-create-home --shell /usr/sbin/nologin rt
-COPY --from=build /src/build/bin/rt-server /src/build/bin/rt-render /usr/local/bin/
+ && useradd --uid 10001 --no-create-home --shell /usr/sbin/nologin rt
+COPY --from=build /build/bin/rt-server /build/bin/rt-render /usr/local/bin/
+COPY docker/healthcheck.sh /usr/local/bin/rt-healthcheck
 COPY server/web /usr/share/rt/web
 COPY server/examples /usr/share/rt/examples
 ENV RT_HOST=0.0.0.0 \
@@ -50,6 +54,8 @@ EXPOSE 8080
 # It blocks SIGTERM and waits for it on one thread, which works as PID 1 too;
 # `--init` / compose's `init: true` adds zombie reaping on top.
 STOPSIGNAL SIGTERM
+# The check finds the port rt-server listens on (docker run ... --port 9000
+# works too), not ${RT_PORT}.
 HEALTHCHECK --interval=10s --timeout=3s --start-period=10s --retries=3 \
-  CMD curl -fsS "http://127.0.0.1:${RT_PORT}/healthz" || exit 1
+  CMD ["/usr/local/bin/rt-healthcheck"]
 ENTRYPOINT ["/usr/local/bin/rt-server"]
