@@ -16,10 +16,12 @@
 #include "api/job_json.h"
 #include "api/openapi.h"
 #include "api/problem.h"
+#include "api/problem_types.h"
 #include "api/route_table.h"
 #include "api/scene_codec.h"
 #include "core/image_compare.h"
 #include "core/image_io.h"
+#include "core/image_thumbnail.h"
 
 namespace rt::api {
 
@@ -33,6 +35,7 @@ thread_local Steady::time_point t_request_start{};
 thread_local bool t_body_over_limit = false;
 
 constexpr std::string_view kMethods[] = {"GET", "POST", "PUT", "PATCH", "DELETE"};
+constexpr int kThumbSide = 256;  // thumb.png: the longest side, pixels
 
 std::string lower(std::string_view s) {
   std::string o(s);
@@ -59,6 +62,56 @@ std::optional<std::int64_t> parse_int(std::string_view s) {
   const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec != std::errc() || p != s.data() + s.size()) return std::nullopt;
   return v;
+}
+
+// A yes/no query parameter, spelled any of the usual ways (case-insensitive).
+constexpr std::string_view kFlagSpellings = "true/false, yes/no, on/off or 1/0";
+std::optional<bool> parse_flag(std::string_view s) {
+  const std::string v = lower(s);
+  if (v == "true" || v == "yes" || v == "on" || v == "1") return true;
+  if (v == "false" || v == "no" || v == "off" || v == "0") return false;
+  return std::nullopt;
+}
+
+// A single byte range of a representation of `size` bytes (RFC 9110 §14.1.2):
+// "bytes=a-b", "bytes=a-" or "bytes=-n". nullopt: no usable Range (absent,
+// several ranges, another unit or malformed: the whole body is sent, which RFC
+// 9110 allows); an empty range (first > last): unsatisfiable, 416.
+struct ByteRange {
+  std::size_t first = 0, last = 0;  // inclusive
+  [[nodiscard]] bool satisfiable() const { return first <= last; }
+};
+std::optional<ByteRange> parse_byte_range(std::string_view h, std::size_t size) {
+  constexpr std::string_view unit = "bytes=";
+  if (h.substr(0, unit.size()) != unit) return std::nullopt;
+  h.remove_prefix(unit.size());
+  if (h.find(',') != std::string_view::npos) return std::nullopt;
+  const std::size_t dash = h.find('-');
+  if (dash == std::string_view::npos) return std::nullopt;
+  auto num = [](std::string_view t) -> std::optional<std::size_t> {
+    if (t.empty() || t.size() > 18) return std::nullopt;
+    std::size_t v = 0;
+    const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (ec != std::errc() || p != t.data() + t.size()) return std::nullopt;
+    return v;
+  };
+  const std::string_view a = h.substr(0, dash), b = h.substr(dash + 1);
+  if (a.empty()) {  // the last n bytes
+    const auto n = num(b);
+    if (!n) return std::nullopt;
+    if (*n == 0 || size == 0) return ByteRange{1, 0};
+    return ByteRange{size - std::min(*n, size), size - 1};
+  }
+  const auto first = num(a);
+  if (!first) return std::nullopt;
+  std::size_t last = size == 0 ? 0 : size - 1;
+  if (!b.empty()) {
+    const auto l = num(b);
+    if (!l || *l < *first) return std::nullopt;  // an invalid range is ignored, not refused
+    last = std::min(*l, last);
+  }
+  if (*first >= size) return ByteRange{1, 0};
+  return ByteRange{*first, last};
 }
 
 Problem problem(ErrorKind kind, std::string detail) { return Problem{kind, std::move(detail), nlohmann::json::object()}; }
@@ -137,14 +190,26 @@ struct HttpApi::Impl {
     };
   }
 
+  // The server's hooks, then the routes: each area its own step.
   void register_all() {
+    install_request_checks();
+    install_error_bodies();
+    install_request_log();
+    serve_web_files();
+    register_routes();
+    register_other_methods();
+  }
+
+  // Before routing: Range, NUL bytes in the path, the bearer token.
+  void install_request_checks() {
     svr.set_pre_routing_handler([this](const Request& req, Response& res) {
       t_request_start = Steady::now();
-      // RFC 9110 lets a server ignore Range, and this one does: cpp-httplib
-      // 0.11 applies it to every answer, problem bodies included (a 415 cut
-      // to 11 bytes of JSON), and to our explicit 200s without making them
-      // 206. The Request is cpp-httplib's own non-const object, so clearing
-      // its parsed ranges here is defined, and it is the only hook before.
+      // cpp-httplib 0.11 applies Range to every answer, problem bodies
+      // included (a 415 cut to 11 bytes of JSON), and to our explicit 200s
+      // without making them 206; the image routes read the Range header
+      // themselves (send_bytes). The Request is cpp-httplib's own non-const
+      // object, so clearing its parsed ranges here is defined, and it is the
+      // only hook before.
       if (!req.ranges.empty()) const_cast<Request&>(req).ranges.clear();
       // A decoded %00 cuts the name the static file handler opens:
       // "/index.html%00.txt" was index.html served as text/plain.
@@ -165,7 +230,9 @@ struct HttpApi::Impl {
       }
       return httplib::Server::HandlerResponse::Unhandled;
     });
+  }
 
+  void install_error_bodies() {
     // cpp-httplib calls this for every status >= 400, including the ones our
     // handlers answered: keep a body that is already there.
     svr.set_error_handler(httplib::Server::HandlerWithResponse([this](const Request& req, Response& res) {
@@ -193,7 +260,10 @@ struct HttpApi::Impl {
       }
       return httplib::Server::HandlerResponse::Handled;
     }));
+  }
 
+  // Metrics and one log record per request.
+  void install_request_log() {
     svr.set_logger([this](const Request& req, const Response& res) {
       const std::string route = route_label(req.path);
       metrics.count(route, req.method, res.status);
@@ -206,7 +276,9 @@ struct HttpApi::Impl {
            {"status", res.status}, {"ms", ms}, {"bytes", res.body.size() + res.content_length_},
            {"remote", req.remote_addr}});
     });
+  }
 
+  void serve_web_files() {
     if (!cfg.web_dir.empty()) {
       svr.set_mount_point("/", cfg.web_dir);
       svr.set_file_extension_and_mimetype_mapping("js", "text/javascript");
@@ -218,39 +290,46 @@ struct HttpApi::Impl {
         res.set_header("Cache-Control", "no-cache");
       });
     }
+  }
 
-    on("/healthz", "GET", [](const Request&, Response& res) { send_json(res, 200, {{"status", "ok"}}); });
-    on("/readyz", "GET", [this](const Request& req, Response& res) { readyz(req, res); });
-    on("/metrics", "GET", [this](const Request&, Response& res) {
-      std::string body = metrics.exposition(jobs.stats());
-      body += "# HELP rt_event_streams Open event streams.\n# TYPE rt_event_streams gauge\n";
-      body += "rt_event_streams " + std::to_string(streams.load()) + "\n";
-      if (cfg.extra_metrics) body += cfg.extra_metrics();
-      res.set_content(body, "text/plain; version=0.0.4; charset=utf-8");
-    });
-    on("/v1/openapi.json", "GET", [](const Request&, Response& res) {
-      res.set_content(dump_json(openapi_document()), "application/json");
-    });
-    on("/v1/scene.schema.json", "GET", [](const Request&, Response& res) {
-      res.set_content(dump_json(scene_json_schema()), "application/schema+json");
-    });
-    on("/v1/examples", "GET", [this](const Request& req, Response& res) { list_examples(req, res); });
-    on("/v1/examples/{name}", "GET", [this](const Request& req, Response& res) { get_example(req, res); });
-    on("/v1/jobs", "POST", [this](const Request& req, Response& res) { post_job(req, res); });
-    on("/v1/jobs", "GET", [this](const Request& req, Response& res) { list_jobs(req, res); });
-    on("/v1/jobs/{id}", "GET", [this](const Request& req, Response& res) { get_job(req, res); });
-    on("/v1/jobs/{id}", "DELETE", [this](const Request& req, Response& res) { delete_job(req, res); });
-    on("/v1/jobs/{id}/image.png", "GET", [this](const Request& req, Response& res) { get_image(req, res, ImageFormat::png); });
-    on("/v1/jobs/{id}/image.ppm", "GET", [this](const Request& req, Response& res) { get_image(req, res, ImageFormat::ppm); });
-    on("/v1/jobs/{id}/image.pfm", "GET", [this](const Request& req, Response& res) { get_image(req, res, ImageFormat::pfm); });
-    on("/v1/jobs/{id}/image.f32", "GET", [this](const Request& req, Response& res) { get_image(req, res, ImageFormat::f32); });
-    on("/v1/jobs/{id}/events", "GET", [this](const Request& req, Response& res) { events(req, res); });
-    on("/v1/jobs/{id}/compare", "POST", [this](const Request& req, Response& res) { compare(req, res); });
-    on("/v1/jobs/{id}/diff.png", "GET", [this](const Request& req, Response& res) { get_diff(req, res); });
-    on("/v1/render", "POST", [this](const Request& req, Response& res) { post_render(req, res); });
+  // Every route of kRoutes with a handler, one row each.
+  void register_routes() {
+    using Fn = void (Impl::*)(const Request&, Response&);
+    struct Binding {
+      std::string_view route, method;
+      Fn fn;
+    };
+    static constexpr Binding kBindings[] = {
+        {"/healthz", "GET", &Impl::healthz},
+        {"/readyz", "GET", &Impl::readyz},
+        {"/metrics", "GET", &Impl::get_metrics},
+        {"/v1/openapi.json", "GET", &Impl::get_openapi},
+        {"/v1/scene.schema.json", "GET", &Impl::get_scene_schema},
+        {"/v1/examples", "GET", &Impl::list_examples},
+        {"/v1/examples/{name}", "GET", &Impl::get_example},
+        {"/v1/jobs", "POST", &Impl::post_job},
+        {"/v1/jobs", "GET", &Impl::list_jobs},
+        {"/v1/jobs/{id}", "GET", &Impl::get_job},
+        {"/v1/jobs/{id}", "DELETE", &Impl::delete_job},
+        {"/v1/jobs/{id}/image.png", "GET", &Impl::get_png},
+        {"/v1/jobs/{id}/image.ppm", "GET", &Impl::get_ppm},
+        {"/v1/jobs/{id}/image.pfm", "GET", &Impl::get_pfm},
+        {"/v1/jobs/{id}/image.f32", "GET", &Impl::get_f32},
+        {"/v1/jobs/{id}/thumb.png", "GET", &Impl::get_thumb},
+        {"/v1/jobs/{id}/events", "GET", &Impl::events},
+        {"/v1/jobs/{id}/compare", "POST", &Impl::compare},
+        {"/v1/jobs/{id}/diff.png", "GET", &Impl::get_diff},
+        {"/v1/render", "POST", &Impl::post_render},
+        {"/problems/{type}", "GET", &Impl::get_problem_type},
+    };
+    for (const Binding& b : kBindings) {
+      on(b.route, b.method, [this, fn = b.fn](const Request& req, Response& res) { (this->*fn)(req, res); });
+    }
+  }
 
-    // A known path with a method it does not allow: 405 with Allow, as API.md asks
-    // (cpp-httplib would answer 404); OPTIONS answers with Allow.
+  // A known path with a method it does not allow: 405 with Allow, as API.md asks
+  // (cpp-httplib would answer 404); OPTIONS answers with Allow.
+  void register_other_methods() {
     for (const auto& r : kRoutes) {
       const std::string allow = std::string(r.methods) + (r.methods.find("GET") != std::string_view::npos ? ",HEAD" : "") + ",OPTIONS";
       const std::string pattern(r.pattern);
@@ -273,8 +352,32 @@ struct HttpApi::Impl {
     }
   }
 
+  void healthz(const Request&, Response& res) { send_json(res, 200, {{"status", "ok"}}); }
+
+  void get_metrics(const Request&, Response& res) {
+    std::string body = metrics.exposition(jobs.stats());
+    body += "# HELP rt_event_streams Open event streams.\n# TYPE rt_event_streams gauge\n";
+    body += "rt_event_streams " + std::to_string(streams.load()) + "\n";
+    if (cfg.extra_metrics) body += cfg.extra_metrics();
+    res.set_content(body, "text/plain; version=0.0.4; charset=utf-8");
+  }
+
+  void get_openapi(const Request&, Response& res) {
+    res.set_content(dump_json(openapi_document()), "application/json");
+  }
+
+  void get_scene_schema(const Request&, Response& res) {
+    res.set_content(dump_json(scene_json_schema()), "application/schema+json");
+  }
+
+  void get_png(const Request& req, Response& res) { get_image(req, res, ImageFormat::png); }
+  void get_ppm(const Request& req, Response& res) { get_image(req, res, ImageFormat::ppm); }
+  void get_pfm(const Request& req, Response& res) { get_image(req, res, ImageFormat::pfm); }
+  void get_f32(const Request& req, Response& res) { get_image(req, res, ImageFormat::f32); }
+
   void on(std::string_view name, std::string_view method, std::function<void(const Request&, Response&)> fn) {
     const auto it = std::find_if(kRoutes.begin(), kRoutes.end(), [&](const RouteSpec& r) { return r.name == name; });
+    if (it == kRoutes.end()) throw std::logic_error("route " + std::string(name) + " is not in kRoutes");
     const std::string pattern(it->pattern);
     auto h = guard(std::move(fn));
     if (method == "GET") svr.Get(pattern, h);
@@ -313,13 +416,13 @@ struct HttpApi::Impl {
     DecodeOptions opt;
     opt.limits = cfg.limits;
     if (req.has_param("strict")) {
-      const std::string v = req.get_param_value("strict");
-      if (v == "true" || v == "1") opt.strict = true;
-      else if (v == "false" || v == "0") opt.strict = false;
-      else {
-        s.problem = problem(ErrorKind::bad_request, "strict must be true or false");
+      const auto v = parse_flag(req.get_param_value("strict"));
+      if (!v) {
+        s.problem = problem(ErrorKind::bad_request, std::string("strict must be ") + std::string(kFlagSpellings) +
+                                                        ", not '" + req.get_param_value("strict").substr(0, 40) + "'");
         return s;
       }
+      opt.strict = *v;
     }
     RenderOptions ro;
     if (req.has_param("depth_limit_color")) {
@@ -462,11 +565,68 @@ struct HttpApi::Impl {
     } else {
       bytes = std::make_shared<const std::string>(encode_f32(r->hdr));
     }
+    send_bytes(req, res, etag, std::move(bytes), image_format_mime(f));
+  }
+
+  // 200 with the whole body, or 206 with one byte range of it (Range, unless
+  // an If-Range names another version), or 416 for a range past the end.
+  static void send_bytes(const Request& req, Response& res, const std::string& etag,
+                         std::shared_ptr<const std::string> bytes, std::string_view mime) {
+    res.set_header("Accept-Ranges", "bytes");
+    const std::size_t size = bytes->size();
+    std::size_t first = 0, count = size;
     res.status = 200;
-    res.set_content_provider(bytes->size(), std::string(image_format_mime(f)),
-                             [bytes](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
-                               return sink.write(bytes->data() + offset, std::min(length, bytes->size() - offset));
+    const std::string if_range = req.get_header_value("If-Range");
+    if (req.has_header("Range") && (if_range.empty() || if_range == etag)) {
+      if (const auto range = parse_byte_range(req.get_header_value("Range"), size)) {
+        if (!range->satisfiable()) {
+          res.set_header("Content-Range", "bytes */" + std::to_string(size));
+          nlohmann::json body = problem(ErrorKind::bad_request, "the range is past the end of the " +
+                                                                    std::to_string(size) + "-byte image")
+                                    .to_json();
+          body["status"] = 416;
+          res.status = 416;
+          res.set_content(dump_json(body), "application/problem+json");
+          return;
+        }
+        first = range->first;
+        count = range->last - range->first + 1;
+        res.status = 206;
+        res.set_header("Content-Range", "bytes " + std::to_string(range->first) + "-" + std::to_string(range->last) +
+                                            "/" + std::to_string(size));
+      }
+    }
+    res.set_content_provider(count, std::string(mime),
+                             [bytes, first, count](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                               if (offset >= count) return true;
+                               return sink.write(bytes->data() + first + offset, std::min(length, count - offset));
                              });
+  }
+
+  void get_thumb(const Request& req, Response& res) {
+    const std::string id = req.matches[1];
+    JobStatus st;
+    auto r = result_or_problem(id, res, &st);
+    if (!r) return;
+    const std::string etag = "\"" + st.key.substr(0, 32) + ".thumb" + std::to_string(kThumbSide) + "\"";
+    res.set_header("ETag", etag);
+    res.set_header("Cache-Control", "no-cache");
+    if (etag_matches(req, etag)) {
+      res.status = 304;
+      return;
+    }
+    const Image8 t = thumbnail(r->ldr, kThumbSide);
+    res.set_header("X-Image-Width", std::to_string(t.width));
+    res.set_header("X-Image-Height", std::to_string(t.height));
+    res.set_header("X-Image-Channels", "3");
+    send_bytes(req, res, etag, std::make_shared<const std::string>(encode_png(t)), "image/png");
+  }
+
+  void get_problem_type(const Request& req, Response& res) {
+    const auto t = find_problem_type(req.matches[1].str());
+    if (!t) return write_problem(res, problem(ErrorKind::not_found, "no problem type " + req.matches[1].str()));
+    res.set_header("Cache-Control", "max-age=3600");
+    res.set_content(problem_type_page(*t), "text/html; charset=utf-8");
   }
 
   void get_image(const Request& req, Response& res, ImageFormat f) {
@@ -649,14 +809,16 @@ struct HttpApi::Impl {
       p.extra["job"] = job_to_json(*st);
       return write_problem(res, p);
     }
-    Problem p = problem(ErrorKind::unavailable,
-                        st->state == JobState::cancelled
-                            ? "the render was cancelled"
-                            : "the render did not finish within " + std::to_string(timeout.count()) + " ms; poll " +
-                                  "/v1/jobs/" + id);
-    p.extra["job"] = job_to_json(*st);
+    if (st->state == JobState::cancelled) {
+      Problem p = problem(ErrorKind::unavailable, "the render was cancelled");
+      p.extra["job"] = job_to_json(*st);
+      res.set_header("Retry-After", "1");
+      return write_problem(res, p);
+    }
+    // Not finished in time: the job goes on. 202 with Location, as POST
+    // /v1/jobs answers, not a 503 that reads like a shutdown.
     res.set_header("Retry-After", "1");
-    write_problem(res, p);
+    send_json(res, 202, job_to_json(*st));
   }
 
   void list_examples(const Request&, Response& res) {

@@ -14,7 +14,12 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 duration="${1:-60}"
-server_bin="${2:-$root/build-rel/bin/rt-server}"
+# build/ is where ./run.sh, ./test.sh and the README's cmake line build.
+server_bin="${2:-$root/build/bin/rt-server}"
+if [[ ! -x "$server_bin" ]]; then
+  echo "load.sh: no rt-server at $server_bin: build it (cmake --build build --target rt-server) or pass its path" >&2
+  exit 2
+fi
 connections="${RT_LOAD_CONNECTIONS:-64}"
 export RT_LOAD_CONNECTIONS="$connections"
 retain_bytes=$((32 << 20))

@@ -53,7 +53,7 @@ std::vector<Option> options(ServerConfig& c, LogFormat& fmt_out, bool& fmt_set) 
       {"--token", "RT_TOKEN", "API bearer token for /v1/ (default none: open)", text(c.api.token)},
       {"--render-workers", "RT_RENDER_WORKERS", "renders in parallel (default 1)", integer(c.queue.workers, 1, 256)},
       {"--render-threads", "RT_RENDER_THREADS", "threads per render (default 0 = all cores)", integer(c.queue.render_threads, 0, 1024)},
-      {"--http-threads", "RT_HTTP_THREADS", "HTTP worker threads (default 16)", integer(c.http_threads, 1, 1024)},
+      {"--http-threads", "RT_HTTP_THREADS", "HTTP worker threads for ordinary requests (default 16); --max-streams more are started for event streams", integer(c.http_threads, 1, 1024)},
       {"--max-streams", "RT_MAX_STREAMS", "concurrent event streams (default 8)", integer(c.api.max_streams, 0, 1024)},
       {"--queue-capacity", "RT_QUEUE_CAPACITY", "renders waiting before 429 (default 64)", integer(c.queue.queue_capacity, 0, 1000000)},
       {"--max-body-bytes", "RT_MAX_BODY_BYTES", "request body limit (default 16 MiB)", integer(c.api.max_body_bytes, 1, kBig)},

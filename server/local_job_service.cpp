@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "core/image_io.h"
+#include "core/integrator_name.h"
 #include "core/renderer.h"
 
 namespace rt::server {
@@ -123,6 +124,7 @@ api::SubmitResult LocalJobService::submit(api::SubmitRequest req) {
 }
 
 api::JobStatus LocalJobService::status_locked(const Job& j) const {
+  if (j.frozen) return *j.frozen;
   const Render& r = *j.render;
   api::JobStatus s;
   s.id = j.id;
@@ -135,7 +137,7 @@ api::JobStatus LocalJobService::status_locked(const Job& j) const {
   s.finished_at = r.finished_at;
   s.render_ms = r.render_ms;
   s.rays = r.rays;
-  s.integrator = r.scene.integrator == Integrator::flat ? "flat" : "whitted";
+  s.integrator = std::string(integrator_name(r.scene.integrator));
   s.warnings = j.warnings;
   s.error = r.error;
   if (j.cancelled) {
@@ -211,6 +213,7 @@ api::StatusLookup LocalJobService::cancel(const std::string& id) {
     j.cancelled = true;
     ++j.version;
     release_locked(*j.render);
+    j.frozen = status_locked(j);  // from now on this job's status is this one
     log({{"event", "job"}, {"job", id}, {"state", "cancelled"}, {"was", api::to_string(before)}});
   }
   changed_.notify_all();

@@ -92,6 +92,9 @@ class LocalJobService final : public api::JobService {
     std::vector<api::SceneIssue> warnings;
     bool shared = false;
     bool cancelled = false;   // by its own DELETE while the render was unfinished
+    // Its status when it was cancelled: a shared render goes on for the other
+    // jobs, and this one's progress, timings and rays must not follow it.
+    std::optional<api::JobStatus> frozen;
     bool deleted = false;     // its finished result was deleted
     std::uint64_t version = 0;
     std::optional<std::string> diff_png;

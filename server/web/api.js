@@ -1,4 +1,4 @@
-// Thin wrappers over the HTTP contract (shared/spec/API.md). Every request goes
+// Thin wrappers over the HTTP API (docs/API.md). Every request goes
 // to this page's own origin: the page loads nothing from anywhere else.
 
 /** An error answer (application/problem+json, RFC 9457) as a thrown value. */

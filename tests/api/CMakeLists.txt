@@ -37,3 +37,9 @@ add_test(NAME openapi.jsonschema
     --scenes ${RT_TEST_DATA}/scenes
     --course ${RT_TEST_DATA}/course)
 set_tests_properties(openapi.jsonschema PROPERTIES TIMEOUT 300)
+
+# docs/API.md names exactly the routes of the OpenAPI document.
+add_executable(rt_api_guide_tests api_guide_test.cpp)
+target_link_libraries(rt_api_guide_tests PRIVATE GTest::gtest_main rt_scene_codecs rt_warnings)
+target_compile_definitions(rt_api_guide_tests PRIVATE RT_API_GUIDE="${PROJECT_SOURCE_DIR}/docs/API.md")
+gtest_discover_tests(rt_api_guide_tests TEST_PREFIX docs. PROPERTIES TIMEOUT 60 LABELS api)

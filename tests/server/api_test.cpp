@@ -205,16 +205,98 @@ TEST_F(Api, SyncRenderAnswersTheImage) {
   expect_problem(c.Post("/v1/render?format=gif", small_scene(16, 12, 10), "text/plain"), 400);
 }
 
-TEST_F(Api, SyncRenderTimeoutAnswers503WithLocation) {
+// A synchronous render that does not finish in time goes on as a job: 202
+// with Location and the job, as POST /v1/jobs answers (a 503 read like a
+// shutdown).
+TEST_F(Api, SyncRenderTimeoutAnswers202WithLocation) {
   auto slow = ServerProcess({"--render-threads", "1"}, "api_sync_timeout");
   auto c = slow.client();
   auto r = c.Post("/v1/render?timeout_ms=50", small_scene(1600, 1200, 11, 8), "text/plain");
-  expect_problem(r, 503);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 202) << r->body;
+  EXPECT_EQ(r->get_header_value("Content-Type"), "application/json");
   const std::string loc = r->get_header_value("Location");
   ASSERT_EQ(loc.rfind("/v1/jobs/", 0), 0u) << loc;
-  EXPECT_FALSE(r->get_header_value("Retry-After").empty());
+  const json j = json::parse(r->body);
+  EXPECT_EQ(loc, "/v1/jobs/" + j["id"].get<std::string>());
+  EXPECT_TRUE(j["state"] == "queued" || j["state"] == "running") << j.dump();
+  EXPECT_EQ(r->get_header_value("X-Job-Id"), j["id"]);
   EXPECT_EQ(c.Get(loc.c_str())->status, 200);
   c.Delete(loc.c_str());
+}
+
+// ?strict= takes the usual spellings of yes and no; anything else is a 400
+// that names them.
+TEST_F(Api, StrictTakesTheUsualSpellings) {
+  const std::string scene = small_scene(8, 8, 21) + "FOO 1 2\n";
+  auto c = cli();
+  for (const char* yes : {"true", "1", "yes", "on", "YES", "True"}) {
+    expect_problem(c.Post(("/v1/jobs?strict=" + std::string(yes)).c_str(), scene, "text/plain"), 400);
+  }
+  for (const char* no : {"false", "0", "no", "off", "No"}) {
+    auto r = c.Post(("/v1/jobs?strict=" + std::string(no)).c_str(), scene, "text/plain");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 202) << no << " " << r->body;
+  }
+  auto bad = c.Post("/v1/jobs?strict=maybe", scene, "text/plain");
+  expect_problem(bad, 400);
+  const std::string detail = json::parse(bad->body)["detail"];
+  for (const char* word : {"true/false", "yes/no", "on/off", "1/0", "'maybe'"}) {
+    EXPECT_NE(detail.find(word), std::string::npos) << detail;
+  }
+}
+
+// The gallery's thumbnail: longest side 256, aspect kept, an ETag, 409 before
+// the job has succeeded and 404 for no job, like image.png.
+TEST_F(Api, ThumbnailIsAtMost256PixelsWithEtag) {
+  const json done = render_done(small_scene(640, 360, 22));
+  ASSERT_EQ(done["state"], "succeeded");
+  const std::string url = "/v1/jobs/" + done["id"].get<std::string>() + "/thumb.png";
+  auto c = cli();
+  auto r = c.Get(url.c_str());
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(r->get_header_value("Content-Type"), "image/png");
+  const DecodeResult d = decode_image(r->body, 1 << 20);
+  ASSERT_TRUE(d.image) << d.error;
+  EXPECT_EQ(d.image->width, 256);
+  EXPECT_EQ(d.image->height, 144);
+  EXPECT_EQ(r->get_header_value("X-Image-Width"), "256");
+  const std::string etag = r->get_header_value("ETag");
+  ASSERT_FALSE(etag.empty());
+  EXPECT_NE(etag, c.Get(("/v1/jobs/" + done["id"].get<std::string>() + "/image.png").c_str())->get_header_value("ETag"));
+  EXPECT_EQ(c.Get(url.c_str(), httplib::Headers{{"If-None-Match", etag}})->status, 304);
+  // A small render is its own thumbnail, at its size.
+  const json tiny = render_done(small_scene(40, 30, 23));
+  const auto t = decode_image(c.Get(("/v1/jobs/" + tiny["id"].get<std::string>() + "/thumb.png").c_str())->body, 1 << 20);
+  ASSERT_TRUE(t.image);
+  EXPECT_EQ(t.image->width, 40);
+  expect_problem(c.Get("/v1/jobs/nosuchjob/thumb.png"), 404);
+  auto slow = ServerProcess({"--render-threads", "1"}, "api_thumb_409");
+  auto sc = slow.client();
+  auto q = sc.Post("/v1/jobs", small_scene(1600, 1200, 24, 8), "text/plain");
+  const std::string id = json::parse(q->body)["id"];
+  expect_problem(sc.Get(("/v1/jobs/" + id + "/thumb.png").c_str()), 409);
+  sc.Delete(("/v1/jobs/" + id).c_str());
+}
+
+// A problem's type is a URI reference that resolves: GET on it (relative to
+// the server) is a short page naming the type; every type the API writes has one.
+TEST_F(Api, ProblemTypesResolveToAPage) {
+  auto c = cli();
+  auto nf = c.Get("/v1/jobs/nosuchjob");
+  expect_problem(nf, 404);
+  const std::string type = json::parse(nf->body)["type"];
+  auto page = c.Get(type.c_str());
+  ASSERT_EQ(page->status, 200) << type;
+  EXPECT_EQ(page->get_header_value("Content-Type"), "text/html; charset=utf-8");
+  EXPECT_NE(page->body.find("<h1>Not found</h1>"), std::string::npos) << page->body;
+  for (const char* slug : {"bad-request", "invalid-scene", "unauthorized", "not-found", "method-not-allowed",
+                           "not-ready", "gone", "too-large", "unsupported-media-type", "unprocessable", "queue-full",
+                           "internal", "unavailable", "cancelled", "render-time-limit"}) {
+    EXPECT_EQ(c.Get(("/problems/" + std::string(slug)).c_str())->status, 200) << slug;
+  }
+  expect_problem(c.Get("/problems/no-such-type"), 404);
+  EXPECT_EQ(c.Post("/problems/not-found", "", "text/plain")->status, 405);
 }
 
 TEST_F(Api, EventStreamSendsStateProgressAndDone) {
@@ -507,6 +589,42 @@ TEST_F(Api, IdenticalSubmissionsShareOneRender) {
   const json cjob = submit(scene);
   EXPECT_TRUE(cjob["shared"].get<bool>());
   EXPECT_EQ(cjob["state"], "succeeded");
+}
+
+// The bug: the first of two jobs sharing a render is cancelled while
+// queued; after the render finishes for the second, the cancelled one still
+// shows what it showed when it was cancelled (progress 0, no start, no rays,
+// its cancel time), and the second succeeds.
+TEST_F(Api, ACancelledJobsStatusStaysAsItWasWhenItSharedARender) {
+  auto one = ServerProcess({"--render-workers", "1", "--render-threads", "1"}, "api_cancel_shared");
+  auto c = one.client();
+  // A render in front keeps the shared one queued while it is cancelled.
+  auto front = c.Post("/v1/jobs", small_scene(800, 600, 31, 8), "text/plain");
+  ASSERT_EQ(front->status, 202);
+  const std::string scene = small_scene(200, 150, 32, 4);
+  auto ra = c.Post("/v1/jobs", scene, "text/plain");
+  auto rb = c.Post("/v1/jobs", scene, "text/plain");
+  const json a = json::parse(ra->body), b = json::parse(rb->body);
+  ASSERT_TRUE(b["shared"].get<bool>());
+  auto del = c.Delete(("/v1/jobs/" + a["id"].get<std::string>()).c_str());
+  ASSERT_EQ(del->status, 200);
+  const json at_cancel = json::parse(del->body);
+  ASSERT_EQ(at_cancel["state"], "cancelled");
+  EXPECT_EQ(at_cancel["progress"], 0.0);
+  EXPECT_TRUE(at_cancel["started_at"].is_null());
+  const json done = wait_terminal(c, b["id"]);
+  ASSERT_EQ(done["state"], "succeeded");
+  ASSERT_EQ(done["progress"], 1.0);
+  const json later = json::parse(c.Get(("/v1/jobs/" + a["id"].get<std::string>()).c_str())->body);
+  for (const char* k : {"state", "progress", "started_at", "finished_at", "render_ms", "rays", "error"}) {
+    EXPECT_EQ(later[k], at_cancel[k]) << k << ": at cancel " << at_cancel.dump() << "\nlater " << later.dump();
+  }
+  // The list shows the same frozen status.
+  const json list = json::parse(c.Get("/v1/jobs?state=cancelled")->body);
+  ASSERT_EQ(list["jobs"].size(), 1u);
+  EXPECT_EQ(list["jobs"][0]["progress"], 0.0);
+  expect_problem(c.Get(("/v1/jobs/" + a["id"].get<std::string>() + "/image.png").c_str()), 409);
+  c.Delete(("/v1/jobs/" + json::parse(front->body)["id"].get<std::string>()).c_str());
 }
 
 TEST_F(Api, EvictedResultsAnswer410) {

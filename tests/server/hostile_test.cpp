@@ -517,9 +517,11 @@ TEST_F(Hostile, PathTraversalIsRefused) {
   expect_still_renders();
 }
 
-TEST_F(Hostile, RangeHeadersAreIgnored) {
-  // Found by tests/fuzz/http.cpp: cpp-httplib 0.11 cut every answer to the
-  // range, problem bodies included, and left explicit 200s without 206.
+// Image routes answer one byte range (206, or 416 past the end) as their
+// Accept-Ranges: bytes promises; everything else ignores Range (found by
+// tests/fuzz/http.cpp: cpp-httplib 0.11 cut every answer to the range,
+// problem bodies included, and left explicit 200s without 206).
+TEST_F(Hostile, ImagesAnswerOneByteRangeAndNothingElseIsCut) {
   auto c = cli();
   const httplib::Headers range{{"Range", "bytes=0-10"}};
   auto bad = c.Post("/v1/jobs", range, small_scene(), "application/xml");
@@ -528,12 +530,52 @@ TEST_F(Hostile, RangeHeadersAreIgnored) {
   auto r = c.Post("/v1/jobs", small_scene(16, 16, 90), "text/plain");
   const std::string id = json::parse(r->body)["id"];
   ASSERT_EQ(wait_terminal(c, id)["state"], "succeeded");
-  auto full = c.Get(("/v1/jobs/" + id + "/image.png").c_str());
-  for (const char* spec : {"bytes=0-10", "bytes=5-", "bytes=-3", "bytes=0-1,4-5", "bytes=999999-"}) {
-    auto part = c.Get(("/v1/jobs/" + id + "/image.png").c_str(), httplib::Headers{{"Range", spec}});
-    ASSERT_TRUE(part) << spec;
-    EXPECT_EQ(part->status, 200) << spec;
-    EXPECT_EQ(part->body, full->body) << spec;
+  auto status = c.Get(("/v1/jobs/" + id).c_str(), range);
+  EXPECT_EQ(status->status, 200);
+  EXPECT_TRUE(json::accept(status->body)) << status->body;
+  for (const char* route : {"/image.png", "/image.pfm", "/thumb.png"}) {
+    const std::string url = "/v1/jobs/" + id + route;
+    auto full = c.Get(url.c_str());
+    ASSERT_EQ(full->status, 200) << route;
+    EXPECT_EQ(full->get_header_value("Accept-Ranges"), "bytes") << route;
+    const std::string& b = full->body;
+    const std::string n = std::to_string(b.size());
+    const struct {
+      const char* spec;
+      int status;
+      std::string body, content_range;
+    } cases[] = {
+        {"bytes=0-10", 206, b.substr(0, 11), "bytes 0-10/" + n},
+        {"bytes=5-", 206, b.substr(5), "bytes 5-" + std::to_string(b.size() - 1) + "/" + n},
+        {"bytes=-3", 206, b.substr(b.size() - 3), "bytes " + std::to_string(b.size() - 3) + "-" +
+                                                      std::to_string(b.size() - 1) + "/" + n},
+        {"bytes=0-99999999", 206, b, "bytes 0-" + std::to_string(b.size() - 1) + "/" + n},
+        {"bytes=0-1,4-5", 200, b, ""},  // several ranges: the whole image (RFC 9110 allows it)
+    };
+    for (const auto& k : cases) {
+      auto part = c.Get(url.c_str(), httplib::Headers{{"Range", k.spec}});
+      ASSERT_TRUE(part) << k.spec;
+      EXPECT_EQ(part->status, k.status) << route << " " << k.spec;
+      EXPECT_TRUE(part->body == k.body) << route << " " << k.spec << ": " << part->body.size() << " bytes, expected "
+                                        << k.body.size();
+      EXPECT_EQ(part->get_header_value("Content-Range"), k.content_range) << route << " " << k.spec;
+    }
+    // A Range cpp-httplib cannot parse it refuses with 416 before routing (a
+    // problem body, never a cut one).
+    for (const char* malformed : {"bytes=7-3", "items=0-3"}) {
+      expect_problem(c.Get(url.c_str(), httplib::Headers{{"Range", malformed}}), 416);
+    }
+    auto past = c.Get(url.c_str(), httplib::Headers{{"Range", "bytes=" + n + "-"}});
+    expect_problem(past, 416);
+    EXPECT_EQ(past->get_header_value("Content-Range"), "bytes */" + n);
+    EXPECT_EQ(json::parse(past->body)["status"], 416);
+    // If-Range with another version's ETag: the whole current image.
+    auto other = c.Get(url.c_str(), httplib::Headers{{"Range", "bytes=0-3"}, {"If-Range", "\"elsewhere\""}});
+    EXPECT_EQ(other->status, 200);
+    EXPECT_TRUE(other->body == b);
+    auto same = c.Get(url.c_str(), httplib::Headers{{"Range", "bytes=0-3"}, {"If-Range", full->get_header_value("ETag")}});
+    EXPECT_EQ(same->status, 206);
+    EXPECT_TRUE(same->body == b.substr(0, 4));
   }
   expect_still_renders();
 }
