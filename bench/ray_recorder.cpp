@@ -10,7 +10,7 @@ namespace rt::bench {
 namespace {
 
 // A copy of WhittedIntegrator's control flow (the shading itself is dropped:
-// only which rays get asked matters). Kept in step with core/integrator.cpp;
+// only which rays get asked matters). Kept in step with core/whitted_integrator.cpp;
 // rt-bench checks the count against RenderStats::rays.
 class Recorder {
  public:

@@ -1,6 +1,6 @@
 #pragma once
 // Records the ray set of one frame: the Whitted recursion of
-// core/integrator.cpp walked over every pixel in tile order on one thread,
+// core/whitted_integrator.cpp walked over every pixel in tile order on one thread,
 // asking the World the same queries and keeping them. Each stream is then
 // ordered by depth (nearest) or light (shadow), tile order within, so that
 // the packet tracer gets coherent packets; every tracer gets the same order.

@@ -5,8 +5,11 @@ add_library(rt_core STATIC
   image.cpp
   image_compare.cpp
   image_io.cpp
-  integrator.cpp
+  flat_integrator.cpp
+  integrator_registry.cpp
+  pass_schedule.cpp
   renderer.cpp
+  whitted_integrator.cpp
   world.cpp
   world_avx2.cpp
 )

@@ -1,5 +1,6 @@
 #pragma once
-// Primary rays of SCENE.md §2 (pixel centres, image y going down).
+// Primary rays of SCENE.md §2 and §7: through the point (px + u, py + v)
+// of the image plane, image y going down; u = v = 0.5 is the pixel centre.
 
 #include <cmath>
 
@@ -19,9 +20,13 @@ class CameraRays {
         inv_w_(1.0f / static_cast<float>(s.width)),
         inv_h_(1.0f / static_cast<float>(s.height)) {}
 
-  [[nodiscard]] Ray at(int px, int py) const {
-    const float x = (2.0f * (static_cast<float>(px) + 0.5f) * inv_w_ - 1.0f) * tan_x_;
-    const float y = -(2.0f * (static_cast<float>(py) + 0.5f) * inv_h_ - 1.0f) * tan_y_;
+  // The pixel centre's ray.
+  [[nodiscard]] Ray at(int px, int py) const { return at(px, py, 0.5f, 0.5f); }
+
+  // u, v in [0, 1): where in the pixel (u = 0 its left edge, v = 0 its top).
+  [[nodiscard]] Ray at(int px, int py, float u, float v) const {
+    const float x = (2.0f * (static_cast<float>(px) + u) * inv_w_ - 1.0f) * tan_x_;
+    const float y = -(2.0f * (static_cast<float>(py) + v) * inv_h_ - 1.0f) * tan_y_;
     return Ray{cam_.position, glm::normalize(x * cam_.right + y * cam_.up + cam_.forward)};
   }
 

@@ -4,12 +4,17 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <chrono>
+#include <climits>
+#include <memory>
 #include <thread>
 #include <vector>
 
 #include "core/camera_rays.h"
-#include "core/integrator.h"
+#include "core/pass_schedule.h"
+#include "core/radiance_integrator.h"
+#include "core/sampler.h"
 #include "core/world.h"
 
 namespace rt {
@@ -36,55 +41,83 @@ void allocate_framebuffer(FloatBuffer& rgb, std::size_t n) {
   rgb.resize(n);
 }
 
+// Each float of `sum` divided by the sample count n into `mean` (which may
+// be `sum`): one sample is the sample itself, bit for bit.
+void divide(const FloatBuffer& sum, int n, FloatBuffer& mean) {
+  if (&mean != &sum) mean.resize(sum.size());
+  if (n == 1) {
+    if (&mean != &sum) std::copy(sum.begin(), sum.end(), mean.begin());
+    return;
+  }
+  const float d = static_cast<float>(n);
+  for (std::size_t i = 0; i < sum.size(); ++i) mean[i] = sum[i] / d;
+}
+
 }  // namespace
 
-RectStats render_rect(const World& world, const RenderOptions& options, const PixelRect& rect, float* out,
-                      std::size_t out_stride, const std::atomic<bool>* cancel) {
+RectStats render_rect(const World& world, const RenderOptions& options, const PixelRect& rect, SampleRange range,
+                      float* sum, std::size_t stride, const std::atomic<bool>* cancel) {
+  assert(range.first >= 0 && range.count >= 0);
+  constexpr int kBatch = RadianceIntegrator::kBatch;
   const Scene& scene = world.scene();
   const CameraRays camera(scene);
-  WhittedIntegrator whitted(world, options);
+  const Sampler sampler(scene.samples, options.seed);
+  const std::unique_ptr<RadianceIntegrator> integrator = make_integrator(world, options);
   RectStats stats;
-  std::uint64_t flat_rays = 0;
-  // Pixels go kBatch at a time in row-major order through li_batch or
-  // flat_colors (li_batch: the same values as li() per pixel).
-  std::array<Ray, WhittedIntegrator::kBatch> rays;
-  std::array<glm::vec3, WhittedIntegrator::kBatch> colors;
-  std::array<float*, WhittedIntegrator::kBatch> dest;
+  // Pixel samples go kBatch at a time, pixels in row-major order and each
+  // pixel's samples in index order, through one li_batch call (a batch may
+  // be one pixel's samples, which the packet paths like just as well).
+  std::array<Ray, kBatch> rays;
+  std::array<PixelSample, kBatch> ids;
+  std::array<glm::vec3, kBatch> colors;
+  std::array<float*, kBatch> dest;
   int n = 0;
   auto flush = [&] {
-    if (scene.integrator == Integrator::flat) {
-      flat_colors(world, rays.data(), n, colors.data());
-      flat_rays += static_cast<std::uint64_t>(n);
-    } else {
-      whitted.li_batch(rays.data(), n, colors.data());
-    }
+    if (n == 0) return;
+    integrator->li_batch(rays.data(), ids.data(), n, colors.data());
     for (int i = 0; i < n; ++i) {
-      dest[i][0] = colors[i].r;
-      dest[i][1] = colors[i].g;
-      dest[i][2] = colors[i].b;
+      float* d = dest[static_cast<std::size_t>(i)];
+      const glm::vec3& c = colors[static_cast<std::size_t>(i)];
+      if (ids[static_cast<std::size_t>(i)].sample == 0) {
+        d[0] = c.r;
+        d[1] = c.g;
+        d[2] = c.b;
+      } else {
+        d[0] += c.r;
+        d[1] += c.g;
+        d[2] += c.b;
+      }
     }
     n = 0;
   };
+  const auto first = static_cast<std::uint32_t>(range.first);
+  const auto last = first + static_cast<std::uint32_t>(range.count);
   for (int y = rect.y0; y < rect.y1; ++y) {
-    float* row = out + static_cast<std::size_t>(y - rect.y0) * out_stride;
+    float* row = sum + static_cast<std::size_t>(y - rect.y0) * stride;
     for (int x = rect.x0; x < rect.x1; ++x) {
       if (cancel != nullptr && cancel->load(std::memory_order_relaxed)) {
         stats.cancelled = true;
-        stats.rays = whitted.rays() + flat_rays;
+        stats.rays = integrator->rays();
         return stats;
       }
-      rays[n] = camera.at(x, y);
-      dest[n] = row + static_cast<std::size_t>(x - rect.x0) * 3;
-      if (++n == WhittedIntegrator::kBatch) flush();
+      float* pixel = row + static_cast<std::size_t>(x - rect.x0) * 3;
+      for (std::uint32_t s = first; s < last; ++s) {
+        const PixelSample id{static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(y), s};
+        const glm::vec2 p = sampler.pixel_point(id);
+        rays[static_cast<std::size_t>(n)] = camera.at(x, y, p.x, p.y);
+        ids[static_cast<std::size_t>(n)] = id;
+        dest[static_cast<std::size_t>(n)] = pixel;
+        if (++n == kBatch) flush();
+      }
     }
   }
   flush();
-  stats.rays = whitted.rays() + flat_rays;
+  stats.rays = integrator->rays();
   return stats;
 }
 
 HdrImage render(const Scene& scene, const RenderOptions& options, const ProgressFn& progress,
-                const std::atomic<bool>* cancel, RenderStats* stats) {
+                const std::atomic<bool>* cancel, RenderStats* stats, const PassFn& on_pass) {
   const auto start = std::chrono::steady_clock::now();
   HdrImage img;
   img.width = scene.width;
@@ -99,37 +132,65 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
                                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::clamp(threads, 1, std::max(1, grid.count()));
 
-  std::atomic<int> next{0};
-  std::atomic<int> done{0};
+  const int samples = std::max(1, scene.samples);
+  // Without a listener there is nothing to show between passes: one pass.
+  const std::vector<int> schedule = on_pass ? pass_schedule(samples) : std::vector<int>{samples};
+  // Progress in tile-samples, scaled so that the total fits an int.
+  const long long total_work = static_cast<long long>(grid.count()) * samples;
+  const long long work_scale = total_work / INT_MAX + 1;
+
+  std::atomic<long long> work_done{0};
   std::atomic<std::uint64_t> rays{0};
   std::atomic<bool> stopped{false};
+  bool divided = false;
 
-  auto worker = [&] {
-    for (;;) {
-      const int t = next.fetch_add(1, std::memory_order_relaxed);
-      if (t >= grid.count()) break;
-      PixelRect rect;
-      rect.x0 = (t % grid.cols) * tile;
-      rect.y0 = (t / grid.cols) * tile;
-      rect.x1 = std::min(rect.x0 + tile, scene.width);
-      rect.y1 = std::min(rect.y0 + tile, scene.height);
-      float* origin = &img.rgb[(static_cast<std::size_t>(rect.y0) * scene.width + rect.x0) * 3];
-      const RectStats rs = render_rect(world, options, rect, origin, static_cast<std::size_t>(scene.width) * 3, cancel);
-      const std::uint64_t total_rays = rays.fetch_add(rs.rays, std::memory_order_relaxed) + rs.rays;
-      if (rs.cancelled) {
-        stopped.store(true, std::memory_order_relaxed);
-        break;
+  int samples_done = 0;
+  for (std::size_t pass = 0; pass < schedule.size(); ++pass) {
+    const SampleRange range{samples_done, schedule[pass] - samples_done};
+    std::atomic<int> next{0};
+    auto worker = [&] {
+      for (;;) {
+        const int t = next.fetch_add(1, std::memory_order_relaxed);
+        if (t >= grid.count()) break;
+        PixelRect rect;
+        rect.x0 = (t % grid.cols) * tile;
+        rect.y0 = (t / grid.cols) * tile;
+        rect.x1 = std::min(rect.x0 + tile, scene.width);
+        rect.y1 = std::min(rect.y0 + tile, scene.height);
+        float* origin = &img.rgb[(static_cast<std::size_t>(rect.y0) * scene.width + rect.x0) * 3];
+        const RectStats rs =
+            render_rect(world, options, rect, range, origin, static_cast<std::size_t>(scene.width) * 3, cancel);
+        const std::uint64_t total_rays = rays.fetch_add(rs.rays, std::memory_order_relaxed) + rs.rays;
+        if (rs.cancelled) {
+          stopped.store(true, std::memory_order_relaxed);
+          break;
+        }
+        const long long d = work_done.fetch_add(range.count, std::memory_order_acq_rel) + range.count;
+        if (progress) progress(static_cast<int>(d / work_scale), static_cast<int>(total_work / work_scale), total_rays);
       }
-      const int d = done.fetch_add(1, std::memory_order_acq_rel) + 1;
-      if (progress) progress(d, grid.count(), total_rays);
+    };
+    std::vector<std::thread> pool;
+    pool.reserve(static_cast<std::size_t>(threads - 1));
+    for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
+    worker();
+    for (auto& th : pool) th.join();
+    samples_done = schedule[pass];
+    if (stopped.load()) break;
+    if (!on_pass) continue;
+    const PassInfo info{static_cast<int>(pass) + 1, static_cast<int>(schedule.size()), samples_done, samples};
+    if (samples_done == samples) {
+      divide(img.rgb, samples, img.rgb);
+      divided = true;
+      on_pass(info, img);
+    } else {
+      HdrImage mean;
+      mean.width = img.width;
+      mean.height = img.height;
+      divide(img.rgb, samples_done, mean.rgb);
+      on_pass(info, mean);
     }
-  };
-
-  std::vector<std::thread> pool;
-  pool.reserve(static_cast<std::size_t>(threads - 1));
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& th : pool) th.join();
+  }
+  if (!divided) divide(img.rgb, samples, img.rgb);
 
   if (stats != nullptr) {
     stats->rays = rays.load();

@@ -1,9 +1,12 @@
 #pragma once
 // Renders a scene into a linear HDR framebuffer in square tiles on a set of
-// threads. Every pixel is computed independently of the schedule, so output
-// is byte-identical for any thread count.
+// threads, Scene::samples camera rays a pixel (SCENE.md §7). Every pixel
+// sample is computed independently of the schedule, and each pixel's samples
+// are summed in index order, so output is byte-identical for any thread
+// count, tile size, or split into passes.
 
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 
@@ -13,9 +16,12 @@
 
 namespace rt {
 
-// Called after each finished tile with (tiles done, tiles in all, rays traced
-// so far), from the render threads, possibly concurrently: it must be
-// thread-safe and quick.
+// Called after each finished tile of each pass with (work done, work in
+// all, rays traced so far), from the render threads, possibly
+// concurrently: it must be thread-safe and quick. Work is counted in
+// tile-samples: a tile's pass of k samples a pixel is k units, so `total` is
+// tiles x samples (for one sample: tiles, as before samples existed), scaled
+// down by a common factor if that would not fit an int.
 using ProgressFn = std::function<void(int done, int total, std::uint64_t rays)>;
 
 struct RenderStats {
@@ -31,23 +37,47 @@ struct PixelRect {
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
 };
 
+// Samples [first, first + count) of each pixel.
+struct SampleRange {
+  int first = 0;
+  int count = 1;
+};
+
 struct RectStats {
   std::uint64_t rays = 0;
   bool cancelled = false;
 };
 
-// Renders one rectangle on the calling thread into `out` (3 floats a pixel,
-// `out_stride` floats from one row of the rectangle to the next). Its pixels
-// are bit-identical to the same pixels of render(): this is what render()
-// runs per tile, and what a distributed worker runs per tile.
-RectStats render_rect(const World& world, const RenderOptions& options, const PixelRect& rect, float* out,
-                      std::size_t out_stride, const std::atomic<bool>* cancel = nullptr);
+// Adds the linear radiance of samples [first, first+count) of each pixel of
+// rect to sum (3 floats a pixel, stride floats a row); first == 0 writes
+// instead of adding. Each pixel's samples are added in index order, so
+// passes summed in order give the same floats as one pass, and the same
+// floats as render() before its division by the sample count: this is what
+// render() runs per tile and pass, and what a distributed worker runs per tile.
+// `cancel` (optional) is polled per pixel.
+RectStats render_rect(const World& world, const RenderOptions& options, const PixelRect& rect, SampleRange range,
+                      float* sum, std::size_t stride, const std::atomic<bool>* cancel = nullptr);
 
+// After each pass of a progressive render: pass is 1-based, of `passes`;
+// samples_done of samples_total per pixel are in.
+struct PassInfo {
+  int pass = 0, passes = 0, samples_done = 0, samples_total = 0;
+};
+// Called on the thread that called render(), between passes (no render
+// thread runs meanwhile); mean_so_far is the mean radiance of the samples
+// done, and after the last pass it is the final image.
+using PassFn = std::function<void(const PassInfo&, const HdrImage& mean_so_far)>;
+
+// The image: per pixel, the sum of its Scene::samples samples divided by
+// their number (one sample: exactly that sample). With on_pass, the samples
+// go in passes of pass_schedule(samples) (core/pass_schedule.h) and on_pass
+// sees each pass's mean; the final image is bit-identical either way.
 // `cancel` (optional) is polled per pixel, so a set token stops the render
 // within one pixel's time on every thread.
 [[nodiscard]] HdrImage render(const Scene& scene, const RenderOptions& options,
                               const ProgressFn& progress = {},
                               const std::atomic<bool>* cancel = nullptr,
-                              RenderStats* stats = nullptr);
+                              RenderStats* stats = nullptr,
+                              const PassFn& on_pass = {});
 
 }  // namespace rt

@@ -13,7 +13,7 @@
 
 #include "core/camera_rays.h"
 #include "core/image.h"
-#include "core/integrator.h"
+#include "core/whitted_integrator.h"
 #include "core/optics.h"
 #include "core/world.h"
 #include "test_support.h"

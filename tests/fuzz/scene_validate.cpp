@@ -36,7 +36,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   hdr.rgb.assign(static_cast<std::size_t>(w) * h * 3, 0.0f);
   const rt::PixelRect rect{scene.width / 2 - w / 2, scene.height / 2 - h / 2, scene.width / 2 - w / 2 + w,
                            scene.height / 2 - h / 2 + h};
-  (void)rt::render_rect(world, ro, rect, hdr.rgb.data(), static_cast<std::size_t>(w) * 3);
+  (void)rt::render_rect(world, ro, rect, rt::SampleRange{}, hdr.rgb.data(), static_cast<std::size_t>(w) * 3);
   const rt::Image8 ldr = rt::to_8bit(hdr, scene.integrator);
   if (ldr.rgb.size() != hdr.rgb.size()) rt::fuzz::property_failed("to_8bit changed the pixel count");
   return 0;

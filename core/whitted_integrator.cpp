@@ -1,4 +1,4 @@
-#include "core/integrator.h"
+#include "core/whitted_integrator.h"
 
 #include <algorithm>
 #include <array>
@@ -123,7 +123,7 @@ void set_leaf(PathNode& node, const glm::vec3& value) {
 // shadow rays of its diffuse hits in one occluded_n, then the tree is folded
 // bottom-up. Every value is computed by the expressions of trace(),
 // specular() and add_light(), in their order, so the result is li() bit for bit.
-void WhittedIntegrator::li_batch(const Ray* rays, int n, glm::vec3* out) {
+void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, int n, glm::vec3* out) {
   thread_local Wavefront wf;
   wf.size = 0;
   for (int i = 0; i < n; ++i) wf.add(rays[i].origin, rays[i].direction);
@@ -224,15 +224,6 @@ void WhittedIntegrator::li_batch(const Ray* rays, int n, glm::vec3* out) {
     }
   }
   for (int i = 0; i < n; ++i) out[i] = wf.nodes[static_cast<std::size_t>(i)].value;
-}
-
-void flat_colors(const World& world, const Ray* rays, int n, glm::vec3* out) {
-  std::array<std::optional<Hit>, WhittedIntegrator::kBatch> hits;
-  world.intersect_n(rays, n, hits.data());
-  for (int i = 0; i < n; ++i) {
-    const std::optional<Hit>& hit = hits[static_cast<std::size_t>(i)];
-    out[i] = hit ? world.scene().objects[hit->object].color : world.scene().background;
-  }
 }
 
 }  // namespace rt

@@ -1,34 +1,36 @@
 #pragma once
-// Radiance along one ray: lecture 2's Whitted recursion, or lecture 1's flat
-// colour. Per-ray code: no allocation, no locks, no virtual calls.
+// Lecture 2's Whitted integrator (SCENE.md §2): the batched li_batch is the
+// renderer's; the recursive li() is kept as the test oracle li_batch must
+// match bit for bit. Per-ray code: no allocation, no locks, no virtual calls.
 
 #include <cstdint>
 
 #include <glm/vec3.hpp>
 
+#include "core/radiance_integrator.h"
 #include "core/ray.h"
 #include "core/render_options.h"
 #include "core/world.h"
 
 namespace rt {
 
-class WhittedIntegrator {
+class WhittedIntegrator final : public RadianceIntegrator {
  public:
   WhittedIntegrator(const World& world, const RenderOptions& options);
 
-  // Radiance arriving along a camera ray (linear, unbounded).
+  // Radiance arriving along a camera ray (linear, unbounded): the recursive
+  // oracle, one query at a time.
   [[nodiscard]] glm::vec3 li(const Ray& ray) { return trace(ray, 1); }
 
-  // At most this many rays per li_batch call.
-  static constexpr int kBatch = 64;
-  // li() of n <= kBatch camera rays into out[], bit-identical per ray, with
+  // li() of n <= kBatch camera rays into out[], bit-identical per ray (the
+  // sample ids are not needed: Whitted is deterministic per ray), with
   // the queries grouped by kind: each level of the rays' trees (camera rays,
   // then their reflected and refracted rays, ...) in one World::intersect_n,
   // then each light's shadow rays of that level's diffuse hits in one
   // World::occluded_n, so a small scene is traced four rays at a time.
-  void li_batch(const Ray* rays, int n, glm::vec3* out);
+  void li_batch(const Ray* rays, const PixelSample* ids, int n, glm::vec3* out) override;
   // Rays traced so far (camera, reflected, refracted and shadow rays).
-  [[nodiscard]] std::uint64_t rays() const { return rays_; }
+  [[nodiscard]] std::uint64_t rays() const override { return rays_; }
 
  private:
   // `depth` counts the rays on the path so far, this one included.
@@ -44,9 +46,5 @@ class WhittedIntegrator {
   glm::vec3 limit_color_;
   std::uint64_t rays_ = 0;
 };
-
-// Lecture 1: the colour of the nearest object, or the background, for
-// n <= WhittedIntegrator::kBatch rays in one World::intersect_n.
-void flat_colors(const World& world, const Ray* rays, int n, glm::vec3* out);
 
 }  // namespace rt
