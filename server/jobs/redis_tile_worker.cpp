@@ -121,7 +121,14 @@ bool RedisJobService::handle_tile(RedisClient& c, const std::string& consumer, c
     // not make the cluster cut every tile smaller.
     const double cpu0 = thread_cpu_ns();
     const auto t0 = Steady::now();
-    rs = render_rect(*ctx->world, ctx->options, rect, buf.data(), static_cast<std::size_t>(w) * 3, &cut_tiles_);
+    // All of the tile's samples, then their mean (core/renderer.h: the same
+    // floats as render()).
+    const int samples = std::max(1, ctx->scene.samples);
+    rs = render_rect(*ctx->world, ctx->options, rect, SampleRange{0, samples}, buf.data(),
+                     static_cast<std::size_t>(w) * 3, &cut_tiles_);
+    if (samples > 1) {
+      for (float& v : buf) v /= static_cast<float>(samples);
+    }
     render_wall = Steady::now() - t0;
     sample = std::clamp((thread_cpu_ns() - cpu0) / (static_cast<double>(w) * h * ctx->units), 0.1, 1e6);
     std::memcpy(pixels.data(), buf.data(), pixels.size());
