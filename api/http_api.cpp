@@ -18,6 +18,7 @@
 #include "api/problem.h"
 #include "api/route_table.h"
 #include "api/scene_codec.h"
+#include "core/flip.h"
 #include "core/image_compare.h"
 #include "core/image_io.h"
 
@@ -588,7 +589,10 @@ struct HttpApi::Impl {
     }
     const CompareResult c = compare_images(r->ldr, *ref.image, threshold);
     jobs.set_diff(id, encode_png(diff_image(r->ldr, *ref.image, threshold)));
+    // LDR-FLIP at the default 67 ppd, the uploaded image as the reference.
+    const FlipResult f = flip(*ref.image, r->ldr);
     nlohmann::json j = {{"mean_abs_diff", c.mean_abs_diff},
+                        {"flip", f.mean},
                         {"max_abs_diff", c.max_abs_diff},
                         {"rmse", c.rmse},
                         {"psnr_db", std::isfinite(c.psnr_db) ? nlohmann::json(c.psnr_db) : nlohmann::json(nullptr)},

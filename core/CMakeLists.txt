@@ -3,6 +3,7 @@
 add_library(rt_core STATIC
   bvh.cpp
   image.cpp
+  flip.cpp
   image_compare.cpp
   image_io.cpp
   integrator.cpp

@@ -1,5 +1,7 @@
 // rt-compare: compare two 8-bit images (PNG or PPM) as the grading service does.
-// Prints the metrics; with a third argument writes the diff image (PNG).
+// Prints the metrics as key=value (flip= is the LDR-FLIP mean at the default
+// 67 pixels per degree, EXPECTED as the reference); with a third argument
+// writes the diff image (PNG), with --flip-map PATH the magma FLIP map (PNG).
 
 #include <cstdio>
 #include <fstream>
@@ -7,18 +9,20 @@
 #include <iterator>
 #include <string>
 
+#include "core/flip.h"
 #include "core/image_compare.h"
 #include "core/image_io.h"
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::cerr << "usage: rt-compare ACTUAL EXPECTED [DIFF.png] [--threshold N]\n";
+    std::cerr << "usage: rt-compare ACTUAL EXPECTED [DIFF.png] [--threshold N] [--flip-map FLIP.png]\n";
     return 1;
   }
   int threshold = 8;
-  std::string diff_path;
+  std::string diff_path, flip_path;
   for (int i = 3; i < argc; ++i) {
     if (std::string(argv[i]) == "--threshold" && i + 1 < argc) threshold = std::stoi(argv[++i]);
+    else if (std::string(argv[i]) == "--flip-map" && i + 1 < argc) flip_path = argv[++i];
     else diff_path = argv[i];
   }
   rt::Image8 img[2];
@@ -38,12 +42,18 @@ int main(int argc, char** argv) {
     return 1;
   }
   const auto r = rt::compare_images(img[0], img[1], threshold);
-  std::printf("exact=%.4f%% mad=%.5f max=%d rmse=%.4f psnr=%.2f over%d=%lld (%.4f%%)\n", 100 * r.share_exact(),
-              r.mean_abs_diff, r.max_abs_diff, r.rmse, r.psnr_db, threshold, (long long)r.pixels_over,
-              100 * r.share_over());
+  const auto f = rt::flip(img[1], img[0]);
+  std::printf("exact=%.4f%% mad=%.5f max=%d rmse=%.4f psnr=%.2f over%d=%lld (%.4f%%) flip=%.6f\n",
+              100 * r.share_exact(), r.mean_abs_diff, r.max_abs_diff, r.rmse, r.psnr_db, threshold,
+              (long long)r.pixels_over, 100 * r.share_over(), f.mean);
   if (!diff_path.empty()) {
     std::ofstream out(diff_path, std::ios::binary);
     const std::string png = rt::encode_png(rt::diff_image(img[0], img[1], threshold));
+    out.write(png.data(), static_cast<std::streamsize>(png.size()));
+  }
+  if (!flip_path.empty()) {
+    std::ofstream out(flip_path, std::ios::binary);
+    const std::string png = rt::encode_png(rt::flip_magma(f));
     out.write(png.data(), static_cast<std::streamsize>(png.size()));
   }
   return 0;

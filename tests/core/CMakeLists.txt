@@ -2,6 +2,7 @@
 # for (and depend on) the rt-render binary.
 add_executable(rt_core_tests
   analytic_test.cpp
+  flip_test.cpp
   golden_test.cpp
   identity_test.cpp
   image_io_test.cpp
