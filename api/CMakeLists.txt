@@ -1,6 +1,7 @@
 # Scene codecs (course text, JSON) and their schema/OpenAPI description.
 add_library(rt_scene_codecs STATIC
   openapi.cpp
+  random_scene.cpp
   scene_codec.cpp
   scene_json.cpp
   scene_text.cpp

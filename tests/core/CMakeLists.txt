@@ -7,6 +7,7 @@ add_executable(rt_core_tests
   identity_test.cpp
   image_io_test.cpp
   property_test.cpp
+  random_scene_test.cpp
   scene_json_test.cpp
   scene_roundtrip_test.cpp
   scene_text_test.cpp
