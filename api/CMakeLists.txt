@@ -15,6 +15,9 @@ find_package(OpenSSL REQUIRED)
 # The HTTP API: routes, problem details, job status JSON, metrics.
 add_library(rt_api STATIC
   http_api.cpp
+  base64.cpp
+  grading.cpp
+  grading_service.cpp
   job_json.cpp
   metrics.cpp
   problem.cpp

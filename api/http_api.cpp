@@ -4,6 +4,10 @@
 
 #include <algorithm>
 #include <atomic>
+#include <deque>
+#include <map>
+#include <thread>
+#include <mutex>
 #include <charconv>
 #include <filesystem>
 #include <fstream>
@@ -13,9 +17,11 @@
 #include <utility>
 #include <vector>
 
+#include "api/grading_service.h"
 #include "api/job_json.h"
 #include "api/openapi.h"
 #include "api/problem.h"
+#include "api/random_scene.h"
 #include "api/route_table.h"
 #include "api/scene_codec.h"
 #include "core/flip.h"
@@ -102,8 +108,15 @@ struct HttpApi::Impl {
   HttpMetrics metrics;
   std::vector<std::regex> route_regex;
   std::atomic<int> streams{0};
+  GradingService gradings;
+  // FLIP maps of the last comparisons, newest last, at most kFlipMaps (this
+  // process only: a map is a by-product of a compare answer, not a result).
+  static constexpr std::size_t kFlipMaps = 32;
+  std::mutex flip_mutex;
+  std::deque<std::pair<std::string, std::string>> flip_maps;
 
-  Impl(httplib::Server& s, JobService& j, ApiConfig c) : svr(s), jobs(j), cfg(std::move(c)) {
+  Impl(httplib::Server& s, JobService& j, ApiConfig c)
+      : svr(s), jobs(j), cfg(std::move(c)), gradings(j, cfg.limits, cfg.max_compare_pixels) {
     for (const auto& r : kRoutes) route_regex.emplace_back(std::string(r.pattern));
   }
 
@@ -248,7 +261,18 @@ struct HttpApi::Impl {
     on("/v1/jobs/{id}/events", "GET", [this](const Request& req, Response& res) { events(req, res); });
     on("/v1/jobs/{id}/compare", "POST", [this](const Request& req, Response& res) { compare(req, res); });
     on("/v1/jobs/{id}/diff.png", "GET", [this](const Request& req, Response& res) { get_diff(req, res); });
+    on("/v1/jobs/{id}/flip.png", "GET", [this](const Request& req, Response& res) { get_flip_map(req, res); });
     on("/v1/render", "POST", [this](const Request& req, Response& res) { post_render(req, res); });
+    on("/v1/scenes/random", "GET", [this](const Request& req, Response& res) { get_random_scene(req, res); });
+    on("/v1/gradings", "POST", [this](const Request& req, Response& res) { post_grading(req, res); });
+    on("/v1/gradings/{id}", "GET", [this](const Request& req, Response& res) { get_grading(req, res); });
+    on("/v1/gradings/{id}/events", "GET", [this](const Request& req, Response& res) { grading_events(req, res); });
+    on("/v1/gradings/{id}/cases/{index}/diff.png", "GET",
+       [this](const Request& req, Response& res) { get_grading_image(req, res, GradingService::Artifact::diff); });
+    on("/v1/gradings/{id}/cases/{index}/flip.png", "GET",
+       [this](const Request& req, Response& res) { get_grading_image(req, res, GradingService::Artifact::flip_map); });
+    on("/v1/gradings/{id}/cases/{index}/candidate.png", "GET",
+       [this](const Request& req, Response& res) { get_grading_image(req, res, GradingService::Artifact::candidate); });
 
     // A known path with a method it does not allow: 405 with Allow, as API.md asks
     // (cpp-httplib would answer 404); OPTIONS answers with Allow.
@@ -591,6 +615,13 @@ struct HttpApi::Impl {
     jobs.set_diff(id, encode_png(diff_image(r->ldr, *ref.image, threshold)));
     // LDR-FLIP at the default 67 ppd, the uploaded image as the reference.
     const FlipResult f = flip(*ref.image, r->ldr);
+    {
+      std::string png = encode_png(flip_magma(f));
+      std::lock_guard lock(flip_mutex);
+      std::erase_if(flip_maps, [&](const auto& e) { return e.first == id; });
+      flip_maps.emplace_back(id, std::move(png));
+      if (flip_maps.size() > kFlipMaps) flip_maps.pop_front();
+    }
     nlohmann::json j = {{"mean_abs_diff", c.mean_abs_diff},
                         {"flip", f.mean},
                         {"max_abs_diff", c.max_abs_diff},
@@ -600,8 +631,167 @@ struct HttpApi::Impl {
                         {"width", r->ldr.width},
                         {"height", r->ldr.height},
                         {"pixels_over", {{"threshold", threshold}, {"count", c.pixels_over}, {"share", c.share_over()}}},
-                        {"diff", "/v1/jobs/" + id + "/diff.png"}};
+                        {"diff", "/v1/jobs/" + id + "/diff.png"},
+                        {"flip_map", "/v1/jobs/" + id + "/flip.png"}};
     send_json(res, 200, j);
+  }
+
+  void get_flip_map(const Request& req, Response& res) {
+    const std::string id = req.matches[1];
+    const StatusLookup l = jobs.status(id);
+    if (missing(res, l.lookup, id)) return;
+    std::lock_guard lock(flip_mutex);
+    const auto it = std::find_if(flip_maps.begin(), flip_maps.end(), [&](const auto& e) { return e.first == id; });
+    if (it == flip_maps.end()) {
+      return write_problem(res, problem(ErrorKind::not_found, "job " + id + " has no FLIP map here (not compared yet, or compared too long ago)"));
+    }
+    res.set_header("Cache-Control", "no-cache");
+    res.set_content(it->second, "image/png");
+  }
+
+  void get_random_scene(const Request& req, Response& res) {
+    const auto hw = parse_int(req.get_param_value("homework"));
+    if (!hw || !random_scene_homework_supported(static_cast<int>(std::clamp<std::int64_t>(*hw, -1, 1000)))) {
+      return write_problem(res, problem(ErrorKind::bad_request, "homework must be 1, 2, 3 or 5"));
+    }
+    std::uint64_t seed = 0;
+    const std::string sv = req.get_param_value("seed");
+    const auto [p, ec] = std::from_chars(sv.data(), sv.data() + sv.size(), seed);
+    if (sv.empty() || ec != std::errc() || p != sv.data() + sv.size()) {
+      return write_problem(res, problem(ErrorKind::bad_request, "seed must be an integer from 0 to 18446744073709551615"));
+    }
+    res.set_header("X-Scene-Generator-Version", std::to_string(kRandomSceneVersion));
+    res.set_header("Cache-Control", "public, max-age=86400");
+    res.set_content(*random_scene(static_cast<int>(*hw), seed), "text/plain; charset=utf-8");
+  }
+
+  void post_grading(const Request& req, Response& res) {
+    const std::string mt = media_type(req);
+    nlohmann::json doc;
+    std::map<std::string, std::string> parts;
+    if (mt == "application/json") {
+      doc = nlohmann::json::parse(req.body, nullptr, false);
+      if (doc.is_discarded()) return write_problem(res, problem(ErrorKind::bad_request, "the body is not valid JSON"));
+    } else if (mt == "multipart/form-data") {
+      // Parts: "grading" (the JSON document, images optional), "policy"
+      // (JSON), "scene<N>" and "image<N>" (case N's scene and candidate).
+      std::size_t cases = 0;
+      nlohmann::json policy;
+      for (const auto& [name, file] : req.files) {
+        if (name == "grading" || name == "policy") {
+          nlohmann::json j = nlohmann::json::parse(file.content, nullptr, false);
+          if (j.is_discarded()) return write_problem(res, problem(ErrorKind::bad_request, "part '" + name + "' is not valid JSON"));
+          (name == "grading" ? doc : policy) = std::move(j);
+          continue;
+        }
+        const bool scene = name.rfind("scene", 0) == 0, image = name.rfind("image", 0) == 0;
+        const auto n = (scene || image) ? parse_int(std::string_view(name).substr(5)) : std::nullopt;
+        if (!n || *n < 0 || *n >= static_cast<std::int64_t>(GradingService::kMaxCases)) {
+          return write_problem(res, problem(ErrorKind::bad_request,
+                                            "unknown part '" + name.substr(0, 64) + "' (grading, policy, scene<N>, image<N>; N below " +
+                                                std::to_string(GradingService::kMaxCases) + ")"));
+        }
+        cases = std::max(cases, static_cast<std::size_t>(*n) + 1);
+        parts[name] = file.content;
+      }
+      if (doc.is_null()) {
+        doc = {{"cases", nlohmann::json::array()}};
+        for (std::size_t i = 0; i < cases; ++i) doc["cases"].push_back(nlohmann::json::object());
+      }
+      if (!policy.is_null() && doc.is_object()) doc["policy"] = std::move(policy);
+    } else {
+      return write_problem(res, problem(ErrorKind::unsupported_media_type,
+                                        "a grading is application/json or multipart/form-data, not '" + mt.substr(0, 100) + "'"));
+    }
+    auto created = gradings.create(doc, parts);
+    if (auto* p = std::get_if<Problem>(&created)) return write_problem(res, *p);
+    const std::string id = std::get<std::string>(created);
+    res.set_header("Location", "/v1/gradings/" + id);
+    send_json(res, 202, *gradings.report(id));
+  }
+
+  void get_grading(const Request& req, Response& res) {
+    const std::string id = req.matches[1];
+    auto r = gradings.report(id);
+    if (!r) return write_problem(res, problem(ErrorKind::not_found, "no grading " + id));
+    res.set_header("Cache-Control", "no-cache");
+    send_json(res, 200, *r);
+  }
+
+  void get_grading_image(const Request& req, Response& res, GradingService::Artifact kind) {
+    const std::string id = req.matches[1];
+    const auto index = parse_int(std::string(req.matches[2]));
+    if (!gradings.version(id)) return write_problem(res, problem(ErrorKind::not_found, "no grading " + id));
+    auto png = index ? gradings.artifact(id, static_cast<std::size_t>(*index), kind) : std::nullopt;
+    if (!png) {
+      return write_problem(res, problem(ErrorKind::not_found, "grading " + id + " has no such image for case " +
+                                                                  std::string(req.matches[2]) + " (yet)"));
+    }
+    res.set_header("Cache-Control", "no-cache");
+    res.set_content(std::move(*png), "image/png");
+  }
+
+  // Events: "progress" (the report, whenever a case finishes), "done" (the
+  // final report) and heartbeats, like a job's; ids are the grading's versions.
+  void grading_events(const Request& req, Response& res) {
+    const std::string id = req.matches[1];
+    if (!gradings.version(id)) return write_problem(res, problem(ErrorKind::not_found, "no grading " + id));
+    if (streams.fetch_add(1) >= cfg.max_streams) {
+      streams.fetch_sub(1);
+      res.set_header("Retry-After", "2");
+      return write_problem(res, problem(ErrorKind::unavailable, "too many open event streams (limit " +
+                                                                    std::to_string(cfg.max_streams) + ")"));
+    }
+    struct Stream {
+      std::uint64_t seen = 0;
+      bool started = false, finished = false;
+      Steady::time_point last_write = Steady::now();
+    };
+    auto s = std::make_shared<Stream>();
+    if (const auto last = parse_int(req.get_header_value("Last-Event-ID")); last && *last > 0) {
+      s->seen = static_cast<std::uint64_t>(*last);
+    }
+    res.set_header("Cache-Control", "no-cache");
+    res.set_header("X-Accel-Buffering", "no");
+    res.set_chunked_content_provider(
+        "text/event-stream",
+        [this, id, s](std::size_t, httplib::DataSink& sink) {
+          if (s->finished) {
+            sink.done();
+            return true;
+          }
+          if (!sink.is_writable()) return false;
+          std::string out;
+          if (!s->started) {
+            s->started = true;
+            out += "retry: 2000\n\n";
+          } else {
+            // Gradings advance when looked at: look a few times a second.
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+          }
+          const auto r = gradings.report(id);
+          if (!r) {
+            out += sse_event("done", s->seen + 1, {{"id", id}, {"state", "gone"}});
+            s->finished = true;
+          } else {
+            const auto v = (*r)["version"].get<std::uint64_t>();
+            const bool done = (*r)["state"] == "succeeded";
+            if (done) {
+              out += sse_event("done", v, *r);
+              s->finished = true;
+            } else if (v > s->seen) {
+              out += sse_event("progress", v, *r);
+            }
+            s->seen = std::max(s->seen, v);
+          }
+          if (out.empty() && Steady::now() - s->last_write >= cfg.heartbeat) out = ": heartbeat\n\n";
+          if (!out.empty()) {
+            if (!sink.write(out.data(), out.size())) return false;
+            s->last_write = Steady::now();
+          }
+          return true;
+        },
+        [this](bool) { streams.fetch_sub(1); });
   }
 
   void get_diff(const Request& req, Response& res) {

@@ -17,7 +17,7 @@ struct RouteSpec {
 // Job ids: letters, digits, '_' and '-', at most 64.
 #define RT_JOB_ID "([A-Za-z0-9_-]{1,64})"
 
-inline constexpr std::array<RouteSpec, 17> kRoutes{{
+inline constexpr std::array<RouteSpec, 25> kRoutes{{
     {"/healthz", "/healthz", "GET"},
     {"/readyz", "/readyz", "GET"},
     {"/metrics", "/metrics", "GET"},
@@ -34,7 +34,15 @@ inline constexpr std::array<RouteSpec, 17> kRoutes{{
     {"/v1/jobs/{id}/events", "/v1/jobs/" RT_JOB_ID "/events", "GET"},
     {"/v1/jobs/{id}/compare", "/v1/jobs/" RT_JOB_ID "/compare", "POST"},
     {"/v1/jobs/{id}/diff.png", "/v1/jobs/" RT_JOB_ID "/diff\\.png", "GET"},
+    {"/v1/jobs/{id}/flip.png", "/v1/jobs/" RT_JOB_ID "/flip\\.png", "GET"},
     {"/v1/render", "/v1/render", "POST"},
+    {"/v1/scenes/random", "/v1/scenes/random", "GET"},
+    {"/v1/gradings", "/v1/gradings", "POST"},
+    {"/v1/gradings/{id}", "/v1/gradings/" RT_JOB_ID, "GET"},
+    {"/v1/gradings/{id}/events", "/v1/gradings/" RT_JOB_ID "/events", "GET"},
+    {"/v1/gradings/{id}/cases/{index}/diff.png", "/v1/gradings/" RT_JOB_ID "/cases/([0-9]{1,4})/diff\\.png", "GET"},
+    {"/v1/gradings/{id}/cases/{index}/flip.png", "/v1/gradings/" RT_JOB_ID "/cases/([0-9]{1,4})/flip\\.png", "GET"},
+    {"/v1/gradings/{id}/cases/{index}/candidate.png", "/v1/gradings/" RT_JOB_ID "/cases/([0-9]{1,4})/candidate\\.png", "GET"},
 }};
 
 #undef RT_JOB_ID
