@@ -4,6 +4,10 @@ target_link_libraries(rt-render PRIVATE rt_scene_codecs rt_core rt_warnings)
 add_executable(rt-scene rt_scene.cpp)
 target_link_libraries(rt-scene PRIVATE rt_scene_codecs rt_warnings)
 
+# Grades a course program as the bot does (random scenes, time limits).
+add_executable(rt-grade rt_grade.cpp program_run.cpp)
+target_link_libraries(rt-grade PRIVATE rt_api rt_scene_codecs rt_core PkgConfig::HTTPLIB nlohmann_json::nlohmann_json rt_warnings)
+
 add_executable(rt-compare rt_compare.cpp)
 target_link_libraries(rt-compare PRIVATE rt_core rt_warnings)
 
