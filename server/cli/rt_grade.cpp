@@ -34,7 +34,7 @@
 #include "api/scene_text.h"
 #include "core/image_io.h"
 #include "core/renderer.h"
-#include "server/program_run.h"
+#include "server/cli/program_run.h"
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "server/program_run.h"
+#include "server/cli/program_run.h"
 
 #include <fcntl.h>
 #include <signal.h>
