@@ -121,7 +121,7 @@ bool RedisJobService::handle_tile(RedisClient& c, const std::string& consumer, c
     // not make the cluster cut every tile smaller.
     const double cpu0 = thread_cpu_ns();
     const auto t0 = Steady::now();
-    rs = render_rect(*ctx->world, ctx->options, rect, buf.data(), static_cast<std::size_t>(w) * 3, &cut_tiles_);
+    rs = render_rect(*ctx->world, ctx->options, rect, SampleRange{}, buf.data(), static_cast<std::size_t>(w) * 3, &cut_tiles_);
     render_wall = Steady::now() - t0;
     sample = std::clamp((thread_cpu_ns() - cpu0) / (static_cast<double>(w) * h * ctx->units), 0.1, 1e6);
     std::memcpy(pixels.data(), buf.data(), pixels.size());
