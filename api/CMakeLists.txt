@@ -2,6 +2,7 @@
 add_library(rt_scene_codecs STATIC
   nearest_name.cpp
   openapi.cpp
+  random_scene.cpp
   scene_codec.cpp
   scene_json.cpp
   scene_text.cpp
@@ -15,6 +16,9 @@ find_package(OpenSSL REQUIRED)
 # The HTTP API: routes, problem details, job status JSON, metrics.
 add_library(rt_api STATIC
   http_api.cpp
+  base64.cpp
+  grading.cpp
+  grading_service.cpp
   job_json.cpp
   metrics.cpp
   problem.cpp

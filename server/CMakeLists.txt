@@ -6,6 +6,13 @@ include(${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake)
 add_executable(rt-render cli/rt_render.cpp)
 target_link_libraries(rt-render PRIVATE rt_scene_codecs rt_core rt_warnings)
 
+add_executable(rt-scene cli/rt_scene.cpp)
+target_link_libraries(rt-scene PRIVATE rt_scene_codecs rt_warnings)
+
+# Grades a course program as the bot does (random scenes, time limits).
+add_executable(rt-grade cli/rt_grade.cpp cli/program_run.cpp)
+target_link_libraries(rt-grade PRIVATE rt_api rt_scene_codecs rt_core PkgConfig::HTTPLIB nlohmann_json::nlohmann_json rt_warnings)
+
 add_executable(rt-compare cli/rt_compare.cpp)
 target_link_libraries(rt-compare PRIVATE rt_core rt_warnings)
 

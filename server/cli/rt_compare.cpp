@@ -2,7 +2,9 @@
 // pixels. PNG and PPM are read as they are; a PFM (linear radiance, as
 // rt-render --format pfm writes) is tone-mapped first as the renderer's PNG
 // would be (--tonemap). Prints the metrics; with a third argument writes the
-// diff image (PNG). Exit codes: 0 compared, 1 otherwise.
+// diff image (PNG), with --flip-map PATH the magma LDR-FLIP map (PNG). flip=
+// is the LDR-FLIP mean at the default 67 pixels per degree, EXPECTED as the
+// reference. Exit codes: 0 compared, 1 otherwise.
 
 #include <cerrno>
 #include <charconv>
@@ -13,6 +15,7 @@
 #include <string>
 #include <string_view>
 
+#include "core/flip.h"
 #include "core/image_compare.h"
 #include "core/image_io.h"
 #include "core/pfm_decode.h"
@@ -23,16 +26,18 @@ constexpr int kExitOk = 0, kExitFailure = 1;
 constexpr std::int64_t kMaxPixels = std::int64_t{1} << 28;
 
 void usage(std::ostream& os) {
-  os << "usage: rt-compare ACTUAL EXPECTED [DIFF.png] [--threshold N] [--tonemap whitted|flat]\n"
+  os << "usage: rt-compare ACTUAL EXPECTED [DIFF.png] [--threshold N] [--tonemap whitted|flat] [--flip-map FLIP.png]\n"
         "  ACTUAL, EXPECTED  PNG, PPM or PFM images of the same size\n"
         "  DIFF.png          where they differ (black: equal, blue: within the threshold, red: over it)\n"
         "  --threshold N     a pixel is over when a channel differs by more than N (0..255, default 8)\n"
-        "  --tonemap T       how a PFM becomes 8-bit: whitted (ACES + gamma, default) or flat (clamp)\n";
+        "  --tonemap T       how a PFM becomes 8-bit: whitted (ACES + gamma, default) or flat (clamp)\n"
+        "  --flip-map PATH   writes the LDR-FLIP error map (magma colours) as PNG\n";
 }
 
 struct Args {
   std::string files[2];
   std::string diff_path;
+  std::string flip_path;
   int threshold = 8;
   rt::Integrator tonemap = rt::Integrator::whitted;
 };
@@ -46,7 +51,7 @@ std::optional<int> parse_args(int argc, char** argv, Args& a) {
       usage(std::cout);
       return kExitOk;
     }
-    if ((s == "--threshold" || s == "--tonemap") && i + 1 >= argc) {
+    if ((s == "--threshold" || s == "--tonemap" || s == "--flip-map") && i + 1 >= argc) {
       std::cerr << "rt-compare: " << s << " needs a value\n";
       return kExitFailure;
     }
@@ -67,6 +72,8 @@ std::optional<int> parse_args(int argc, char** argv, Args& a) {
         std::cerr << "rt-compare: --tonemap is whitted or flat\n";
         return kExitFailure;
       }
+    } else if (s == "--flip-map") {
+      a.flip_path = argv[++i];
     } else if (s.size() > 1 && s[0] == '-') {
       std::cerr << "rt-compare: unknown option '" << s << "'\n";
       usage(std::cerr);
@@ -154,12 +161,14 @@ int main(int argc, char** argv) {
     return kExitFailure;
   }
   const auto r = rt::compare_images(*img[0], *img[1], a.threshold);
-  std::printf("exact=%.4f%% mad=%.5f max=%d rmse=%.4f psnr=%.2f over%d=%lld (%.4f%%)\n", 100 * r.share_exact(),
-              r.mean_abs_diff, r.max_abs_diff, r.rmse, r.psnr_db, a.threshold, (long long)r.pixels_over,
-              100 * r.share_over());
+  const auto f = rt::flip(*img[1], *img[0]);
+  std::printf("exact=%.4f%% mad=%.5f max=%d rmse=%.4f psnr=%.2f over%d=%lld (%.4f%%) flip=%.6f\n",
+              100 * r.share_exact(), r.mean_abs_diff, r.max_abs_diff, r.rmse, r.psnr_db, a.threshold,
+              (long long)r.pixels_over, 100 * r.share_over(), f.mean);
   if (!a.diff_path.empty() &&
       !write_file(a.diff_path, rt::encode_png(rt::diff_image(*img[0], *img[1], a.threshold)))) {
     return kExitFailure;
   }
+  if (!a.flip_path.empty() && !write_file(a.flip_path, rt::encode_png(rt::flip_magma(f)))) return kExitFailure;
   return kExitOk;
 }

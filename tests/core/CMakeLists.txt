@@ -2,10 +2,12 @@
 # for (and depend on) the rt-render binary.
 add_executable(rt_core_tests
   analytic_test.cpp
+  flip_test.cpp
   golden_test.cpp
   identity_test.cpp
   image_io_test.cpp
   property_test.cpp
+  random_scene_test.cpp
   samples_test.cpp
   scene_json_test.cpp
   scene_roundtrip_test.cpp
