@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/scene_checks.h"
+#include "core/integrator_name.h"
 
 namespace rt::api {
 
@@ -318,7 +319,7 @@ class JsonDecoder {
   }
 
   void scene(const json& j) {
-    if (!object(j, "", {"$schema", "width", "height", "background", "integrator", "ray_depth",
+    if (!object(j, "", {"$schema", "width", "height", "background", "integrator", "ray_depth", "samples",
                         "ambient", "camera", "lights", "objects"})) {
       return;
     }
@@ -342,14 +343,17 @@ class JsonDecoder {
     }
     vec3_field(j, "", "background", scene_.background);
     if (const json* f = field(j, "integrator")) {
-      if (*f == "whitted") scene_.integrator = Integrator::whitted;
-      else if (*f == "flat") scene_.integrator = Integrator::flat;
-      else error("/integrator", "must be \"whitted\" or \"flat\"");
+      const auto i = f->is_string() ? integrator_from_name(f->get_ref<const std::string&>()) : std::nullopt;
+      if (i) scene_.integrator = *i;
+      else error("/integrator", "must be \"whitted\", \"flat\" or \"path\"");
     }
     if (const json* f = field(j, "ray_depth")) {
       if (const auto d = integer(*f, "/ray_depth", 1, opt_.limits.max_ray_depth)) {
         scene_.ray_depth = static_cast<int>(*d);
       }
+    }
+    if (const json* f = field(j, "samples")) {
+      if (const auto n = integer(*f, "/samples", 1, opt_.limits.max_samples)) scene_.samples = static_cast<int>(*n);
     }
     vec3_field(j, "", "ambient", scene_.ambient);
     if (const json* c = field(j, "camera")) camera(*c);
@@ -443,11 +447,12 @@ class JsonDecoder {
         error(p + "/type", "must be \"plane\", \"ellipsoid\" or \"box\"");
         continue;
       }
-      if (!object(o, p, {"type", size_key, "position", "rotation", "color", "material", "ior"})) continue;
+      if (!object(o, p, {"type", size_key, "position", "rotation", "color", "emission", "material", "ior"})) continue;
       const bool plane = ob.shape == ShapeType::plane;
       vec3_field(o, p, size_key, ob.size, true, plane, !plane);
       vec3_field(o, p, "position", ob.position);
       vec3_field(o, p, "color", ob.color);
+      vec3_field(o, p, "emission", ob.emission);
       if (const json* r = field(o, "rotation")) {
         const std::string rp = p + "/rotation";
         if (!r->is_array() || r->size() != 4) {
@@ -510,8 +515,11 @@ json encode_json_scene(const Scene& s) {
   j["width"] = s.width;
   j["height"] = s.height;
   j["background"] = jvec(s.background);
-  j["integrator"] = s.integrator == Integrator::whitted ? "whitted" : "flat";
+  j["integrator"] = std::string(integrator_name(s.integrator));
   j["ray_depth"] = s.ray_depth;
+  // Defaults of the keys that came later are left out, so scenes without
+  // them keep their canonical bytes (and job keys).
+  if (s.samples != 1) j["samples"] = s.samples;
   j["ambient"] = jvec(s.ambient);
   j["camera"] = {{"position", jvec(s.camera.position)}, {"right", jvec(s.camera.right)},
                  {"up", jvec(s.camera.up)},             {"forward", jvec(s.camera.forward)},
@@ -537,6 +545,7 @@ json encode_json_scene(const Scene& s) {
     jo["position"] = jvec(o.position);
     jo["rotation"] = json::array({jnum(o.rotation.x), jnum(o.rotation.y), jnum(o.rotation.z), jnum(o.rotation.w)});
     jo["color"] = jvec(o.color);
+    if (o.emission != glm::vec3(0.0f)) jo["emission"] = jvec(o.emission);
     jo["material"] = o.material == Material::diffuse    ? "diffuse"
                      : o.material == Material::metallic ? "metallic"
                                                         : "dielectric";

@@ -236,7 +236,15 @@ class TextDecoder {
       scene_.ray_depth = static_cast<int>(a[0]);
     } else if (c == "AMBIENT_LIGHT") {
       whitted_hint_ = true;
+      light_hint_ = true;
       vec3(l, scene_.ambient);
+    } else if (c == "SAMPLES") {
+      path_hint_ = true;
+      std::array<double, 1> a{};
+      if (!numbers(l, a)) return;
+      const std::string e = checks::integer_in(a[0], 1, opt_.limits.max_samples);
+      if (!e.empty()) return error(l.number, "SAMPLES " + e, e.find("limit") != std::string::npos);
+      scene_.samples = static_cast<int>(a[0]);
     } else if (c == "CAMERA_POSITION") {
       vec3(l, scene_.camera.position);
       cam_[0] = true;  // seen: a bad value was reported on its own line already
@@ -265,6 +273,7 @@ class TextDecoder {
       scene_.objects.emplace_back();
       object_line_.push_back(l.number);
       object_shape_line_.push_back(0);
+      object_color_.push_back(false);
     } else if (c == "PLANE") {
       shape(l, ShapeType::plane);
     } else if (c == "ELLIPSOID") {
@@ -285,7 +294,13 @@ class TextDecoder {
       }
       o->rotation = q;  // normalised when the render is prepared
     } else if (c == "COLOR") {
-      if (Object* o = object(l)) vec3(l, o->color);
+      if (Object* o = object(l)) {
+        vec3(l, o->color);
+        object_color_.back() = true;
+      }
+    } else if (c == "EMISSION") {
+      path_hint_ = true;
+      if (Object* o = object(l)) vec3(l, o->emission);
     } else if (c == "METALLIC" || c == "DIELECTRIC") {
       Object* o = object(l);
       if (o == nullptr) return;
@@ -300,6 +315,7 @@ class TextDecoder {
       o->ior = static_cast<float>(a[0]);
     } else if (c == "NEW_LIGHT") {
       whitted_hint_ = true;
+      light_hint_ = true;
       if (l.argc > 0) lenient(l.number, "NEW_LIGHT takes no arguments", "the extra skipped");
       close_light();
       if (static_cast<std::int64_t>(scene_.lights.size()) >= opt_.limits.max_lights) {
@@ -366,7 +382,18 @@ class TextDecoder {
     for (int i = 0; i < 5; ++i) {
       if (!cam_[i]) error(end, std::string("the scene has no ") + kCam[i]);
     }
-    scene_.integrator = whitted_hint_ ? Integrator::whitted : Integrator::flat;
+    // SCENE.md §8 before §1: homework 3's commands without homework 2's lights.
+    if (path_hint_ && !light_hint_) scene_.integrator = Integrator::path;
+    else scene_.integrator = whitted_hint_ ? Integrator::whitted : Integrator::flat;
+    // A path-traced primitive without COLOR is black, as the course's
+    // renderer has it: practice3_3's light has no COLOR, and its reference
+    // matches a black one (block-MAD 0.89 at 256 samples) and not a white
+    // one (3.19, every region 2-5 units too bright).
+    if (scene_.integrator == Integrator::path) {
+      for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
+        if (!object_color_[i]) scene_.objects[i].color = glm::vec3(0.0f);
+      }
+    }
   }
 
   std::string_view text_;
@@ -377,9 +404,12 @@ class TextDecoder {
   int last_line_ = 0;
   bool have_dimensions_ = false;
   bool whitted_hint_ = false;  // RAY_DEPTH, AMBIENT_LIGHT or NEW_LIGHT seen
+  bool light_hint_ = false;    // AMBIENT_LIGHT or NEW_LIGHT seen
+  bool path_hint_ = false;     // SAMPLES or EMISSION seen
   std::array<bool, 5> cam_{};
   std::vector<int> object_line_;        // NEW_PRIMITIVE line of each object
   std::vector<int> object_shape_line_;  // its shape command's line, 0 = none yet
+  std::vector<bool> object_color_;      // whether it has a COLOR
   int light_line_ = 0;
   bool light_kind_ = false;
   bool light_intensity_ = false;
@@ -401,9 +431,15 @@ std::string encode_text_scene(const Scene& s) {
   std::string o;
   o += "DIMENSIONS " + std::to_string(s.width) + " " + std::to_string(s.height) + "\n";
   o += "BG_COLOR " + v3(s.background) + "\n";
-  if (s.integrator == Integrator::whitted) {
-    o += "RAY_DEPTH " + std::to_string(s.ray_depth) + "\n";
-    o += "AMBIENT_LIGHT " + v3(s.ambient) + "\n";
+  // The integrator is implied by the commands (SCENE.md §1, §8): a path
+  // scene writes SAMPLES and no AMBIENT_LIGHT (nor lights, which it ignores);
+  // a flat one, neither SAMPLES nor EMISSION (the text cannot say "flat with
+  // samples": that is the one JSON scene the text cannot hold).
+  const bool path = s.integrator == Integrator::path;
+  if (s.integrator != Integrator::flat) o += "RAY_DEPTH " + std::to_string(s.ray_depth) + "\n";
+  if (s.integrator == Integrator::whitted) o += "AMBIENT_LIGHT " + v3(s.ambient) + "\n";
+  if (path || (s.integrator == Integrator::whitted && s.samples != 1)) {
+    o += "SAMPLES " + std::to_string(s.samples) + "\n";
   }
   o += "CAMERA_POSITION " + v3(s.camera.position) + "\n";
   o += "CAMERA_RIGHT " + v3(s.camera.right) + "\n";
@@ -411,6 +447,7 @@ std::string encode_text_scene(const Scene& s) {
   o += "CAMERA_FORWARD " + v3(s.camera.forward) + "\n";
   o += "CAMERA_FOV_X " + format_float(s.camera.fov_x) + "\n";
   for (const Light& l : s.lights) {
+    if (path) break;
     o += "\nNEW_LIGHT\n";
     o += "LIGHT_INTENSITY " + v3(l.intensity) + "\n";
     if (l.type == LightType::directional) {
@@ -429,6 +466,7 @@ std::string encode_text_scene(const Scene& s) {
     o += "ROTATION " + format_float(q.x) + " " + format_float(q.y) + " " + format_float(q.z) + " " +
          format_float(q.w) + "\n";
     o += "COLOR " + v3(ob.color) + "\n";
+    if (s.integrator != Integrator::flat && ob.emission != glm::vec3(0.0f)) o += "EMISSION " + v3(ob.emission) + "\n";
     if (ob.material == Material::metallic) o += "METALLIC\n";
     if (ob.material == Material::dielectric) o += "DIELECTRIC\n";
     // IOR is kept on any material (the decoder reads it anywhere), so the

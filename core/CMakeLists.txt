@@ -6,6 +6,8 @@ add_library(rt_core STATIC
   image_compare.cpp
   image_io.cpp
   integrator.cpp
+  light_sampler.cpp
+  path_integrator.cpp
   renderer.cpp
   world.cpp
   world_avx2.cpp

@@ -11,7 +11,7 @@ float aces(float x) {
 }
 
 std::uint8_t encode_channel(float v, Integrator integrator) {
-  if (integrator == Integrator::whitted) v = std::pow(aces(v), 1.0f / 2.2f);
+  if (integrator != Integrator::flat) v = std::pow(aces(v), 1.0f / 2.2f);  // whitted and path
   if (!(v > 0.0f)) v = 0.0f;  // also maps NaN to 0
   if (v > 1.0f) v = 1.0f;
   return static_cast<std::uint8_t>(std::lround(v * 255.0f));

@@ -13,6 +13,9 @@ struct SceneLimits {
   std::int64_t max_ray_depth = 64;         // rays on a path
   std::int64_t max_objects = 100000;
   std::int64_t max_lights = 1024;
+  // Samples per pixel (SCENE.md §7): render time grows with it, so it is
+  // bounded like the pixels; 64k is 16x the course references' ~4k.
+  std::int64_t max_samples = 65536;
 };
 
 }  // namespace rt

@@ -25,3 +25,18 @@ target_compile_definitions(rt_cli_tests PRIVATE
 # A generator expression in a compile definition adds no build-order edge.
 add_dependencies(rt_cli_tests rt-render)
 gtest_discover_tests(rt_cli_tests PROPERTIES TIMEOUT 60 LABELS core cli)
+
+# The path integrator and homework 3's codecs (issue 13). The course
+# references render full size at 64 samples: seconds each, hence the longer
+# timeout; their 1024-sample variant runs only with RT_PATH_1024=1.
+add_executable(rt_path_tests
+  path_codec_test.cpp
+  path_estimator_test.cpp
+  path_furnace_test.cpp
+  path_reference_test.cpp
+)
+target_link_libraries(rt_path_tests PRIVATE GTest::gtest_main rt_core rt_scene_codecs rt_warnings)
+target_compile_definitions(rt_path_tests PRIVATE
+  RT_TEST_DATA="${RT_TEST_DATA}"
+  RT_TEST_ARTIFACTS="${RT_TEST_ARTIFACTS}")
+gtest_discover_tests(rt_path_tests PROPERTIES TIMEOUT 300 LABELS "core;path")

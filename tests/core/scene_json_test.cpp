@@ -176,8 +176,8 @@ TEST(SceneJson, wrong_types_are_named) {
   j["lights"][1]["type"] = 1;
   EXPECT_TRUE(fails_at(decode(j), "/lights/1/type", "\"point\""));
   j = example();
-  j["integrator"] = "path";
-  EXPECT_TRUE(fails_at(decode(j), "/integrator", "\"whitted\" or \"flat\""));
+  j["integrator"] = "bidirectional";
+  EXPECT_TRUE(fails_at(decode(j), "/integrator", "\"whitted\", \"flat\" or \"path\""));
   j = example();
   j["objects"][2]["rotation"] = {0, 0, 1};
   EXPECT_TRUE(fails_at(decode(j), "/objects/2/rotation", "4 numbers"));

@@ -1,0 +1,113 @@
+#include "core/light_sampler.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <glm/geometric.hpp>
+#include <glm/gtc/quaternion.hpp>
+
+namespace rt {
+
+LightSampler::LightSampler(const Scene& scene) {
+  for (const Object& o : scene.objects) {
+    if (o.shape == ShapeType::plane || o.emission == glm::vec3(0.0f)) continue;
+    Emitter e;
+    e.to_world = glm::mat3_cast(glm::normalize(o.rotation));
+    e.to_local = glm::transpose(e.to_world);
+    e.position = o.position;
+    e.size = o.size;
+    e.shape = o.shape;
+    const glm::vec3& s = o.size;
+    if (o.shape == ShapeType::box) {
+      // Each pair of faces normal to axis k has area 2 * (2 s_i)(2 s_j).
+      const float ax = s.y * s.z, ay = s.x * s.z, az = s.x * s.y, sum = ax + ay + az;
+      e.face_cdf[0] = ax / sum;
+      e.face_cdf[1] = (ax + ay) / sum;
+      e.inv_measure = 1.0f / (8.0f * sum);
+    } else {
+      e.inv_measure = 1.0f / (4.0f * std::numbers::pi_v<float> * s.x * s.y * s.z);
+    }
+    lights_.push_back(e);
+  }
+  if (!lights_.empty()) inv_count_ = 1.0f / static_cast<float>(lights_.size());
+}
+
+glm::vec3 LightSampler::sample(const glm::vec3& x, const float u[4]) const {
+  const std::size_t count = lights_.size();
+  const auto i = std::min(static_cast<std::size_t>(u[0] * static_cast<float>(count)), count - 1);
+  const Emitter& e = lights_[i];
+  glm::vec3 p;
+  if (e.shape == ShapeType::box) {
+    // The face pair by area, then its side from what is left of u[1].
+    const int k = u[1] < e.face_cdf[0] ? 0 : u[1] < e.face_cdf[1] ? 1 : 2;
+    const float lo = k == 0 ? 0.0f : e.face_cdf[k - 1];
+    const float hi = k == 2 ? 1.0f : e.face_cdf[k];
+    const float side = (u[1] - lo) < 0.5f * (hi - lo) ? -1.0f : 1.0f;
+    const int a = (k + 1) % 3, b = (k + 2) % 3;
+    p[k] = side * e.size[k];
+    p[a] = (2.0f * u[2] - 1.0f) * e.size[a];
+    p[b] = (2.0f * u[3] - 1.0f) * e.size[b];
+  } else {
+    const float z = 1.0f - 2.0f * u[2];
+    const float r = std::sqrt(std::fmax(0.0f, 1.0f - z * z));
+    const float phi = 2.0f * std::numbers::pi_v<float> * u[3];
+    p = e.size * glm::vec3(r * std::cos(phi), r * std::sin(phi), z);
+  }
+  return glm::normalize(e.position + e.to_world * p - x);
+}
+
+// In object space (a rotation keeps lengths and angles). A box point's
+// density is 1 / area; an ellipsoid point F(n) = r n of the unit sphere has
+// density 1 / (4 pi sqrt(nx^2 ry^2 rz^2 + rx^2 ny^2 rz^2 + rx^2 ry^2 nz^2))
+// (lecture 4) = 1 / (4 pi rx ry rz |g|) with g = p / r^2 its (unnormalised)
+// normal, so p_area t^2 / |cos| = t^2 / (4 pi rx ry rz |d.g|): no square root.
+//
+// In double: from a point far from a light (the floor near the horizon) the
+// float discriminant b^2 - ac cancels to noise, and a direction aimed at the
+// light would get density 0 here while its ray still hits the light, which
+// weighs that sample 2x (measured: practice3_2's distant floor 25x too
+// bright; core/path_integrator.cpp handles what rounding still leaves at a
+// silhouette). The crossing is also found from the closest approach, which
+// does not cancel.
+float LightSampler::pdf_one(const Emitter& e, const glm::vec3& o_f, const glm::vec3& d_f) {
+  const glm::dvec3 o(o_f), d(d_f), size(e.size);
+  double sum = 0.0;
+  if (e.shape == ShapeType::ellipsoid) {
+    const glm::dvec3 os = o / size, ds = d / size;
+    const double a = glm::dot(ds, ds);
+    const double t0 = -glm::dot(os, ds) / a;  // closest approach to the centre (in scaled space)
+    const glm::dvec3 q = os + t0 * ds;
+    const double h = 1.0 - glm::dot(q, q);     // disc / a^2
+    if (!(h > 0.0)) return 0.0f;
+    const double s = std::sqrt(h / a);
+    for (const double t : {t0 - s, t0 + s}) {
+      if (!(t > 0.0)) continue;
+      const glm::dvec3 g = (o + t * d) / (size * size);
+      const double cos_g = std::fabs(glm::dot(d, g));
+      if (cos_g > 0.0) sum += t * t / cos_g;
+    }
+    return static_cast<float>(sum * e.inv_measure);
+  }
+  const glm::dvec3 inv_d = 1.0 / d;
+  const glm::dvec3 t1 = (-size - o) * inv_d, t2 = (size - o) * inv_d;
+  const glm::dvec3 lo = glm::min(t1, t2), hi = glm::max(t1, t2);
+  // The axis of each crossing is the face it crosses: |cos| = |d_k|.
+  int k_near = 0, k_far = 0;
+  for (int k = 1; k < 3; ++k) {
+    if (lo[k] > lo[k_near]) k_near = k;
+    if (hi[k] < hi[k_far]) k_far = k;
+  }
+  if (!(lo[k_near] <= hi[k_far])) return 0.0f;  // also a NaN slab (d_k = 0 on a face plane)
+  if (lo[k_near] > 0.0) sum += lo[k_near] * lo[k_near] / std::fabs(d[k_near]);
+  if (hi[k_far] > 0.0) sum += hi[k_far] * hi[k_far] / std::fabs(d[k_far]);
+  return static_cast<float>(sum * e.inv_measure);
+}
+
+float LightSampler::pdf(const glm::vec3& x, const glm::vec3& d) const {
+  float sum = 0.0f;
+  for (const Emitter& e : lights_) sum += pdf_one(e, e.to_local * (x - e.position), e.to_local * d);
+  return sum * inv_count_;
+}
+
+}  // namespace rt
