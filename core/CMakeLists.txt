@@ -5,10 +5,13 @@ add_library(rt_core STATIC
   image.cpp
   image_compare.cpp
   image_io.cpp
-  integrator.cpp
+  flat_integrator.cpp
+  integrator_registry.cpp
   light_sampler.cpp
+  pass_schedule.cpp
   path_integrator.cpp
   renderer.cpp
+  whitted_integrator.cpp
   world.cpp
   world_avx2.cpp
 )

@@ -90,28 +90,30 @@ double rmse(const HdrImage& a, const HdrImage& b) {
 // the bounds are [1.6, 2.5].
 TEST(PathEstimators, error_falls_like_one_over_sqrt_n) {
   const Scene s = small_course_scene("practice3_3", 32, 32);
-  const HdrImage reference = render_path_direct(s, 1, 4096);
-  const double e16 = rmse(render_path_direct(s, 2, 16), reference);
-  const double e64 = rmse(render_path_direct(s, 3, 64), reference);
-  const double e256 = rmse(render_path_direct(s, 4, 256), reference);
+  const HdrImage reference = render_path(s, 1, 4096);
+  const double e16 = rmse(render_path(s, 2, 16), reference);
+  const double e64 = rmse(render_path(s, 3, 64), reference);
+  const double e256 = rmse(render_path(s, 4, 256), reference);
   EXPECT_GT(e16 / e64, 1.6) << e16 << " " << e64;
   EXPECT_LT(e16 / e64, 2.5) << e16 << " " << e64;
   EXPECT_GT(e64 / e256, 1.6) << e64 << " " << e256;
   EXPECT_LT(e64 / e256, 2.5) << e64 << " " << e256;
 }
 
-// The same seed gives the same floats whatever the split over threads; a
-// different seed, different ones.
+// The same seed gives the same floats whatever the threads, tiles and
+// passes of the renderer; a different seed, different ones.
 TEST(PathEstimators, deterministic_per_seed) {
-  const Scene s = small_course_scene("practice3_3", 24, 16);
-  const HdrImage one = render_path_direct(s, 5, 8, true, 1);
-  const HdrImage two = render_path_direct(s, 5, 8, true, 2);
-  const HdrImage three = render_path_direct(s, 5, 8, true, 3);
-  ASSERT_EQ(one.rgb.size(), two.rgb.size());
-  EXPECT_EQ(std::memcmp(one.rgb.data(), two.rgb.data(), one.rgb.size() * sizeof(float)), 0);
-  EXPECT_EQ(std::memcmp(one.rgb.data(), three.rgb.data(), one.rgb.size() * sizeof(float)), 0);
-  const HdrImage other = render_path_direct(s, 6, 8, true, 2);
-  EXPECT_NE(std::memcmp(one.rgb.data(), other.rgb.data(), one.rgb.size() * sizeof(float)), 0);
+  const Scene s = small_course_scene("practice3_3", 48, 40);
+  const HdrImage one = render_path(s, 5, 16, 1, 32);
+  ASSERT_EQ(one.rgb.size(), std::size_t{48} * 40 * 3);
+  const auto same = [&](const HdrImage& other) {
+    return other.rgb.size() == one.rgb.size() &&
+           std::memcmp(one.rgb.data(), other.rgb.data(), one.rgb.size() * sizeof(float)) == 0;
+  };
+  EXPECT_TRUE(same(render_path(s, 5, 16, 2, 32)));
+  EXPECT_TRUE(same(render_path(s, 5, 16, 3, 7)));
+  EXPECT_TRUE(same(render_path(s, 5, 16, 2, 16)));
+  EXPECT_FALSE(same(render_path(s, 6, 16, 2, 32)));
 }
 
 }  // namespace

@@ -37,7 +37,7 @@ void check_reference(const std::string& name, const Bounds& b) {
   ASSERT_TRUE(png);
   const DecodeResult expected = decode_image(*png, std::int64_t{1} << 24);
   ASSERT_TRUE(expected.image) << expected.error;
-  const Image8 actual = to_8bit(render_path_direct(*scene, 0, scene->samples), scene->integrator);
+  const Image8 actual = to_8bit(render_path(*scene, 0, scene->samples), scene->integrator);
   ASSERT_EQ(actual.width, expected.image->width);
   ASSERT_EQ(actual.height, expected.image->height);
   const BlockCompare r = block_compare(actual, *expected.image);

@@ -7,27 +7,19 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <thread>
 #include <vector>
 
 #include <glm/geometric.hpp>
 
+#include "core/camera_rays.h"
 #include "core/image.h"
 #include "core/path_integrator.h"
-#include "core/rng.h"
+#include "core/renderer.h"
+#include "core/sampler.h"
 #include "core/scene.h"
 #include "core/world.h"
 
 namespace rt::test {
-
-// The camera ray of SCENE.md §2 through (px + u, py + v) of the pixel.
-inline Ray jittered_camera_ray(const Scene& s, int px, int py, float u, float v) {
-  const float tan_x = std::tan(s.camera.fov_x * 0.5f);
-  const float tan_y = tan_x * static_cast<float>(s.height) / static_cast<float>(s.width);
-  const float x = (2.0f * (static_cast<float>(px) + u) / static_cast<float>(s.width) - 1.0f) * tan_x;
-  const float y = -(2.0f * (static_cast<float>(py) + v) / static_cast<float>(s.height) - 1.0f) * tan_y;
-  return Ray{s.camera.position, glm::normalize(x * s.camera.right + y * s.camera.up + s.camera.forward)};
-}
 
 // Per channel: the mean of n values and the variance of that mean.
 struct MeanEstimate {
@@ -58,60 +50,37 @@ class Moments {
 };
 
 // Samples [0, samples) of pixel (px, py) through the integrator, each into
-// `each` (the pixel-centre ray for sample 0 of 1, else jittered by the
-// sample's own random numbers: dimensions 0 and 1, below the path's).
+// `each`: the camera rays of render_rect (the scene's Sampler and camera),
+// but one value per sample instead of their sum.
 template <class Each>
 void trace_pixel(PathIntegrator& path, const Scene& s, std::uint64_t seed, int px, int py, int samples,
                  Each&& each) {
+  const CameraRays camera(s);
+  const Sampler sampler(samples, seed);
   std::array<Ray, RadianceIntegrator::kBatch> rays;
   std::array<PixelSample, RadianceIntegrator::kBatch> ids;
   std::array<glm::vec3, RadianceIntegrator::kBatch> out;
   for (int first = 0; first < samples; first += RadianceIntegrator::kBatch) {
     const int n = std::min(RadianceIntegrator::kBatch, samples - first);
     for (int i = 0; i < n; ++i) {
-      const auto k = static_cast<std::uint32_t>(first + i);
-      CounterRng rng(seed, static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), k);
-      const float u = samples == 1 ? 0.5f : rng.uniform();
-      const float v = samples == 1 ? 0.5f : rng.uniform();
-      rays[i] = jittered_camera_ray(s, px, py, u, v);
-      ids[i] = PixelSample{static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), k};
+      ids[i] = PixelSample{static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py),
+                           static_cast<std::uint32_t>(first + i)};
+      const glm::vec2 p = sampler.pixel_point(ids[i]);
+      rays[i] = camera.at(px, py, p.x, p.y);
     }
     path.li_batch(rays.data(), ids.data(), n, out.data());
     for (int i = 0; i < n; ++i) each(out[i]);
   }
 }
 
-// A linear image of `samples` per pixel, rows split over `threads` threads
-// (each with its own integrator, as the renderer does).
-inline HdrImage render_path_direct(const Scene& s, std::uint64_t seed, int samples, bool mis = true,
-                                   int threads = 2) {
-  const World world(s);
-  HdrImage img;
-  img.width = s.width;
-  img.height = s.height;
-  img.rgb.resize(static_cast<std::size_t>(s.width) * static_cast<std::size_t>(s.height) * 3);
+// The renderer's image of a path-traced scene at `samples` a pixel.
+inline HdrImage render_path(Scene s, std::uint64_t seed, int samples, int threads = 2, int tile = 32) {
+  s.samples = samples;
   RenderOptions o;
   o.seed = seed;
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) {
-    pool.emplace_back([&, t] {
-      PathIntegrator path(world, o);
-      path.set_light_sampling(mis);
-      for (int y = t; y < s.height; y += threads) {
-        for (int x = 0; x < s.width; ++x) {
-          glm::vec3 sum(0.0f);
-          trace_pixel(path, s, seed, x, y, samples, [&](const glm::vec3& v) { sum += v; });
-          float* p = &img.rgb[(static_cast<std::size_t>(y) * static_cast<std::size_t>(s.width) + x) * 3];
-          const glm::vec3 mean = sum / static_cast<float>(samples);
-          p[0] = mean.r;
-          p[1] = mean.g;
-          p[2] = mean.b;
-        }
-      }
-    });
-  }
-  for (auto& th : pool) th.join();
-  return img;
+  o.threads = threads;
+  o.tile_size = tile;
+  return render(s, o);
 }
 
 // Issue 13's measure: the mean absolute difference of the 8x8 block means
