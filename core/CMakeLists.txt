@@ -9,7 +9,9 @@ add_library(rt_core STATIC
   flat_integrator.cpp
   image_thumbnail.cpp
   integrator_registry.cpp
+  light_sampler.cpp
   pass_schedule.cpp
+  path_integrator.cpp
   pfm_decode.cpp
   renderer.cpp
   whitted_integrator.cpp
