@@ -3,10 +3,18 @@
 add_library(rt_core STATIC
   bvh.cpp
   image.cpp
+  flip.cpp
   image_compare.cpp
   image_io.cpp
-  integrator.cpp
+  flat_integrator.cpp
+  image_thumbnail.cpp
+  integrator_registry.cpp
+  light_sampler.cpp
+  pass_schedule.cpp
+  path_integrator.cpp
+  pfm_decode.cpp
   renderer.cpp
+  whitted_integrator.cpp
   world.cpp
   world_avx2.cpp
 )
