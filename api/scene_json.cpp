@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/scene_checks.h"
+#include "core/integrator_name.h"
 
 namespace rt::api {
 
@@ -510,7 +511,7 @@ json encode_json_scene(const Scene& s) {
   j["width"] = s.width;
   j["height"] = s.height;
   j["background"] = jvec(s.background);
-  j["integrator"] = s.integrator == Integrator::whitted ? "whitted" : "flat";
+  j["integrator"] = std::string(integrator_name(s.integrator));
   j["ray_depth"] = s.ray_depth;
   j["ambient"] = jvec(s.ambient);
   j["camera"] = {{"position", jvec(s.camera.position)}, {"right", jvec(s.camera.right)},

@@ -1,45 +1,31 @@
 #include "bench/ray_recorder.h"
 
 #include <algorithm>
+#include <array>
+#include <limits>
 
 #include "core/camera_rays.h"
-#include "core/light_sample.h"
-#include "core/optics.h"
+#include "core/query_log.h"
+#include "core/whitted_integrator.h"
 
 namespace rt::bench {
 namespace {
 
-// A copy of WhittedIntegrator's control flow (the shading itself is dropped:
-// only which rays get asked matters). Kept in step with core/whitted_integrator.cpp;
-// rt-bench checks the count against RenderStats::rays.
-class Recorder {
+// Keeps every query the integrator reports, with its sort key.
+class Recorder final : public QueryLog {
  public:
-  Recorder(const World& world, RaySet& out) : world_(world), scene_(world.scene()), out_(out) {}
+  explicit Recorder(RaySet& out) : out_(out) {}
 
-  void trace(const Ray& ray, int depth) {
-    if (depth > scene_.ray_depth) return;
-    out_.nearest.push_back(TraceRay{ray, 0.0f, std::numeric_limits<float>::infinity()});
-    nearest_key_.push_back(depth);
-    const std::optional<Hit> hit = world_.intersect(ray);
-    if (!hit) return;
-    const Object& obj = scene_.objects[hit->object];
-    switch (obj.material) {
-      case Material::diffuse: direct(*hit); return;
-      case Material::metallic: {
-        const glm::vec3 r = optics::reflect(ray.direction, hit->normal);
-        trace(spawn_ray(hit->point, r, r), depth + 1);
-        return;
-      }
-      case Material::dielectric: {
-        const float eta1 = hit->inside ? obj.ior : 1.0f;
-        const float eta2 = hit->inside ? 1.0f : obj.ior;
-        const glm::vec3 r = optics::reflect(ray.direction, hit->normal);
-        const optics::Refraction refr = optics::refract(ray.direction, hit->normal, eta1 / eta2);
-        trace(spawn_ray(hit->point, r, r), depth + 1);
-        if (refr.total_internal) return;
-        trace(spawn_ray(hit->point, refr.direction, refr.direction), depth + 1);
-        return;
-      }
+  void nearest(const Ray* rays, int n, int depth) override {
+    for (int i = 0; i < n; ++i) {
+      out_.nearest.push_back(TraceRay{rays[i], 0.0f, std::numeric_limits<float>::infinity()});
+      nearest_key_.push_back(depth);
+    }
+  }
+  void shadow(const Ray* rays, const float* t_max, int n, int light) override {
+    for (int i = 0; i < n; ++i) {
+      out_.shadow.push_back(TraceRay{rays[i], 0.0f, t_max[i]});
+      shadow_key_.push_back(light);
     }
   }
 
@@ -61,19 +47,6 @@ class Recorder {
     rays = std::move(sorted);
   }
 
-  void direct(const Hit& hit) {
-    int light_index = 0;
-    for (const Light& light : world_.lights()) {
-      const int key = light_index++;
-      const LightSample s = sample_light(light, hit);
-      if (s.cos_theta <= 0.0f) continue;
-      out_.shadow.push_back(TraceRay{spawn_ray(hit.point, hit.normal, s.l), 0.0f, s.t_max});
-      shadow_key_.push_back(key);
-    }
-  }
-
-  const World& world_;
-  const Scene& scene_;
   RaySet& out_;
   std::vector<int> nearest_key_;
   std::vector<int> shadow_key_;
@@ -84,14 +57,32 @@ class Recorder {
 RaySet record_rays(const World& world, const RenderOptions& options) {
   const Scene& scene = world.scene();
   RaySet out;
+  Recorder rec(out);
+  WhittedIntegrator integrator(world, options);
+  integrator.set_log(&rec);
   const CameraRays camera(scene);
-  Recorder rec(world, out);
+  constexpr int kBatch = RadianceIntegrator::kBatch;
+  std::array<Ray, kBatch> rays;
+  std::array<PixelSample, kBatch> ids;
+  std::array<glm::vec3, kBatch> radiance;  // unused: only the queries matter
+  int n = 0;
+  auto flush = [&] {
+    if (n > 0) integrator.li_batch(rays.data(), ids.data(), n, radiance.data());
+    n = 0;
+  };
+  // Tiles and the batches within them as render_rect makes them (one sample
+  // a pixel, the pixel centre).
   const int tile = std::max(1, options.tile_size);
   for (int y0 = 0; y0 < scene.height; y0 += tile) {
     for (int x0 = 0; x0 < scene.width; x0 += tile) {
       for (int y = y0; y < std::min(y0 + tile, scene.height); ++y) {
-        for (int x = x0; x < std::min(x0 + tile, scene.width); ++x) rec.trace(camera.at(x, y), 1);
+        for (int x = x0; x < std::min(x0 + tile, scene.width); ++x) {
+          rays[static_cast<std::size_t>(n)] = camera.at(x, y);
+          ids[static_cast<std::size_t>(n)] = PixelSample{static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(y), 0};
+          if (++n == kBatch) flush();
+        }
       }
+      flush();
     }
   }
   rec.sort_streams();

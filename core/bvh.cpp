@@ -34,6 +34,10 @@ constexpr int kBins = 16;
 // Past this binary depth the builder splits at the median, which bounds the
 // depth (and so the traversal stack) for any input.
 constexpr int kMaxDepth = 48;
+// Below kMaxDepth only median splits, which halve a count of at most 2^32
+// boxes: the binary depth (and so the 4-wide one) stays under kMaxDepth + 33,
+// and the traversal stack of 3 waiting siblings a level fits.
+static_assert(3 * (kMaxDepth + 33) + 1 <= kTraversalStack);
 
 struct BinaryNode {
   Aabb box;
@@ -57,7 +61,7 @@ class Builder {
     if (boxes_.empty()) return out;
     build(0, static_cast<std::uint32_t>(boxes_.size()), 0);
     out.nodes.reserve(nodes_.size() / 2 + 1);
-    collapse(0, out);
+    collapse(0, out, 1);
     out.order = std::move(order_);
     return out;
   }
@@ -154,7 +158,9 @@ class Builder {
 
   // Emits the 4-wide node for binary inner node `b` (its children and
   // grandchildren pulled up, largest first) and returns its index.
-  std::uint32_t collapse(int b, Bvh4& out) {
+  // `level` is the new node's depth (the root's is 1), recorded in out.depth.
+  std::uint32_t collapse(int b, Bvh4& out, int level) {
+    out.depth = std::max(out.depth, level);
     std::array<int, 4> kids{};
     int n = 0;
     if (nodes_[b].leaf()) {
@@ -186,7 +192,7 @@ class Builder {
       if (i < n) {
         const BinaryNode& k = nodes_[kids[i]];
         box = k.box;
-        code = k.leaf() ? leaf_code(k) : collapse(kids[i], out);
+        code = k.leaf() ? leaf_code(k) : collapse(kids[i], out, level + 1);
       }
       Bvh4Node& node = out.nodes[self];  // collapse() may have reallocated
       for (int axis = 0; axis < 3; ++axis) {

@@ -42,13 +42,20 @@ inline constexpr std::uint32_t kLeafBit = 0x80000000u;
 inline constexpr int kCountShift = 27;
 inline constexpr std::uint32_t kFirstMask = (1u << kCountShift) - 1;
 inline constexpr int kMaxLeafSize = 8;  // fits the 4-bit count field
-// Enough for the deepest tree the builder makes (binary depth <= kMaxDepth,
-// at most 3 siblings waiting per level).
+// Enough for the deepest tree the builder makes (binary depth <= kMaxDepth
+// plus the median splits below it, at most 3 siblings waiting per level):
+// World checks stack_needed() against it when it builds the tree, and every
+// push is asserted in debug and sanitizer builds.
 inline constexpr int kTraversalStack = 256;
 
 struct Bvh4 {
   std::vector<Bvh4Node> nodes;      // nodes[0] is the root; empty when there are no boxes
   std::vector<std::uint32_t> order;  // leaf slot -> index into the boxes given to build
+  int depth = 0;                     // 4-wide levels from the root to the deepest node (0: no nodes)
+
+  // Entries a depth-first traversal can hold at once: each level leaves at
+  // most 3 siblings waiting, plus the node being popped.
+  [[nodiscard]] int stack_needed() const { return 3 * depth + 1; }
 
   // `lanes`: how many primitives a leaf test covers at once, for the SAH's
   // leaf cost.

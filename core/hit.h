@@ -2,6 +2,7 @@
 
 #include <cstdint>
 
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
 namespace rt {
@@ -12,6 +13,12 @@ struct Hit {
   glm::vec3 normal{0.0f};         // unit, facing the incoming ray (dot(D, N) <= 0)
   bool inside = false;            // the ray came from inside the shape (normal was flipped)
   std::uint32_t object = 0;       // index into Scene::objects
+  // Which primitive of the object (a mesh's triangle; 0 for the analytic
+  // shapes, which are one primitive each) and where on it: a triangle's
+  // barycentrics (b1, b2) of its second and third vertex; (0, 0) for the
+  // analytic shapes. Equal t resolves to the lower (object, primitive).
+  std::uint32_t primitive = 0;
+  glm::vec2 barycentric{0.0f};
 };
 
 }  // namespace rt

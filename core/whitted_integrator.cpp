@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -18,17 +19,20 @@ WhittedIntegrator::WhittedIntegrator(const World& world, const RenderOptions& op
       limit_color_(options.depth_limit_color == DepthLimitColor::black ? glm::vec3(0.0f)
                                                                         : world.scene().background) {}
 
-void WhittedIntegrator::add_light(const Light& light, const Hit& hit, glm::vec3& sum) {
+void WhittedIntegrator::add_light(const Light& light, int light_index, const Hit& hit, glm::vec3& sum) {
   const LightSample s = sample_light(light, hit);
   if (s.cos_theta <= 0.0f) return;  // behind the surface: no light, no shadow ray needed
   ++rays_;
-  if (world_.occluded(spawn_ray(hit.point, hit.normal, s.l), s.t_max)) return;
+  const Ray shadow = spawn_ray(hit.point, hit.normal, s.l);
+  if (log_ != nullptr) log_->shadow(&shadow, &s.t_max, 1, light_index);
+  if (world_.occluded(shadow, s.t_max)) return;
   sum += s.term;
 }
 
 glm::vec3 WhittedIntegrator::direct(const Hit& hit) {
   glm::vec3 sum = scene_.ambient;
-  for (const Light& light : world_.lights()) add_light(light, hit, sum);
+  const std::vector<Light>& lights = world_.lights();
+  for (std::size_t i = 0; i < lights.size(); ++i) add_light(lights[i], static_cast<int>(i), hit, sum);
   return sum;
 }
 
@@ -52,6 +56,7 @@ glm::vec3 WhittedIntegrator::specular(const Ray& ray, const Hit& hit, const Obje
 glm::vec3 WhittedIntegrator::trace(const Ray& ray, int depth) {
   if (depth > scene_.ray_depth) return limit_color_;
   ++rays_;
+  if (log_ != nullptr) log_->nearest(&ray, 1, depth);
   const std::optional<Hit> hit = world_.intersect(ray);
   if (!hit) return scene_.background;
   const Object& obj = scene_.objects[hit->object];
@@ -124,6 +129,7 @@ void set_leaf(PathNode& node, const glm::vec3& value) {
 // bottom-up. Every value is computed by the expressions of trace(),
 // specular() and add_light(), in their order, so the result is li() bit for bit.
 void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, int n, glm::vec3* out) {
+  assert(n >= 0 && n <= kBatch);
   thread_local Wavefront wf;
   wf.size = 0;
   for (int i = 0; i < n; ++i) wf.add(rays[i].origin, rays[i].direction);
@@ -136,6 +142,7 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
       break;
     }
     rays_ += count;
+    if (log_ != nullptr) log_->nearest(&wf.rays[begin], static_cast<int>(count), static_cast<int>(depth));
     world_.intersect_n(&wf.rays[begin], static_cast<int>(count), wf.hits.data());
     bool any_diffuse = false;
     for (std::size_t j = 0; j < count; ++j) {
@@ -176,7 +183,8 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
       wf.add(spawn_ray(hit->point, refr.direction, refr.direction).origin, refr.direction);
     }
     if (any_diffuse) {
-      for (const Light& light : lights) {
+      for (std::size_t light_index = 0; light_index < lights.size(); ++light_index) {
+        const Light& light = lights[light_index];
         std::size_t shadows = 0;
         for (std::size_t j = 0; j < count; ++j) {
           if (wf.nodes[begin + j].kind != kDiffuse) continue;
@@ -194,6 +202,7 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
         std::array<bool, kBatch> blocked;
         for (std::size_t s0 = 0; s0 < shadows; s0 += kBatch) {
           const int m = static_cast<int>(std::min<std::size_t>(kBatch, shadows - s0));
+          if (log_ != nullptr) log_->shadow(&wf.shadow[s0], &wf.shadow_t[s0], m, static_cast<int>(light_index));
           world_.occluded_n(&wf.shadow[s0], &wf.shadow_t[s0], m, blocked.data());
           for (int q = 0; q < m; ++q) {
             if (!blocked[static_cast<std::size_t>(q)]) wf.sums[wf.shadow_of[s0 + q]] += wf.shadow_term[s0 + q];

@@ -7,6 +7,7 @@
 
 #include <glm/vec3.hpp>
 
+#include "core/query_log.h"
 #include "core/radiance_integrator.h"
 #include "core/ray.h"
 #include "core/render_options.h"
@@ -31,6 +32,8 @@ class WhittedIntegrator final : public RadianceIntegrator {
   void li_batch(const Ray* rays, const PixelSample* ids, int n, glm::vec3* out) override;
   // Rays traced so far (camera, reflected, refracted and shadow rays).
   [[nodiscard]] std::uint64_t rays() const override { return rays_; }
+  // Every World query from now on is also reported to `log` (null: none).
+  void set_log(QueryLog* log) { log_ = log; }
 
  private:
   // `depth` counts the rays on the path so far, this one included.
@@ -39,12 +42,13 @@ class WhittedIntegrator final : public RadianceIntegrator {
   glm::vec3 specular(const Ray& ray, const Hit& hit, const Object& obj, int depth);
   glm::vec3 direct(const Hit& hit);
   // One light's term of direct(): adds it to `sum` when the light is visible.
-  void add_light(const Light& light, const Hit& hit, glm::vec3& sum);
+  void add_light(const Light& light, int light_index, const Hit& hit, glm::vec3& sum);
 
   const World& world_;
   const Scene& scene_;
   glm::vec3 limit_color_;
   std::uint64_t rays_ = 0;
+  QueryLog* log_ = nullptr;
 };
 
 }  // namespace rt

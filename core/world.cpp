@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cassert>
 #include <cmath>
 #include <cstddef>
 #include <type_traits>
@@ -156,8 +157,20 @@ lanes::PacketObject World::packet_object(const Prim& p, const Aabb& box) {
   return b;
 }
 
+float World::packet_cost(const Scene& scene) {
+  // Per primitive tested, relative to an ellipsoid (measured: the box's slab
+  // test and the plane's dot product cost about the same in the packet loop).
+  // A mesh will add its triangle count here, not 1.
+  float cost = 0.0f;
+  for (const Object& o : scene.objects) {
+    (void)o;
+    cost += 1.0f;
+  }
+  return cost;
+}
+
 World::World(const Scene& scene, Mode mode) : scene_(scene) {
-  const bool packets = mode != Mode::tree && scene.objects.size() <= kPacketMaxObjects;
+  const bool packets = mode != Mode::tree && packet_cost(scene) <= kPacketMaxCost;
   wide_ = packets && mode == Mode::best && lanes::avx2_available();
   Aabb extent;
   for (const Object& o : scene.objects) {
@@ -198,6 +211,7 @@ World::World(const Scene& scene, Mode mode) : scene_(scene) {
   // leaves on both the 5-object course scenes and the 10k-object stress
   // scene. Leaves that still hold several objects are tested as blocks.
   bvh_ = Bvh4::build(boxes, 1);
+  assert(bvh_.stack_needed() <= kTraversalStack);
 
   // A leaf of one object keeps it as a scalar Prim (one cache line); a
   // larger leaf becomes blocks of one shape (four lines each, tested at
@@ -304,6 +318,8 @@ void World::make_hit(const Prim& p, const Ray& ray, float t, Hit& h) {
   h.t = t;
   h.point = ray_at(ray, t);
   h.object = p.index();
+  h.primitive = 0;  // every analytic shape is one primitive
+  h.barycentric = glm::vec2(0.0f);
   glm::vec3 n;
   switch (p.shape()) {
     case ShapeType::plane: n = p.size; break;
@@ -351,8 +367,9 @@ std::optional<Hit> World::intersect(const Ray& ray, Interval range) const {
   }
   // The best hit so far is (best_t, best_index); `limit` = next_up(best_t) is
   // passed to the shapes so that an equal t still comes back and the lower
-  // object index wins, exactly as a scan in scene order decides. Before any
-  // hit, limit = range.max and best_index = 0 reject t == range.max.
+  // (object, primitive) wins, exactly as a scan in scene order decides (every
+  // object here is one primitive, so that is the lower object index). Before
+  // any hit, limit = range.max and best_index = 0 reject t == range.max.
   float best_t = range.max, limit = range.max;
   std::uint32_t best_index = 0;
   const Prim* best = nullptr;
@@ -372,6 +389,18 @@ std::optional<Hit> World::intersect(const Ray& ray, Interval range) const {
     const __m128 t_min = _mm_set1_ps(range.min);
     StackEntry stack[kTraversalStack];
     int sp = 0;
+    // The next subtree that may still hold a hit no farther than best_t into
+    // `code`; false when none is left.
+    auto pop_nearer = [&](std::uint32_t& code) {
+      while (sp > 0) {
+        const StackEntry& e = stack[--sp];
+        if (e.t_near <= best_t) {
+          code = e.code;
+          return true;
+        }
+      }
+      return false;
+    };
     std::uint32_t code = 0;
     for (;;) {
       if ((code & kLeafBit) != 0) {
@@ -419,22 +448,14 @@ std::optional<Hit> World::intersect(const Ray& ray, Interval range) const {
             }
             hits[j] = e;
           }
+          assert(sp + n - 1 <= kTraversalStack);
           for (int i = 0; i < n - 1; ++i) stack[sp++] = hits[i];
           code = hits[n - 1].code;
           continue;
         }
       }
-      // Pop the next subtree that may still hold a hit no farther than best_t.
-      for (;;) {
-        if (sp == 0) goto done;
-        const StackEntry& e = stack[--sp];
-        if (e.t_near <= best_t) {
-          code = e.code;
-          break;
-        }
-      }
+      if (!pop_nearer(code)) break;
     }
-  done:;
   }
 
   if (best == nullptr) return std::nullopt;
@@ -575,6 +596,7 @@ bool World::occluded(const Ray& ray, float t_max) const {
     while (mask != 0) {
       const int i = std::countr_zero(static_cast<unsigned>(mask));
       mask &= mask - 1;
+      assert(sp < kTraversalStack);
       stack[sp++] = node.child[i];
       prefetch(node.child[i]);
     }

@@ -79,9 +79,13 @@ class World {
   };
   static constexpr int kLanes = 4;
 
-  // Scenes with at most this many objects take the packet path: measured on
-  // the course scenes (5 and 6 objects) against the tree.
-  static constexpr std::size_t kPacketMaxObjects = 16;
+  // The packets-or-tree choice is by the cost of testing every primitive of
+  // the scene against a packet (packet_cost), not by an object count: scenes
+  // costing at most this take the packet path. Measured on the course scenes
+  // (5 and 6 objects, cost 5 and 6) against the tree; 16 ellipsoids is where
+  // the tree started to win.
+  static constexpr float kPacketMaxCost = 16.0f;
+  [[nodiscard]] static float packet_cost(const Scene& scene);
 
   // Nearest t of one plane, or +inf (bounded objects: bounded_t and hit_t4 in world.cpp).
   [[nodiscard]] static float plane_t(const Prim& p, const Ray& ray, Interval range);

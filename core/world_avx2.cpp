@@ -7,6 +7,7 @@
 #include <immintrin.h>
 
 #include <bit>
+#include <cassert>
 #include <cstring>
 #include <limits>
 
@@ -194,6 +195,7 @@ void tree_nearest8(const TreeView& w, const Ray* rays, int n, float* t, std::int
         kids[j] = Entry{t_near, hit, node.child[c]};
         key[j] = d;
       }
+      assert(sp + nk <= kTraversalStack);  // Bvh4::stack_needed() <= kTraversalStack
       for (int i = 0; i < nk; ++i) stack[sp++] = kids[i];
     }
   }
@@ -239,7 +241,10 @@ int tree_occluded8(const TreeView& w, const Ray* rays, const float* t_max, int n
     for (int c = 0; c < 4 && node.child[c] != 0; ++c) {
       F8 t_near;
       const F8 hit = child_hit(node, c, r, zero, t_max8, t_near) & active;
-      if (movemask(hit) != 0) stack[sp++] = Entry{hit, node.child[c]};
+      if (movemask(hit) != 0) {
+        assert(sp < kTraversalStack);
+        stack[sp++] = Entry{hit, node.child[c]};
+      }
     }
   }
   return blocked & lanes;

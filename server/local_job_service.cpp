@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "core/image_io.h"
+#include "core/integrator_name.h"
 #include "core/renderer.h"
 
 namespace rt::server {
@@ -135,7 +136,7 @@ api::JobStatus LocalJobService::status_locked(const Job& j) const {
   s.finished_at = r.finished_at;
   s.render_ms = r.render_ms;
   s.rays = r.rays;
-  s.integrator = r.scene.integrator == Integrator::flat ? "flat" : "whitted";
+  s.integrator = std::string(integrator_name(r.scene.integrator));
   s.warnings = j.warnings;
   s.error = r.error;
   if (j.cancelled) {

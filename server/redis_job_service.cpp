@@ -11,6 +11,7 @@
 
 #include "api/scene_json.h"
 #include "core/image_io.h"
+#include "core/integrator_name.h"
 #include "core/renderer.h"
 #include "core/world.h"
 #include "server/redis_lua.h"
@@ -439,7 +440,7 @@ api::ResultLookup RedisJobService::result(const std::string& id) {
   }
   const std::string rid = r.at(1).at(0).text();
   const RedisReply& rd = r.at(2);
-  const Integrator integrator = rd.at(15).text() == "flat" ? Integrator::flat : Integrator::whitted;
+  const Integrator integrator = integrator_from_name(rd.at(15).text()).value_or(Integrator::whitted);
   TileGeometry g;
   g.width = out.status->width;
   g.height = out.status->height;
@@ -535,7 +536,7 @@ api::SubmitResult RedisJobService::submit(api::SubmitRequest req) {
   const std::string new_rid = "r" + new_id();
   std::string scene_json = api::encode_json_scene(req.scene).dump();
   const std::string dlc = req.options.depth_limit_color == DepthLimitColor::black ? "black" : "background";
-  const std::string integrator = req.scene.integrator == Integrator::flat ? "flat" : "whitted";
+  const std::string integrator(integrator_name(req.scene.integrator));
   const auto created = now_ms();
   auto c = pool_.acquire();
   const RedisReply r = eval(*c, lua::kSubmit,
@@ -1040,7 +1041,7 @@ bool RedisJobService::adopt(RedisClient& c, const std::string& rid) {
   o->key = r.at(1).text();
   o->scene_json = r.at(2).text();
   o->dlc = r.at(3).text();
-  o->integrator = r.at(4).text() == "flat" ? Integrator::flat : Integrator::whitted;
+  o->integrator = integrator_from_name(r.at(4).text()).value_or(Integrator::whitted);
   o->geo.width = static_cast<int>(to_int(r.at(5)).value_or(0));
   o->geo.height = static_cast<int>(to_int(r.at(6)).value_or(0));
   o->geo.tile_w = static_cast<int>(to_int(r.at(7)).value_or(1));
@@ -1061,7 +1062,7 @@ void RedisJobService::restore(RedisClient& c, Owned& o) {
   for (const auto& [id, fields] : o.jobs) jobs.push_back({{"id", id}, {"fields", fields}});
   const RedisReply r =
       eval(c, lua::kRestore,
-           {o.rid, o.key, std::to_string(now_ms()), o.scene_json, o.dlc, o.integrator == Integrator::flat ? "flat" : "whitted",
+           {o.rid, o.key, std::to_string(now_ms()), o.scene_json, o.dlc, std::string(integrator_name(o.integrator)),
             std::to_string(o.geo.width), std::to_string(o.geo.height), std::to_string(o.geo.tile_w),
             std::to_string(o.geo.tile_h), std::to_string(o.geo.cols), std::to_string(o.geo.rows), process_id_,
             std::to_string(config_.lease.count()), std::to_string(o.version + 1), jobs.dump()});
