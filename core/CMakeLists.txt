@@ -12,6 +12,9 @@ add_library(rt_core STATIC
   whitted_integrator.cpp
   world.cpp
   world_avx2.cpp
+  world_queries.cpp
+  world_records.cpp
+  world_tree.cpp
 )
 # Only this file may use AVX2 (World calls it after checking the CPU); the
 # rest of the core stays baseline x86-64.

@@ -87,6 +87,19 @@ class World {
   static constexpr float kPacketMaxCost = 16.0f;
   [[nodiscard]] static float packet_cost(const Scene& scene);
 
+  // The construction steps, in order (world_records.cpp, world_tree.cpp).
+  // The bounded objects' records and padded world boxes, in scene order.
+  struct Bounded {
+    std::vector<Prim> prims;
+    std::vector<Aabb> boxes;
+  };
+  // Fills planes_ (and, for the packet path, packet_objects_ and ordered_).
+  [[nodiscard]] Bounded prepare_records(bool packets);
+  // The BVH over the bounded objects, its leaves as singles_ or blocks_.
+  void build_tree(const Bounded& bounded);
+  // What the AVX2 tree traversal reads (tree_view_ and its arrays).
+  void build_tree_view();
+
   // Nearest t of one plane, or +inf (bounded objects: bounded_t and hit_t4 in world.cpp).
   [[nodiscard]] static float plane_t(const Prim& p, const Ray& ray, Interval range);
   // The four lanes' nearest t (+inf for a miss or an unused lane).

@@ -1,0 +1,425 @@
+// World, part 3: the queries: nearest hit and occlusion, for one ray or a
+// batch, on the packet path or through the tree.
+#include "core/world.h"
+
+#include <immintrin.h>
+
+#include <algorithm>
+#include <bit>
+#include <cassert>
+#include <cmath>
+#include <cstddef>
+#include <type_traits>
+
+#include "core/shapes.h"
+
+namespace rt {
+namespace {
+
+// The smallest float above t (t itself for +inf and NaN): the bound that
+// lets a later object with exactly the same t through, so ties can go by index.
+float next_up(float t) {
+  if (t >= 0.0f && t < std::numeric_limits<float>::infinity()) {
+    return std::bit_cast<float>(std::bit_cast<std::uint32_t>(t) + 1);
+  }
+  return std::nextafter(t, std::numeric_limits<float>::infinity());
+}
+
+// A ray prepared for the 4-wide slab test: origin and reciprocal direction in
+// every lane, and per axis which bounds row is the entry plane. Zero
+// direction components get a huge finite reciprocal so no lane computes
+// 0 * inf; the empty box (lo = +inf, hi = -inf) then misses on every axis.
+struct BoxRay {
+  __m128 o[3];
+  __m128 inv[3];
+  std::uint32_t near_offset[3];  // byte offset of the entry plane's row in Bvh4Node::bounds
+  std::uint32_t far_offset[3];
+
+  explicit BoxRay(const Ray& r) {
+    const __m128 d = _mm_setr_ps(r.direction.x, r.direction.y, r.direction.z, 1.0f);
+    __m128 inv_d = _mm_div_ps(_mm_set1_ps(1.0f), d);
+    // Clamp to +-1e30 keeping the sign (also turns +-inf from a zero component into +-1e30).
+    const __m128 sign = _mm_and_ps(inv_d, _mm_set1_ps(-0.0f));
+    inv_d = _mm_or_ps(_mm_min_ps(_mm_andnot_ps(_mm_set1_ps(-0.0f), inv_d), _mm_set1_ps(1e30f)), sign);
+    const auto negative = static_cast<std::uint32_t>(_mm_movemask_ps(inv_d));
+    alignas(16) float f[4];
+    _mm_store_ps(f, inv_d);
+    constexpr std::uint32_t kRow = sizeof(Bvh4Node::bounds[0]);
+    for (std::uint32_t a = 0; a < 3; ++a) {
+      o[a] = _mm_set1_ps(r.origin[a]);
+      inv[a] = _mm_set1_ps(f[a]);
+      const std::uint32_t neg = (negative >> a) & 1u;
+      near_offset[a] = (a * 2 + neg) * kRow;
+      far_offset[a] = (a * 2 + (neg ^ 1u)) * kRow;
+    }
+  }
+
+  static __m128 row(const Bvh4Node& n, std::uint32_t offset) {
+    return _mm_load_ps(reinterpret_cast<const float*>(reinterpret_cast<const char*>(n.bounds) + offset));
+  }
+
+  // Entry distances of the four children, and the mask of those the ray
+  // meets inside [t_min, t_max].
+  int test(const Bvh4Node& n, __m128 t_min, __m128 t_max, __m128& t_near) const {
+    const __m128 nx = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[0]), o[0]), inv[0]);
+    const __m128 ny = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[1]), o[1]), inv[1]);
+    const __m128 nz = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[2]), o[2]), inv[2]);
+    const __m128 fx = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[0]), o[0]), inv[0]);
+    const __m128 fy = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[1]), o[1]), inv[1]);
+    const __m128 fz = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[2]), o[2]), inv[2]);
+    t_near = _mm_max_ps(_mm_max_ps(nx, ny), _mm_max_ps(nz, t_min));
+    const __m128 t_far = _mm_min_ps(_mm_min_ps(fx, fy), _mm_min_ps(fz, t_max));
+    return _mm_movemask_ps(_mm_cmple_ps(t_near, t_far));
+  }
+};
+
+shapes::Ray4 broadcast(const Ray& r) {
+  shapes::Ray4 out;
+  for (int a = 0; a < 3; ++a) {
+    out.o[a] = _mm_set1_ps(r.origin[a]);
+    out.d[a] = _mm_set1_ps(r.direction[a]);
+  }
+  return out;
+}
+
+// A ray as the single-object SSE tests want it: the origin as a vector, the
+// direction's components each in every lane.
+struct VecRay {
+  __m128 o;
+  __m128 dx, dy, dz;
+
+  explicit VecRay(const Ray& r)
+      : o(_mm_setr_ps(r.origin.x, r.origin.y, r.origin.z, 0.0f)),
+        dx(_mm_set1_ps(r.direction.x)),
+        dy(_mm_set1_ps(r.direction.y)),
+        dz(_mm_set1_ps(r.direction.z)) {}
+};
+
+// hit_t of an ellipsoid or a box in SSE registers, bit-identical to it. Prim
+// is 64 bytes of floats from to_local on, so every 4-float load below stays
+// inside it; the fourth lane of each is a neighbour and ignored.
+[[gnu::always_inline]] inline float bounded_t(const float* to_local, const float* position, const float* size,
+                                              bool ellipsoid, const VecRay& r, Interval range) {
+  using namespace shapes;
+  const Columns m{_mm_loadu_ps(to_local), _mm_loadu_ps(to_local + 3), _mm_loadu_ps(to_local + 6)};
+  const __m128 w = _mm_sub_ps(r.o, _mm_loadu_ps(position));
+  const __m128 o = rotate(m, detail::splat<0>(w), detail::splat<1>(w), detail::splat<2>(w));
+  const __m128 d = rotate(m, r.dx, r.dy, r.dz);
+  const __m128 sz = _mm_loadu_ps(size);
+  if (ellipsoid) return intersect_ellipsoid1(sz, o, d, range);
+  return intersect_box1(sz, o, _mm_div_ps(_mm_set1_ps(1.0f), d), range);
+}
+
+struct StackEntry {
+  std::uint32_t code;
+  float t_near;
+};
+
+}  // namespace
+
+// Planes are tested in world space: the normal was rotated once at build time.
+float World::plane_t(const Prim& p, const Ray& ray, Interval range) {
+  return shapes::intersect_plane(p.size, ray.origin - p.position, ray.direction, range);
+}
+
+[[gnu::always_inline]] inline __m128 World::hit_t4(const Block& b, const shapes::Ray4& ray, __m128 t_min, __m128 t_max) {
+  return b.shape == ShapeType::ellipsoid ? shapes::intersect_ellipsoid4(b.lanes, ray, t_min, t_max)
+                                         : shapes::intersect_box4(b.lanes, ray, t_min, t_max);
+}
+
+// Written into `h` field by field rather than returned: a Hit assembled in a
+// temporary and copied into an optional is read back with wide loads of
+// narrow stores, which stall store forwarding.
+void World::make_hit(const Prim& p, const Ray& ray, float t, Hit& h) {
+  // Transposing back is exact: the same bits as the rotation to_local came from.
+  const glm::mat3 to_world = glm::transpose(p.to_local);
+  h.t = t;
+  h.point = ray_at(ray, t);
+  h.object = p.index();
+  h.primitive = 0;  // every analytic shape is one primitive
+  h.barycentric = glm::vec2(0.0f);
+  glm::vec3 n;
+  switch (p.shape()) {
+    case ShapeType::plane: n = p.size; break;
+    case ShapeType::ellipsoid: {
+      const glm::vec3 local = p.to_local * (h.point - p.position);
+      n = glm::normalize(to_world * shapes::ellipsoid_normal(local, p.size));
+      break;
+    }
+    case ShapeType::box: {
+      const glm::vec3 local = p.to_local * (h.point - p.position);
+      n = to_world * shapes::box_normal(local, p.size);
+      break;
+    }
+  }
+  h.inside = glm::dot(ray.direction, n) > 0.0f;
+  if (h.inside) n = -n;
+  h.normal = n;
+}
+
+namespace {
+[[gnu::always_inline]] inline float single_t(const auto& p, const VecRay& r, Interval range) {
+  static_assert(sizeof(p) == 64 && offsetof(std::remove_cvref_t<decltype(p)>, to_local) == 0);
+  return bounded_t(&p.to_local[0][0], &p.position.x, &p.size.x, p.shape() == ShapeType::ellipsoid, r, range);
+}
+}  // namespace
+
+// Starts loading what `code` names (a node's two cache lines, or a single
+// object's one): large scenes do not fit the L2, and a pushed child is
+// visited only after its siblings.
+inline void World::prefetch(std::uint32_t code) const {
+  if ((code & kLeafBit) == 0) {
+    const char* p = reinterpret_cast<const char*>(&bvh_.nodes[code]);
+    _mm_prefetch(p, _MM_HINT_T0);
+    _mm_prefetch(p + 64, _MM_HINT_T0);
+  } else if (((code & ~kLeafBit) >> kCountShift) == 0) {
+    _mm_prefetch(reinterpret_cast<const char*>(&singles_[code & kFirstMask]), _MM_HINT_T0);
+  }
+}
+
+std::optional<Hit> World::intersect(const Ray& ray, Interval range) const {
+  if (packets() && range.min == Interval{}.min && range.max == Interval{}.max) {
+    std::optional<Hit> hit;
+    packet_nearest(&ray, 1, &hit);
+    return hit;
+  }
+  // The best hit so far is (best_t, best_index); `limit` = next_up(best_t) is
+  // passed to the shapes so that an equal t still comes back and the lower
+  // (object, primitive) wins, exactly as a scan in scene order decides (every
+  // object here is one primitive, so that is the lower object index). Before
+  // any hit, limit = range.max and best_index = 0 reject t == range.max.
+  float best_t = range.max, limit = range.max;
+  std::uint32_t best_index = 0;
+  const Prim* best = nullptr;
+  auto accept = [&](const Prim& p, float t) {
+    if (t < best_t || (t == best_t && p.index() < best_index)) {
+      best_t = t;
+      limit = next_up(t);
+      best_index = p.index();
+      best = &p;
+    }
+  };
+  for (const Prim& p : planes_) accept(p, plane_t(p, ray, Interval{range.min, limit}));
+
+  if (!bvh_.nodes.empty()) {
+    const BoxRay box_ray(ray);
+    const VecRay vec_ray(ray);
+    const __m128 t_min = _mm_set1_ps(range.min);
+    StackEntry stack[kTraversalStack];
+    int sp = 0;
+    // The next subtree that may still hold a hit no farther than best_t into
+    // `code`; false when none is left.
+    auto pop_nearer = [&](std::uint32_t& code) {
+      while (sp > 0) {
+        const StackEntry& e = stack[--sp];
+        if (e.t_near <= best_t) {
+          code = e.code;
+          return true;
+        }
+      }
+      return false;
+    };
+    std::uint32_t code = 0;
+    for (;;) {
+      if ((code & kLeafBit) != 0) {
+        const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+        if (count == 0) {
+          const Prim& p = singles_[first];
+          accept(p, single_t(p, vec_ray, Interval{range.min, limit}));
+        }
+        for (std::uint32_t k = first; k < first + count; ++k) {
+          const __m128 limit4 = _mm_set1_ps(limit);
+          const __m128 t4 = hit_t4(blocks_[k], broadcast(ray), t_min, limit4);
+          int mask = _mm_movemask_ps(_mm_cmplt_ps(t4, limit4));
+          if (mask == 0) continue;
+          alignas(16) float t[4];
+          _mm_store_ps(t, t4);
+          while (mask != 0) {
+            const int l = std::countr_zero(static_cast<unsigned>(mask));
+            mask &= mask - 1;
+            accept(prims_[k * kLanes + l], t[l]);
+          }
+        }
+      } else {
+        const Bvh4Node& node = bvh_.nodes[code];
+        __m128 t_near4;
+        int mask = box_ray.test(node, t_min, _mm_set1_ps(best_t), t_near4);
+        if (mask != 0) {
+          if ((mask & (mask - 1)) == 0) {  // one child: no ordering, no stack
+            code = node.child[std::countr_zero(static_cast<unsigned>(mask))];
+            continue;
+          }
+          alignas(16) float t_near[4];
+          _mm_store_ps(t_near, t_near4);
+          // Push the children far to near and continue with the nearest.
+          StackEntry hits[4];
+          int n = 0;
+          while (mask != 0) {
+            const int i = std::countr_zero(static_cast<unsigned>(mask));
+            mask &= mask - 1;
+            StackEntry e{node.child[i], t_near[i]};
+            prefetch(e.code);
+            int j = n++;
+            while (j > 0 && hits[j - 1].t_near < e.t_near) {
+              hits[j] = hits[j - 1];
+              --j;
+            }
+            hits[j] = e;
+          }
+          assert(sp + n - 1 <= kTraversalStack);
+          for (int i = 0; i < n - 1; ++i) stack[sp++] = hits[i];
+          code = hits[n - 1].code;
+          continue;
+        }
+      }
+      if (!pop_nearer(code)) break;
+    }
+  }
+
+  if (best == nullptr) return std::nullopt;
+  std::optional<Hit> hit(std::in_place);
+  make_hit(*best, ray, best_t, *hit);
+  return hit;
+}
+
+template <class PrimOf>
+void World::write_hits(const float* t, const std::int32_t* k, const Ray* rays, int n, std::optional<Hit>* out,
+                       PrimOf&& prim_of) {
+  for (int l = 0; l < n; ++l) {
+    if (k[l] < 0) {
+      out[l] = std::nullopt;
+    } else {
+      make_hit(prim_of(k[l]), rays[l], t[l], out[l].emplace());
+    }
+  }
+}
+
+namespace {
+
+// blocked[l] for lanes l < n from a packet test's mask of blocked lanes.
+void write_blocked(int mask, int n, bool* blocked) {
+  for (int l = 0; l < n; ++l) blocked[l] = ((mask >> l) & 1) != 0;
+}
+
+}  // namespace
+
+void World::packet_nearest(const Ray* rays, int n, std::optional<Hit>* out) const {
+  const lanes::RayLanes<lanes::F4> r = lanes::gather4(rays, n);
+  lanes::F4 best_t, best_k;
+  lanes::nearest(packet_objects_.data(), packet_objects_.size(), r, best_t, best_k);
+  alignas(16) float t[4];
+  alignas(16) std::int32_t k[4];
+  _mm_store_ps(t, best_t.v);
+  _mm_store_si128(reinterpret_cast<__m128i*>(k), _mm_castps_si128(best_k.v));
+  write_hits(t, k, rays, n, out, [&](std::int32_t i) -> const Prim& { return ordered_[static_cast<std::size_t>(i)]; });
+}
+
+int World::packet_occluded(const Ray* rays, const float* t_max, int n) const {
+  const lanes::RayLanes<lanes::F4> r = lanes::gather4(rays, n);
+  alignas(16) float limit[4];
+  for (int l = 0; l < 4; ++l) limit[l] = t_max[l < n ? l : 0];
+  return lanes::occluded(packet_objects_.data(), packet_objects_.size(), r, lanes::F4{_mm_load_ps(limit)},
+                         (1 << n) - 1);
+}
+
+// With 8-wide packets, a tail of up to 4 rays goes to the SSE packet (small
+// scenes) or ray by ray (the tree: a packet of fewer rays than that costs
+// more than their single traversals).
+void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
+  alignas(32) float t[8];
+  alignas(32) std::int32_t k[8];
+  int i = 0;
+  if (!packets()) {
+    if (tree_wide_) {
+      auto prim_of = [&](std::int32_t code) -> const Prim& {
+        const auto index = static_cast<std::size_t>(code & ((1 << lanes::kKindShift) - 1));
+        const int kind = code >> lanes::kKindShift;
+        return kind == 0 ? singles_[index] : kind == 1 ? prims_[index] : planes_[index];
+      };
+      for (; n - i >= 4; i += 8) {
+        const int m = std::min(8, n - i);
+        lanes::tree_nearest8(tree_view_, rays + i, m, t, k);
+        write_hits(t, k, rays + i, m, out + i, prim_of);
+      }
+    }
+    for (; i < n; ++i) out[i] = intersect(rays[i]);
+    return;
+  }
+  if (wide_) {
+    auto prim_of = [&](std::int32_t index) -> const Prim& { return ordered_[static_cast<std::size_t>(index)]; };
+    for (; n - i > 4; i += 8) {
+      const int m = std::min(8, n - i);
+      lanes::nearest8(packet_objects_.data(), packet_objects_.size(), rays + i, m, t, k);
+      write_hits(t, k, rays + i, m, out + i, prim_of);
+    }
+  }
+  for (; i < n; i += 4) packet_nearest(rays + i, std::min(4, n - i), out + i);
+}
+
+void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const {
+  int i = 0;
+  if (!packets()) {
+    if (tree_wide_) {
+      for (; n - i >= 4; i += 8) {
+        const int m = std::min(8, n - i);
+        write_blocked(lanes::tree_occluded8(tree_view_, rays + i, t_max + i, m), m, blocked + i);
+      }
+    }
+    for (; i < n; ++i) blocked[i] = occluded(rays[i], t_max[i]);
+    return;
+  }
+  if (wide_) {
+    for (; n - i > 4; i += 8) {
+      const int m = std::min(8, n - i);
+      write_blocked(lanes::occluded8(packet_objects_.data(), packet_objects_.size(), rays + i, t_max + i, m), m,
+                    blocked + i);
+    }
+  }
+  for (; i < n; i += 4) {
+    const int m = std::min(4, n - i);
+    write_blocked(packet_occluded(rays + i, t_max + i, m), m, blocked + i);
+  }
+}
+
+bool World::occluded(const Ray& ray, float t_max) const {
+  if (packets()) return packet_occluded(&ray, &t_max, 1) != 0;
+  const Interval range{0.0f, t_max};
+  // Planes first: they are cheap, and the ground blocks many shadow rays.
+  for (const Prim& p : planes_) {
+    if (plane_t(p, ray, range) < t_max) return true;
+  }
+  if (bvh_.nodes.empty()) return false;
+
+  const BoxRay box_ray(ray);
+  const VecRay vec_ray(ray);
+  const __m128 t_min = _mm_set1_ps(0.0f), t_max4 = _mm_set1_ps(t_max);
+  std::uint32_t stack[kTraversalStack];
+  int sp = 0;
+  stack[sp++] = 0;
+  while (sp > 0) {
+    const std::uint32_t code = stack[--sp];
+    if ((code & kLeafBit) != 0) {
+      const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+      if (count == 0 && single_t(singles_[first], vec_ray, range) < t_max) return true;
+      for (std::uint32_t k = first; k < first + count; ++k) {
+        if (_mm_movemask_ps(_mm_cmplt_ps(hit_t4(blocks_[k], broadcast(ray), t_min, t_max4), t_max4)) != 0) {
+          return true;
+        }
+      }
+      continue;
+    }
+    const Bvh4Node& node = bvh_.nodes[code];
+    __m128 t_near4;
+    int mask = box_ray.test(node, t_min, t_max4, t_near4);
+    while (mask != 0) {
+      const int i = std::countr_zero(static_cast<unsigned>(mask));
+      mask &= mask - 1;
+      assert(sp < kTraversalStack);
+      stack[sp++] = node.child[i];
+      prefetch(node.child[i]);
+    }
+  }
+  return false;
+}
+
+}  // namespace rt
