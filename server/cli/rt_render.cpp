@@ -19,6 +19,7 @@
 
 #include "api/scene_codec.h"
 #include "core/image_io.h"
+#include "core/integrator_name.h"
 #include "core/renderer.h"
 
 namespace {
@@ -27,7 +28,7 @@ constexpr int kExitOk = 0, kExitFailure = 1, kExitBadScene = 2;
 
 void usage(std::ostream& os) {
   os << "usage: rt-render SCENE OUT [--format png|ppm|pfm|f32] [--threads N]\n"
-        "                 [--depth-limit-color background|black] [--integrator flat|whitted] [--strict]\n"
+        "                 [--depth-limit-color background|black] [--integrator whitted|flat|path] [--strict]\n"
         "  SCENE  a .txt (course format) or .json scene, or - for standard input\n"
         "  OUT    the image to write (format from its extension unless --format), or - for standard output\n";
 }
@@ -71,12 +72,12 @@ bool parse_option(std::string_view a, std::string_view v, Args& out) {
     return true;
   }
   // --integrator
-  if (v == "whitted") out.integrator = rt::Integrator::whitted;
-  else if (v == "flat") out.integrator = rt::Integrator::flat;
-  else {
-    std::cerr << "rt-render: --integrator is flat or whitted\n";
+  const std::optional<rt::Integrator> integrator = rt::integrator_from_name(v);
+  if (!integrator) {
+    std::cerr << "rt-render: --integrator is whitted, flat or path\n";
     return false;
   }
+  out.integrator = *integrator;
   return true;
 }
 

@@ -11,6 +11,7 @@
 
 #include "api/scene_json.h"
 #include "core/image_io.h"
+#include "core/integrator_name.h"
 #include "core/renderer.h"
 #include "core/world.h"
 #include "server/jobs/redis_job_internal.h"
@@ -316,7 +317,7 @@ api::ResultLookup RedisJobService::result(const std::string& id) {
   }
   const std::string rid = r.at(1).at(0).text();
   const RedisReply& rd = r.at(2);
-  const Integrator integrator = rd.at(15).text() == "flat" ? Integrator::flat : Integrator::whitted;
+  const Integrator integrator = integrator_from_name(rd.at(15).text()).value_or(Integrator::whitted);
   TileGeometry g;
   g.width = out.status->width;
   g.height = out.status->height;
@@ -412,7 +413,7 @@ api::SubmitResult RedisJobService::submit(api::SubmitRequest req) {
   const std::string new_rid = "r" + new_id();
   std::string scene_json = api::encode_json_scene(req.scene).dump();
   const std::string dlc = req.options.depth_limit_color == DepthLimitColor::black ? "black" : "background";
-  const std::string integrator = req.scene.integrator == Integrator::flat ? "flat" : "whitted";
+  const std::string integrator(integrator_name(req.scene.integrator));
   const auto created = now_ms();
   auto c = pool_.acquire();
   const RedisReply r = eval(*c, lua::kSubmit,
