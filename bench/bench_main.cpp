@@ -5,6 +5,8 @@
 //   ours-trace     World::intersect/occluded over the frame's recorded rays
 //   embree-trace   the same rays through rtcIntersect1/rtcOccluded1
 //   embree-trace8  the same rays in packets through rtcIntersect8/rtcOccluded8
+//   to-8bit, png-encode (practice2): the frame's tone mapping to 8 bits and
+//                  its PNG encode, one thread
 // The embree tracers' answers are checked against ours (same object, |dt| <=
 // 1e-3 t, same shadow verdict) and the agreement share is printed.
 
@@ -96,12 +98,13 @@ void print_result(const Result& r) {
 
 void usage() {
   std::fprintf(stderr,
-               "usage: rt-bench [--runs N] [--scene NAME]... [--data DIR]\n"
+               "usage: rt-bench [--runs N] [--scene NAME]... [--data DIR] [--clock cpu] [--no-trace]\n"
                "  --runs N      timed runs per measurement after one warm-up (default 7, at least 5)\n"
                "  --scene NAME  practice2, anchor, stress-1k, stress-10k (default: all)\n"
                "  --data DIR    the tests/data directory (default: the source tree's)\n"
                "  --clock cpu   report process CPU time instead of wall time (for comparing\n"
-               "                changes on a busy machine; not for the published figures)\n");
+               "                changes on a busy machine; not for the published figures)\n"
+               "  --no-trace    only the renderer rows (and to-8bit, png-encode), no ray-set tracers\n");
 }
 
 }  // namespace
@@ -110,6 +113,7 @@ int main(int argc, char** argv) {
   int runs = 7;
   std::string data = RT_BENCH_DATA;
   std::vector<std::string> only;
+  bool trace = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--runs" && i + 1 < argc) {
@@ -118,6 +122,8 @@ int main(int argc, char** argv) {
       only.emplace_back(argv[++i]);
     } else if (a == "--clock" && i + 1 < argc) {
       g_cpu_clock = std::string(argv[++i]) == "cpu";
+    } else if (a == "--no-trace") {
+      trace = false;
     } else if (a == "--data" && i + 1 < argc) {
       data = argv[++i];
     } else {
@@ -151,6 +157,7 @@ int main(int argc, char** argv) {
 
     // The full renderer.
     rt::HdrImage last;
+    std::uint64_t frame_rays = 0;
     std::vector<int> thread_counts = {1};
     if (all_threads > 1) thread_counts.push_back(all_threads);
     for (const int threads : thread_counts) {
@@ -160,24 +167,33 @@ int main(int argc, char** argv) {
       const double ms = median_ms(runs, [&] { last = rt::render(scene, options, {}, nullptr, &stats); });
       results.push_back(Result{bs.name, "ours", threads, ms, stats.rays});
       print_result(results.back());
+      frame_rays = stats.rays;
     }
     if (bs.name == "practice2") {
-      const rt::Image8 img = rt::to_8bit(last, scene.integrator);
+      // The output path of a finished frame, on one thread: tone mapping to
+      // 8 bits, then the PNG (rays=0: no rays in these rows).
+      rt::Image8 img;
+      const double to8_ms = median_ms(runs, [&] { img = rt::to_8bit(last, scene.integrator); });
+      results.push_back(Result{bs.name, "to-8bit", 1, to8_ms, 0});
+      print_result(results.back());
       std::size_t bytes = 0;
       const double ms = median_ms(runs, [&] { bytes = rt::encode_png(img).size(); });
+      results.push_back(Result{bs.name, "png-encode", 1, ms, 0});
+      print_result(results.back());
       std::printf("PNG scene=%s width=%d height=%d ms=%.3f bytes=%zu\n", bs.name.c_str(), img.width, img.height,
                   ms, bytes);
       notes.push_back("PNG encode of " + bs.name + " " + std::to_string(img.width) + "x" +
                       std::to_string(img.height) + ": " + std::to_string(ms) + " ms");
     }
 
+    if (!trace) continue;
     // The recorded ray set of one frame, through each tracer on one thread.
     const rt::World world(scene);
     const rt::bench::RaySet rays = rt::bench::record_rays(world, rt::RenderOptions{});
-    if (rays.size() != results.back().rays) {
+    if (rays.size() != frame_rays) {
       std::fprintf(stderr, "rt-bench: %s: recorded %llu rays but the renderer traced %llu\n", bs.name.c_str(),
                    static_cast<unsigned long long>(rays.size()),
-                   static_cast<unsigned long long>(results.back().rays));
+                   static_cast<unsigned long long>(frame_rays));
     }
     rt::bench::TraceAnswers ours;
     ours.resize_for(rays);

@@ -2,10 +2,12 @@
 # No HTTP and no JSON here.
 add_library(rt_core STATIC
   bvh.cpp
+  channel_table.cpp
   image.cpp
   image_compare.cpp
   image_io.cpp
   integrator.cpp
+  png_filter.cpp
   renderer.cpp
   world.cpp
   world_avx2.cpp

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/channel_table.h"
+#include "core/huge_pages.h"
+
 namespace rt {
 
 float aces(float x) {
@@ -21,9 +24,10 @@ Image8 to_8bit(const HdrImage& hdr, Integrator integrator) {
   Image8 out;
   out.width = hdr.width;
   out.height = hdr.height;
+  out.rgb.reserve(hdr.rgb.size());
+  advise_huge_pages(out.rgb.data(), hdr.rgb.size());
   out.rgb.resize(hdr.rgb.size());
-  std::transform(hdr.rgb.begin(), hdr.rgb.end(), out.rgb.begin(),
-                 [integrator](float v) { return encode_channel(v, integrator); });
+  ChannelTable::of(integrator).encode(hdr.rgb.data(), hdr.rgb.size(), out.rgb.data());
   return out;
 }
 

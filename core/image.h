@@ -51,6 +51,8 @@ struct Image8 {
 
 // Whitted: ACES (lecture 2's rational fit, clamped) -> gamma 1/2.2 -> round(255 v).
 // Flat: round(255 clamp(v)), no tone mapping, no gamma.
+// to_8bit gives encode_channel's byte for every channel, through a table
+// (core/channel_table.h) rather than a powf per channel.
 [[nodiscard]] Image8 to_8bit(const HdrImage& hdr, Integrator integrator);
 
 [[nodiscard]] float aces(float x);

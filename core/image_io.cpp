@@ -10,6 +10,9 @@
 #include <libdeflate.h>
 #include <stb_image.h>
 
+#include "core/huge_pages.h"
+#include "core/png_filter.h"
+
 namespace rt {
 
 std::optional<ImageFormat> image_format_from_name(std::string_view name) {
@@ -65,34 +68,19 @@ struct CompressorDeleter {
 }  // namespace
 
 std::string encode_png(const Image8& img) {
-  const std::size_t stride = static_cast<std::size_t>(img.width) * 3;
-  // Filtered scanlines: one filter byte, then the row.
-  std::string raw((stride + 1) * img.height, '\0');
-  for (int y = 0; y < img.height; ++y) {
-    const std::uint8_t* row = img.rgb.data() + y * stride;
-    const std::uint8_t* prev = y > 0 ? row - stride : nullptr;
-    auto* out = reinterpret_cast<std::uint8_t*>(raw.data()) + y * (stride + 1);
-    // Choose Sub or Up by the sum of absolute residuals, the usual PNG heuristic.
-    unsigned long sub_cost = 0, up_cost = 0;
-    for (std::size_t i = 0; i < stride; ++i) {
-      const auto s = static_cast<std::int8_t>(row[i] - (i >= 3 ? row[i - 3] : 0));
-      sub_cost += static_cast<unsigned long>(std::abs(static_cast<int>(s)));
-      if (prev != nullptr) {
-        const auto u = static_cast<std::int8_t>(row[i] - prev[i]);
-        up_cost += static_cast<unsigned long>(std::abs(static_cast<int>(u)));
-      }
-    }
-    const bool up = prev != nullptr && up_cost < sub_cost;
-    out[0] = up ? 2 : 1;
-    for (std::size_t i = 0; i < stride; ++i) {
-      out[1 + i] = static_cast<std::uint8_t>(row[i] - (up ? prev[i] : (i >= 3 ? row[i - 3] : 0)));
-    }
-  }
+  const auto width = static_cast<std::size_t>(img.width), height = static_cast<std::size_t>(img.height);
+  // Filtered scanlines: one filter byte, then the row. Not zeroed (every
+  // byte is written), in huge pages: 6 MB at 1920x1080.
+  const std::size_t raw_size = (width * 3 + 1) * height;
+  const auto raw = std::make_unique_for_overwrite<std::uint8_t[]>(raw_size);
+  advise_huge_pages(raw.get(), raw_size);
+  png_filter_rows(img.rgb.data(), width, height, raw.get());
 
   std::unique_ptr<libdeflate_compressor, CompressorDeleter> comp(libdeflate_alloc_compressor(3));
-  std::string z(libdeflate_zlib_compress_bound(comp.get(), raw.size()), '\0');
-  const std::size_t zlen = libdeflate_zlib_compress(comp.get(), raw.data(), raw.size(), z.data(), z.size());
-  z.resize(zlen);
+  // The bound is about the input's size; only the pages the output reaches are touched.
+  const std::size_t bound = libdeflate_zlib_compress_bound(comp.get(), raw_size);
+  const auto z = std::make_unique_for_overwrite<char[]>(bound);
+  const std::size_t zlen = libdeflate_zlib_compress(comp.get(), raw.get(), raw_size, z.get(), bound);
 
   std::string png;
   png.reserve(zlen + 64);
@@ -106,7 +94,7 @@ std::string encode_png(const Image8& img) {
   ihdr[8] = 8;  // bit depth
   ihdr[9] = 2;  // colour type RGB
   put_chunk(png, "IHDR", ihdr.data(), ihdr.size());
-  put_chunk(png, "IDAT", z.data(), z.size());
+  put_chunk(png, "IDAT", z.get(), zlen);
   put_chunk(png, "IEND", nullptr, 0);
   return png;
 }

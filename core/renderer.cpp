@@ -1,7 +1,5 @@
 #include "core/renderer.h"
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -9,6 +7,7 @@
 #include <vector>
 
 #include "core/camera_rays.h"
+#include "core/huge_pages.h"
 #include "core/integrator.h"
 #include "core/world.h"
 
@@ -22,17 +21,11 @@ struct TileGrid {
 
 // Sizes `rgb` to n floats, left unwritten: every pixel is written by its
 // tile (a cancelled render's image is never used), so the pages are first
-// touched by the render threads, in parallel. A 1920x1080 framebuffer is
-// 25 MB: in 4 KiB pages that is ~6000 page faults; asking for transparent
-// huge pages before the first touch turns them into a dozen.
+// touched by the render threads, in parallel, and in huge pages.
 void allocate_framebuffer(FloatBuffer& rgb, std::size_t n) {
   rgb.clear();
   rgb.reserve(n);
-  constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;
-  const auto begin = reinterpret_cast<std::uintptr_t>(rgb.data());
-  const std::uintptr_t first = (begin + kHugePage - 1) & ~(kHugePage - 1);
-  const std::uintptr_t last = (begin + n * sizeof(float)) & ~(kHugePage - 1);
-  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);  // advice only
+  advise_huge_pages(rgb.data(), n * sizeof(float));
   rgb.resize(n);
 }
 

@@ -2,9 +2,11 @@
 # for (and depend on) the rt-render binary.
 add_executable(rt_core_tests
   analytic_test.cpp
+  channel_table_test.cpp
   golden_test.cpp
   identity_test.cpp
   image_io_test.cpp
+  png_filter_test.cpp
   property_test.cpp
   scene_json_test.cpp
   scene_roundtrip_test.cpp
