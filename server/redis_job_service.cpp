@@ -11,6 +11,7 @@
 
 #include "api/scene_json.h"
 #include "core/image_io.h"
+#include "core/integrator_name.h"
 #include "core/renderer.h"
 #include "core/world.h"
 #include "server/redis_lua.h"
@@ -439,7 +440,7 @@ api::ResultLookup RedisJobService::result(const std::string& id) {
   }
   const std::string rid = r.at(1).at(0).text();
   const RedisReply& rd = r.at(2);
-  const Integrator integrator = rd.at(15).text() == "flat" ? Integrator::flat : Integrator::whitted;
+  const Integrator integrator = integrator_from_name(rd.at(15).text()).value_or(Integrator::whitted);
   TileGeometry g;
   g.width = out.status->width;
   g.height = out.status->height;
@@ -535,7 +536,7 @@ api::SubmitResult RedisJobService::submit(api::SubmitRequest req) {
   const std::string new_rid = "r" + new_id();
   std::string scene_json = api::encode_json_scene(req.scene).dump();
   const std::string dlc = req.options.depth_limit_color == DepthLimitColor::black ? "black" : "background";
-  const std::string integrator = req.scene.integrator == Integrator::flat ? "flat" : "whitted";
+  const std::string integrator(integrator_name(req.scene.integrator));
   const auto created = now_ms();
   auto c = pool_.acquire();
   const RedisReply r = eval(*c, lua::kSubmit,
@@ -732,7 +733,14 @@ bool RedisJobService::handle_tile(RedisClient& c, const std::string& consumer, c
     // not make the cluster cut every tile smaller.
     const double cpu0 = thread_cpu_ns();
     const auto t0 = Steady::now();
-    rs = render_rect(*ctx->world, ctx->options, rect, buf.data(), static_cast<std::size_t>(w) * 3, &cut_tiles_);
+    // All of the tile's samples, then their mean (core/renderer.h: the same
+    // floats as render()).
+    const int samples = std::max(1, ctx->scene.samples);
+    rs = render_rect(*ctx->world, ctx->options, rect, SampleRange{0, samples}, buf.data(),
+                     static_cast<std::size_t>(w) * 3, &cut_tiles_);
+    if (samples > 1) {
+      for (float& v : buf) v /= static_cast<float>(samples);
+    }
     render_wall = Steady::now() - t0;
     sample = std::clamp((thread_cpu_ns() - cpu0) / (static_cast<double>(w) * h * ctx->units), 0.1, 1e6);
     std::memcpy(pixels.data(), buf.data(), pixels.size());
@@ -1033,7 +1041,7 @@ bool RedisJobService::adopt(RedisClient& c, const std::string& rid) {
   o->key = r.at(1).text();
   o->scene_json = r.at(2).text();
   o->dlc = r.at(3).text();
-  o->integrator = r.at(4).text() == "flat" ? Integrator::flat : Integrator::whitted;
+  o->integrator = integrator_from_name(r.at(4).text()).value_or(Integrator::whitted);
   o->geo.width = static_cast<int>(to_int(r.at(5)).value_or(0));
   o->geo.height = static_cast<int>(to_int(r.at(6)).value_or(0));
   o->geo.tile_w = static_cast<int>(to_int(r.at(7)).value_or(1));
@@ -1054,7 +1062,7 @@ void RedisJobService::restore(RedisClient& c, Owned& o) {
   for (const auto& [id, fields] : o.jobs) jobs.push_back({{"id", id}, {"fields", fields}});
   const RedisReply r =
       eval(c, lua::kRestore,
-           {o.rid, o.key, std::to_string(now_ms()), o.scene_json, o.dlc, o.integrator == Integrator::flat ? "flat" : "whitted",
+           {o.rid, o.key, std::to_string(now_ms()), o.scene_json, o.dlc, std::string(integrator_name(o.integrator)),
             std::to_string(o.geo.width), std::to_string(o.geo.height), std::to_string(o.geo.tile_w),
             std::to_string(o.geo.tile_h), std::to_string(o.geo.cols), std::to_string(o.geo.rows), process_id_,
             std::to_string(config_.lease.count()), std::to_string(o.version + 1), jobs.dump()});
