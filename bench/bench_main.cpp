@@ -2,6 +2,7 @@
 // one frame's work over several runs after a warm-up, as one machine-readable
 // RESULT line each, then a table. Implementations:
 //   ours           the full renderer (rt::render), 1 thread and all threads
+//                  (the only row of the path-traced practice3_* scenes)
 //   ours-trace     World::intersect/occluded over the frame's recorded rays
 //   embree-trace   the same rays through rtcIntersect1/rtcOccluded1
 //   embree-trace8  the same rays in packets through rtcIntersect8/rtcOccluded8
@@ -98,7 +99,8 @@ void usage() {
   std::fprintf(stderr,
                "usage: rt-bench [--runs N] [--scene NAME]... [--data DIR]\n"
                "  --runs N      timed runs per measurement after one warm-up (default 7, at least 5)\n"
-               "  --scene NAME  practice2, anchor, stress-1k, stress-10k (default: all)\n"
+               "  --scene NAME  practice2, anchor, stress-1k, stress-10k, practice3_1, practice3_2,\n"
+               "                practice3_3 (path-traced at 64 samples: 3 runs) (default: all)\n"
                "  --data DIR    the tests/data directory (default: the source tree's)\n"
                "  --clock cpu   report process CPU time instead of wall time (for comparing\n"
                "                changes on a busy machine; not for the published figures)\n");
@@ -129,7 +131,10 @@ int main(int argc, char** argv) {
   const std::vector<BenchScene> scenes = {{"practice2", "course/practice2.txt"},
                                           {"anchor", "bench/anchor.txt"},
                                           {"stress-1k", "bench/stress-1k.txt"},
-                                          {"stress-10k", "bench/stress-10k.txt"}};
+                                          {"stress-10k", "bench/stress-10k.txt"},
+                                          {"practice3_1", "course/practice3_1.txt"},
+                                          {"practice3_2", "course/practice3_2.txt"},
+                                          {"practice3_3", "course/practice3_3.txt"}};
   const int all_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::vector<Result> results;
   std::vector<std::string> notes;
@@ -148,6 +153,10 @@ int main(int argc, char** argv) {
       return 1;
     }
     const rt::Scene& scene = *decoded.scene;
+    // A path-traced frame (its own SAMPLES) takes seconds: fewer runs, and
+    // no recorded-ray rows (the recorder replays the Whitted integrator).
+    const bool path = scene.integrator == rt::Integrator::path;
+    const int render_runs = path ? std::min(runs, 3) : runs;
 
     // The full renderer.
     rt::HdrImage last;
@@ -157,7 +166,7 @@ int main(int argc, char** argv) {
       rt::RenderOptions options;
       options.threads = threads;
       rt::RenderStats stats;
-      const double ms = median_ms(runs, [&] { last = rt::render(scene, options, {}, nullptr, &stats); });
+      const double ms = median_ms(render_runs, [&] { last = rt::render(scene, options, {}, nullptr, &stats); });
       results.push_back(Result{bs.name, "ours", threads, ms, stats.rays});
       print_result(results.back());
     }
@@ -170,6 +179,8 @@ int main(int argc, char** argv) {
       notes.push_back("PNG encode of " + bs.name + " " + std::to_string(img.width) + "x" +
                       std::to_string(img.height) + ": " + std::to_string(ms) + " ms");
     }
+
+    if (path) continue;
 
     // The recorded ray set of one frame, through each tracer on one thread.
     const rt::World world(scene);

@@ -8,6 +8,8 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "core/unit_circle.h"
+
 namespace rt {
 
 // Two unit tangents t, b with (t, b, n) right-handed and orthonormal, without
@@ -29,9 +31,9 @@ struct Basis {
 [[nodiscard]] inline glm::vec3 cosine_direction(const glm::vec3& n, float u1, float u2) {
   const Basis basis = tangent_basis(n);
   const float r = std::sqrt(u1);
-  const float phi = 2.0f * std::numbers::pi_v<float> * u2;
+  const glm::vec2 phi = unit_circle(u2);
   const float z = std::sqrt(std::fmax(0.0f, 1.0f - u1));
-  return glm::normalize(basis.t * (r * std::cos(phi)) + basis.b * (r * std::sin(phi)) + n * z);
+  return glm::normalize(basis.t * (r * phi.x) + basis.b * (r * phi.y) + n * z);
 }
 
 [[nodiscard]] inline float cosine_pdf(const glm::vec3& n, const glm::vec3& d) {

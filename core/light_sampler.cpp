@@ -1,5 +1,7 @@
 #include "core/light_sampler.h"
 
+#include "core/unit_circle.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -17,6 +19,8 @@ LightSampler::LightSampler(const Scene& scene) {
     e.to_local = glm::transpose(e.to_world);
     e.position = o.position;
     e.size = o.size;
+    e.inv_size = 1.0f / o.size;
+    e.inv_size2 = e.inv_size * e.inv_size;
     e.shape = o.shape;
     const glm::vec3& s = o.size;
     if (o.shape == ShapeType::box) {
@@ -51,8 +55,8 @@ glm::vec3 LightSampler::sample(const glm::vec3& x, const float u[4]) const {
   } else {
     const float z = 1.0f - 2.0f * u[2];
     const float r = std::sqrt(std::fmax(0.0f, 1.0f - z * z));
-    const float phi = 2.0f * std::numbers::pi_v<float> * u[3];
-    p = e.size * glm::vec3(r * std::cos(phi), r * std::sin(phi), z);
+    const glm::vec2 phi = unit_circle(u[3]);
+    p = e.size * glm::vec3(r * phi.x, r * phi.y, z);
   }
   return glm::normalize(e.position + e.to_world * p - x);
 }
@@ -63,35 +67,33 @@ glm::vec3 LightSampler::sample(const glm::vec3& x, const float u[4]) const {
 // (lecture 4) = 1 / (4 pi rx ry rz |g|) with g = p / r^2 its (unnormalised)
 // normal, so p_area t^2 / |cos| = t^2 / (4 pi rx ry rz |d.g|): no square root.
 //
-// In double: from a point far from a light (the floor near the horizon) the
-// float discriminant b^2 - ac cancels to noise, and a direction aimed at the
-// light would get density 0 here while its ray still hits the light, which
-// weighs that sample 2x (measured: practice3_2's distant floor 25x too
-// bright; core/path_integrator.cpp handles what rounding still leaves at a
-// silhouette). The crossing is also found from the closest approach, which
-// does not cancel.
-float LightSampler::pdf_one(const Emitter& e, const glm::vec3& o_f, const glm::vec3& d_f) {
-  const glm::dvec3 o(o_f), d(d_f), size(e.size);
-  double sum = 0.0;
+// The ellipsoid's crossings come from the ray's closest approach to the
+// centre, not from the discriminant b^2 - ac: from a point far from a light
+// (the floor near the horizon) that difference of two large numbers
+// cancels to noise in float, and a direction aimed at the light got
+// density 0 here while its ray still hit the light, which weighed it 2x
+// (measured: practice3_2's distant floor 25x too bright). What rounding
+// still leaves at a silhouette, core/path_integrator.cpp handles.
+float LightSampler::pdf_one(const Emitter& e, const glm::vec3& o, const glm::vec3& d) {
+  float sum = 0.0f;
   if (e.shape == ShapeType::ellipsoid) {
-    const glm::dvec3 os = o / size, ds = d / size;
-    const double a = glm::dot(ds, ds);
-    const double t0 = -glm::dot(os, ds) / a;  // closest approach to the centre (in scaled space)
-    const glm::dvec3 q = os + t0 * ds;
-    const double h = 1.0 - glm::dot(q, q);     // disc / a^2
-    if (!(h > 0.0)) return 0.0f;
-    const double s = std::sqrt(h / a);
-    for (const double t : {t0 - s, t0 + s}) {
-      if (!(t > 0.0)) continue;
-      const glm::dvec3 g = (o + t * d) / (size * size);
-      const double cos_g = std::fabs(glm::dot(d, g));
-      if (cos_g > 0.0) sum += t * t / cos_g;
+    const glm::vec3 os = o * e.inv_size, ds = d * e.inv_size;
+    const float inv_a = 1.0f / glm::dot(ds, ds);
+    const float t0 = -glm::dot(os, ds) * inv_a;  // the closest approach (in scaled space)
+    const glm::vec3 q = os + t0 * ds;
+    const float h = 1.0f - glm::dot(q, q);  // disc / a^2
+    if (!(h > 0.0f)) return 0.0f;
+    const float s = std::sqrt(h * inv_a);
+    for (const float t : {t0 - s, t0 + s}) {
+      if (!(t > 0.0f)) continue;
+      const float cos_g = std::fabs(glm::dot(d, (o + t * d) * e.inv_size2));
+      if (cos_g > 0.0f) sum += t * t / cos_g;
     }
-    return static_cast<float>(sum * e.inv_measure);
+    return sum * e.inv_measure;
   }
-  const glm::dvec3 inv_d = 1.0 / d;
-  const glm::dvec3 t1 = (-size - o) * inv_d, t2 = (size - o) * inv_d;
-  const glm::dvec3 lo = glm::min(t1, t2), hi = glm::max(t1, t2);
+  const glm::vec3 inv_d = 1.0f / d;
+  const glm::vec3 t1 = (-e.size - o) * inv_d, t2 = (e.size - o) * inv_d;
+  const glm::vec3 lo = glm::min(t1, t2), hi = glm::max(t1, t2);
   // The axis of each crossing is the face it crosses: |cos| = |d_k|.
   int k_near = 0, k_far = 0;
   for (int k = 1; k < 3; ++k) {
@@ -99,9 +101,9 @@ float LightSampler::pdf_one(const Emitter& e, const glm::vec3& o_f, const glm::v
     if (hi[k] < hi[k_far]) k_far = k;
   }
   if (!(lo[k_near] <= hi[k_far])) return 0.0f;  // also a NaN slab (d_k = 0 on a face plane)
-  if (lo[k_near] > 0.0) sum += lo[k_near] * lo[k_near] / std::fabs(d[k_near]);
-  if (hi[k_far] > 0.0) sum += hi[k_far] * hi[k_far] / std::fabs(d[k_far]);
-  return static_cast<float>(sum * e.inv_measure);
+  if (lo[k_near] > 0.0f) sum += lo[k_near] * lo[k_near] / std::fabs(d[k_near]);
+  if (hi[k_far] > 0.0f) sum += hi[k_far] * hi[k_far] / std::fabs(d[k_far]);
+  return sum * e.inv_measure;
 }
 
 float LightSampler::pdf(const glm::vec3& x, const glm::vec3& d) const {

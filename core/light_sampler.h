@@ -39,6 +39,8 @@ class LightSampler {
     glm::mat3 to_world{1.0f};
     glm::vec3 position{0.0f};
     glm::vec3 size{1.0f};      // radii or half sizes
+    glm::vec3 inv_size{1.0f};  // 1 / size
+    glm::vec3 inv_size2{1.0f}; // 1 / size^2
     ShapeType shape = ShapeType::ellipsoid;
     // Box: the cumulative shares of the face pairs normal to x, y, z (the
     // last is 1); ellipsoid: unused.

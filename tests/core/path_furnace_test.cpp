@@ -7,10 +7,13 @@
 // samples (a false failure ~ 6e-7 per channel if the estimate is right).
 
 #include <cmath>
+#include <numbers>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "core/cosine_sampling.h"
+#include "core/unit_circle.h"
 #include "path_test_support.h"
 
 namespace rt::test {
@@ -116,6 +119,44 @@ TEST(PathFurnace, depth_one_is_emission_only) {
   s.ray_depth = 1;
   s.objects.push_back(sphere(kAlbedo, glm::vec3(0.25f)));
   expect_exact(centre_estimate(s, true, 16), glm::vec3(0.25f));
+}
+
+// The polynomial angle of core/unit_circle.h against libm's, over the whole
+// turn: within 1e-6 (its truncation error is 3.2e-7, the rest is float
+// rounding), and exactly on the unit circle to float precision.
+TEST(PathSampling, unit_circle_matches_libm) {
+  for (int i = 0; i < (1 << 16); ++i) {
+    const float u = static_cast<float>(i) / 65536.0f;
+    const glm::vec2 p = unit_circle(u);
+    const double phi = 2.0 * std::numbers::pi * static_cast<double>(u);
+    ASSERT_NEAR(p.x, std::cos(phi), 1e-6) << u;
+    ASSERT_NEAR(p.y, std::sin(phi), 1e-6) << u;
+  }
+  const glm::vec2 last = unit_circle(std::nextafter(1.0f, 0.0f));
+  EXPECT_NEAR(last.x, 1.0, 1e-6);
+  EXPECT_NEAR(last.y, 0.0, 1e-6);
+}
+
+// Cosine-weighted directions about a normal: on its side, unit, and with
+// the moments of the cosine density (E[cos] = 2/3, E[cos^2] = 1/2).
+TEST(PathSampling, cosine_directions_have_the_cosine_moments) {
+  const glm::vec3 n = glm::normalize(glm::vec3(0.3f, -0.8f, 0.5f));
+  double m1 = 0.0, m2 = 0.0;
+  constexpr int kN = 1 << 18;
+  for (int i = 0; i < kN; ++i) {
+    CounterRng rng(3, 0, 0, static_cast<std::uint32_t>(i));
+    const float u1 = rng.uniform();
+    const glm::vec3 d = cosine_direction(n, u1, rng.uniform());
+    ASSERT_NEAR(glm::length(d), 1.0f, 1e-5f);
+    const double c = glm::dot(d, n);
+    ASSERT_GE(c, -1e-6);
+    m1 += c;
+    m2 += c * c;
+  }
+  // Standard errors: sqrt(Var cos / N) = sqrt((1/2 - 4/9) / 2^18) = 4.6e-4,
+  // and sqrt((E cos^4 - 1/4) / N) = sqrt((1/3 - 1/4) / 2^18) = 5.6e-4; 5 of each.
+  EXPECT_NEAR(m1 / kN, 2.0 / 3.0, 2.3e-3);
+  EXPECT_NEAR(m2 / kN, 0.5, 2.8e-3);
 }
 
 }  // namespace
