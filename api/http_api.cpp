@@ -86,6 +86,24 @@ bool etag_matches(const Request& req, const std::string& etag) {
   return false;
 }
 
+// Previews go to one event stream at most this often (issue 12).
+constexpr std::chrono::milliseconds kPreviewInterval{500};
+
+// The `preview` event: which pass the latest preview shows and where to get
+// it. A partial preview (the tiles done so far of a pass still running)
+// names the pass it belongs to and gets a URL of its own per preview, so
+// that no cache serves an older one.
+nlohmann::json preview_event(const std::string& id, const JobStatus& st) {
+  const int pass = st.preview_partial ? st.pass + 1 : st.pass;
+  std::string url = "/v1/jobs/" + id + "/preview.png?pass=" + std::to_string(pass);
+  if (st.preview_partial) url += "&part=" + std::to_string(st.preview_seq);
+  return {{"pass", pass},
+          {"passes", st.passes},
+          {"samples", st.preview_samples},
+          {"partial", st.preview_partial},
+          {"url", std::move(url)}};
+}
+
 std::string sse_event(std::string_view event, std::uint64_t id, const nlohmann::json& data) {
   return "id: " + std::to_string(id) + "\nevent: " + std::string(event) + "\ndata: " + dump_json(data) + "\n\n";
 }
@@ -247,6 +265,7 @@ struct HttpApi::Impl {
     on("/v1/jobs/{id}/events", "GET", [this](const Request& req, Response& res) { events(req, res); });
     on("/v1/jobs/{id}/compare", "POST", [this](const Request& req, Response& res) { compare(req, res); });
     on("/v1/jobs/{id}/diff.png", "GET", [this](const Request& req, Response& res) { get_diff(req, res); });
+    on("/v1/jobs/{id}/preview.png", "GET", [this](const Request& req, Response& res) { get_preview(req, res); });
     on("/v1/render", "POST", [this](const Request& req, Response& res) { post_render(req, res); });
 
     // A known path with a method it does not allow: 405 with Allow, as API.md asks
@@ -331,11 +350,35 @@ struct HttpApi::Impl {
         return s;
       }
     }
+    std::optional<std::int64_t> samples;
+    if (req.has_param("samples")) {
+      samples = parse_int(req.get_param_value("samples"));
+      if (!samples || *samples < 1) {
+        s.problem = problem(ErrorKind::bad_request, "samples must be an integer of at least 1");
+        return s;
+      }
+      if (*samples > cfg.limits.max_samples) {
+        s.problem = problem(ErrorKind::payload_too_large, "samples " + std::to_string(*samples) +
+                                                              " exceeds the limit of " + std::to_string(cfg.limits.max_samples));
+        return s;
+      }
+    }
+    if (req.has_param("seed")) {
+      const std::string v = req.get_param_value("seed");
+      std::uint64_t seed = 0;
+      const auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), seed);
+      if (v.empty() || ec != std::errc() || p != v.data() + v.size()) {
+        s.problem = problem(ErrorKind::bad_request, "seed must be an integer from 0 to 18446744073709551615");
+        return s;
+      }
+      ro.seed = seed;
+    }
     SceneDecode d = decode_scene(req.body, enc, opt);
     if (!d.ok()) {
       s.problem = scene_problem(d);
       return s;
     }
+    if (samples) d.scene->samples = static_cast<int>(*samples);  // the query overrides the scene's SAMPLES
     s.request.key = scene_key(*d.scene, ro);
     s.request.scene = std::move(*d.scene);
     s.request.options = ro;
@@ -493,6 +536,11 @@ struct HttpApi::Impl {
       std::optional<JobState> state;
       double progress = -1.0;
       Steady::time_point last_write = Steady::now();
+      // Previews: the newest one is sent at most every kPreviewInterval;
+      // the ones that came in between are dropped, never queued.
+      std::uint64_t preview_sent = 0;  // JobStatus::preview_seq last sent
+      bool preview_pending = false;    // a newer one waits for the interval
+      Steady::time_point last_preview{};
     };
     auto s = std::make_shared<Stream>();
     if (const auto last = parse_int(req.get_header_value("Last-Event-ID")); last && *last > 0) {
@@ -516,13 +564,30 @@ struct HttpApi::Impl {
             now = jobs.status(id);
           } else {
             // Short waits keep the stream responsive to shutdown and disconnects.
-            now = jobs.wait_for_change(id, s->seen, std::min<std::chrono::milliseconds>(cfg.heartbeat, std::chrono::milliseconds(500)));
+            auto wait = std::min<std::chrono::milliseconds>(cfg.heartbeat, std::chrono::milliseconds(500));
+            if (s->preview_pending) {  // wake when the held-back preview may go
+              const auto due = std::chrono::duration_cast<std::chrono::milliseconds>(
+                  s->last_preview + kPreviewInterval - Steady::now());
+              wait = std::clamp(due, std::chrono::milliseconds(1), wait);
+            }
+            now = jobs.wait_for_change(id, s->seen, wait);
           }
           if (now.lookup != Lookup::found || !now.status) {
             out += sse_event("done", s->seen + 1, {{"id", id}, {"state", "gone"}});
             s->finished = true;
           } else {
             const JobStatus& st = *now.status;
+            // A preview goes before the state change that came with it
+            // (a pass, or success) and before `done`.
+            if (!s->state && st.version <= s->seen) s->preview_sent = std::max(s->preview_sent, st.preview_seq);  // resumed: seen it
+            s->preview_pending = st.preview_seq > s->preview_sent &&
+                                 (st.state == JobState::running || st.state == JobState::succeeded);
+            if (s->preview_pending && Steady::now() - s->last_preview >= kPreviewInterval) {
+              out += sse_event("preview", st.version, preview_event(id, st));
+              s->preview_sent = st.preview_seq;
+              s->preview_pending = false;
+              s->last_preview = Steady::now();
+            }
             if (st.version > s->seen) {
               if (!s->state || *s->state != st.state) {
                 out += sse_event("state", st.version, job_to_json(st));
@@ -598,6 +663,41 @@ struct HttpApi::Impl {
                         {"pixels_over", {{"threshold", threshold}, {"count", c.pixels_over}, {"share", c.share_over()}}},
                         {"diff", "/v1/jobs/" + id + "/diff.png"}};
     send_json(res, 200, j);
+  }
+
+  // The latest preview: 409 (with state) until the first one exists, as
+  // image.png answers before success; the final image once it succeeded.
+  void get_preview(const Request& req, Response& res) {
+    const std::string id = req.matches[1];
+    const PreviewLookup l = jobs.preview(id);
+    if (missing(res, l.lookup, id)) return;
+    if (l.lookup != Lookup::found || !l.preview || !l.preview->png) {
+      const JobState state = l.status ? l.status->state : JobState::queued;
+      Problem p = problem(ErrorKind::conflict, "job " + id + " is " + to_string(state) +
+                                                   (state == JobState::queued || state == JobState::running
+                                                        ? " and has no preview yet; one follows its first pass"
+                                                        : "; it has no preview"));
+      p.extra["state"] = to_string(state);
+      return write_problem(res, p);
+    }
+    const Preview& pv = *l.preview;
+    const std::string etag = "\"" + l.status->key.substr(0, 32) + ".preview." + std::to_string(pv.seq) + "\"";
+    res.set_header("ETag", etag);
+    res.set_header("Cache-Control", "no-cache");
+    res.set_header("X-Preview-Pass", std::to_string(pv.pass));
+    res.set_header("X-Preview-Passes", std::to_string(l.status->passes));
+    res.set_header("X-Preview-Samples", std::to_string(pv.samples));
+    res.set_header("X-Preview-Partial", pv.partial ? "true" : "false");
+    if (etag_matches(req, etag)) {
+      res.status = 304;
+      return;
+    }
+    std::shared_ptr<const std::string> bytes = pv.png;
+    res.status = 200;
+    res.set_content_provider(bytes->size(), "image/png",
+                             [bytes](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                               return sink.write(bytes->data() + offset, std::min(length, bytes->size() - offset));
+                             });
   }
 
   void get_diff(const Request& req, Response& res) {

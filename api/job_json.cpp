@@ -60,6 +60,10 @@ nlohmann::json job_to_json(const JobStatus& s) {
   } else {
     j["error"] = nullptr;
   }
+  j["samples"] = s.samples;
+  j["samples_done"] = s.samples_done;
+  j["pass"] = s.pass;
+  j["passes"] = s.passes;
   j["key"] = s.key;
   j["shared"] = s.shared;
   const std::string self = "/v1/jobs/" + s.id;
@@ -69,6 +73,7 @@ nlohmann::json job_to_json(const JobStatus& s) {
                 {"pfm", self + "/image.pfm"},
                 {"f32", self + "/image.f32"},
                 {"events", self + "/events"},
+                {"preview", self + "/preview.png"},
                 {"compare", self + "/compare"}};
   return j;
 }
@@ -78,6 +83,10 @@ std::string scene_key(const Scene& scene, const RenderOptions& options) {
   j["scene"] = encode_json_scene(scene);
   j["depth_limit_color"] = options.depth_limit_color == DepthLimitColor::black ? "black" : "background";
   j["renderer"] = kRendererVersion;
+  // Samples and seed change pixels; named only when not the default, so the
+  // keys of 1-sample renders stay what they were.
+  if (scene.samples != 1) j["samples"] = scene.samples;
+  if (options.seed != 0) j["seed"] = options.seed;
   const std::string canonical = j.dump();
   unsigned char md[EVP_MAX_MD_SIZE];
   unsigned int len = 0;

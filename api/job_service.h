@@ -48,6 +48,19 @@ struct JobStatus {
   std::string integrator = "whitted"; // "whitted" or "flat"
   std::vector<SceneIssue> warnings;   // what lenient reading skipped
   std::optional<JobError> error;
+  // Progressive rendering (issue 12): the render runs in passes of growing
+  // sample counts; samples_done is the per-pixel count of the last finished
+  // pass, pass the number of finished passes (0 before the first).
+  int samples = 1;                    // samples per pixel asked for
+  int samples_done = 0;
+  int pass = 0;
+  int passes = 1;
+  // Grows with every new preview (a finished pass, or the tiles done so far
+  // of a long single pass); 0 = no preview yet. Not in the JSON: the SSE
+  // stream sends a `preview` event when it grows.
+  std::uint64_t preview_seq = 0;
+  int preview_samples = 0;            // samples per pixel in the latest preview
+  bool preview_partial = false;       // it holds only the tiles done so far of pass `pass` + 1
   std::string key;                    // hash of scene + options + renderer version
   bool shared = false;                // joined a render another job had started
   std::uint64_t version = 0;          // grows on every change; SSE event ids
@@ -78,6 +91,15 @@ struct SubmitResult {
   int retry_after_s = 1;            // when refused
 };
 
+// The latest preview of a job (GET /v1/jobs/{id}/preview.png).
+struct Preview {
+  std::shared_ptr<const std::string> png;  // pixels not rendered yet are transparent
+  int pass = 0;          // the pass it shows (1-based); a partial one while it runs
+  int samples = 0;       // samples per pixel in it
+  bool partial = false;  // only the tiles done so far of pass `pass`
+  std::uint64_t seq = 0; // JobStatus::preview_seq it was made at
+};
+
 // Where a job stands when a client asks for its result.
 enum class Lookup : std::uint8_t { found, unknown, gone, not_ready };
 
@@ -85,6 +107,12 @@ struct ResultLookup {
   Lookup lookup = Lookup::unknown;
   std::optional<JobStatus> status;                 // found, not_ready
   std::shared_ptr<const RenderResult> result;      // found
+};
+
+struct PreviewLookup {
+  Lookup lookup = Lookup::unknown;             // found, unknown, gone, not_ready (no pass done yet)
+  std::optional<JobStatus> status;             // found, not_ready
+  std::shared_ptr<const Preview> preview;      // found
 };
 
 struct StatusLookup {
@@ -127,6 +155,10 @@ class JobService {
   // Cancels a queued or running job, or deletes a finished job's result.
   virtual StatusLookup cancel(const std::string& id) = 0;
   [[nodiscard]] virtual ResultLookup result(const std::string& id) = 0;
+  // The latest preview while the job runs (not_ready before its first one),
+  // the final image once it succeeded; not_ready when it failed or was
+  // cancelled.
+  [[nodiscard]] virtual PreviewLookup preview(const std::string& id) = 0;
   // Blocks until the job's version exceeds `seen` or the timeout passes; the
   // status then (nullopt when the job is unknown or gone).
   virtual StatusLookup wait_for_change(const std::string& id, std::uint64_t seen,

@@ -17,7 +17,7 @@ struct RouteSpec {
 // Job ids: letters, digits, '_' and '-', at most 64.
 #define RT_JOB_ID "([A-Za-z0-9_-]{1,64})"
 
-inline constexpr std::array<RouteSpec, 17> kRoutes{{
+inline constexpr std::array<RouteSpec, 18> kRoutes{{
     {"/healthz", "/healthz", "GET"},
     {"/readyz", "/readyz", "GET"},
     {"/metrics", "/metrics", "GET"},
@@ -34,6 +34,7 @@ inline constexpr std::array<RouteSpec, 17> kRoutes{{
     {"/v1/jobs/{id}/events", "/v1/jobs/" RT_JOB_ID "/events", "GET"},
     {"/v1/jobs/{id}/compare", "/v1/jobs/" RT_JOB_ID "/compare", "POST"},
     {"/v1/jobs/{id}/diff.png", "/v1/jobs/" RT_JOB_ID "/diff\\.png", "GET"},
+    {"/v1/jobs/{id}/preview.png", "/v1/jobs/" RT_JOB_ID "/preview\\.png", "GET"},
     {"/v1/render", "/v1/render", "POST"},
 }};
 

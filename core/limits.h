@@ -13,6 +13,7 @@ struct SceneLimits {
   std::int64_t max_ray_depth = 64;         // rays on a path
   std::int64_t max_objects = 100000;
   std::int64_t max_lights = 1024;
+  std::int64_t max_samples = 65536;        // samples per pixel (SAMPLES, ?samples=)
 };
 
 }  // namespace rt

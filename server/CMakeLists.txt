@@ -11,6 +11,7 @@ add_library(rt_server_lib STATIC
   config.cpp
   http_server.cpp
   local_job_service.cpp
+  preview_image.cpp
   log.cpp
   redis_client.cpp
   redis_job_service.cpp

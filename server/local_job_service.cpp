@@ -135,6 +135,15 @@ api::JobStatus LocalJobService::status_locked(const Job& j) const {
   s.finished_at = r.finished_at;
   s.render_ms = r.render_ms;
   s.rays = r.rays;
+  s.samples = r.scene.samples;
+  s.samples_done = r.samples_done;
+  s.pass = r.pass;
+  s.passes = r.passes;
+  s.preview_seq = r.preview_seq;
+  if (r.preview) {
+    s.preview_samples = r.preview->info().samples;
+    s.preview_partial = r.preview->info().partial;
+  }
   s.integrator = r.scene.integrator == Integrator::flat ? "flat" : "whitted";
   s.warnings = j.warnings;
   s.error = r.error;
@@ -230,6 +239,28 @@ api::ResultLookup LocalJobService::result(const std::string& id) {
   else {
     out.lookup = api::Lookup::found;
     out.result = j.render->result;
+  }
+  return out;
+}
+
+api::PreviewLookup LocalJobService::preview(const std::string& id) {
+  std::shared_ptr<PreviewSnapshot> snap;
+  api::PreviewLookup out;
+  {
+    std::lock_guard lock(mu_);
+    evict_locked();
+    auto it = jobs_.find(id);
+    if (it == jobs_.end()) return {gone_.count(id) ? api::Lookup::gone : api::Lookup::unknown, std::nullopt, nullptr};
+    const Job& j = it->second;
+    out.status = status_locked(j);
+    const JobState st = out.status->state;
+    if (gone_locked(j)) out.lookup = api::Lookup::gone;
+    else if ((st != JobState::running && st != JobState::succeeded) || !j.render->preview) out.lookup = api::Lookup::not_ready;
+    else snap = j.render->preview;
+  }
+  if (snap) {
+    out.lookup = api::Lookup::found;
+    out.preview = snap->encoded();  // outside the lock: the first ask encodes
   }
   return out;
 }
@@ -406,6 +437,15 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
     r->state = JobState::succeeded;
     r->progress = 1.0;
     r->result = result;
+    r->pass = r->passes;
+    r->samples_done = r->scene.samples;
+    // From now on the preview is the final image (the PNG the result holds).
+    api::Preview fin;
+    fin.png = std::shared_ptr<const std::string>(result, &result->png);
+    fin.pass = r->passes;
+    fin.samples = r->scene.samples;
+    fin.seq = ++r->preview_seq;
+    r->preview = std::make_shared<PreviewSnapshot>(std::move(fin));
     ++renders_total_;
     const double secs = ms / 1000.0;
     std::size_t b = 0;
@@ -416,6 +456,7 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
   if (r->state != JobState::succeeded || r->refs <= 0) {
     if (auto it = by_key_.find(r->key); it != by_key_.end() && it->second == r) by_key_.erase(it);
     r->result.reset();
+    r->preview.reset();
   } else {
     retained_.push_back(r);
     retained_bytes_ += result->bytes();
@@ -426,9 +467,17 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
   changed_.notify_all();
 }
 
+void LocalJobService::publish_preview_locked(Render& r, std::shared_ptr<PreviewSnapshot> p) {
+  r.preview = std::move(p);
+  r.preview_seq = r.preview->info().seq;
+  ++r.version;
+  changed_.notify_all();
+}
+
 void LocalJobService::evict_render_locked(const std::shared_ptr<Render>& r) {
   if (r->result) retained_bytes_ -= r->result->bytes();
   r->result.reset();
+  r->preview.reset();
   r->evicted = true;
   ++r->version;
   retained_.remove(r);

@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/job_service.h"
+#include "server/preview_image.h"
 
 namespace rt::server {
 
@@ -57,6 +58,7 @@ class LocalJobService final : public api::JobService {
   std::vector<api::JobStatus> list(std::size_t limit, std::optional<api::JobState> state) override;
   api::StatusLookup cancel(const std::string& id) override;
   api::ResultLookup result(const std::string& id) override;
+  api::PreviewLookup preview(const std::string& id) override;
   api::StatusLookup wait_for_change(const std::string& id, std::uint64_t seen,
                                     std::chrono::milliseconds timeout) override;
   void set_diff(const std::string& id, std::string png) override;
@@ -84,6 +86,11 @@ class LocalJobService final : public api::JobService {
     std::uint64_t version = 1;
     std::atomic<bool> cancel{false};
     bool timed_out = false;        // cancelled by the watchdog, not by a client
+    // Progressive rendering: passes finished, the per-pixel samples of the
+    // last one, and the latest preview (null before the first one).
+    int pass = 0, passes = 1, samples_done = 0;
+    std::uint64_t preview_seq = 0;
+    std::shared_ptr<PreviewSnapshot> preview;
   };
   struct Job {
     std::string id;
@@ -100,6 +107,7 @@ class LocalJobService final : public api::JobService {
   void worker_loop();
   void watchdog_loop();
   void run_render(const std::shared_ptr<Render>& r);
+  void publish_preview_locked(Render& r, std::shared_ptr<PreviewSnapshot> p);
   api::JobStatus status_locked(const Job& j) const;
   bool gone_locked(const Job& j) const;
   void release_locked(Render& r);

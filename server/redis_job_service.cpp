@@ -452,6 +452,21 @@ api::ResultLookup RedisJobService::result(const std::string& id) {
   return out;
 }
 
+api::PreviewLookup RedisJobService::preview(const std::string& id) {
+  api::ResultLookup r = result(id);
+  api::PreviewLookup out;
+  out.lookup = r.lookup;
+  out.status = std::move(r.status);
+  if (r.result) {
+    auto p = std::make_shared<api::Preview>();
+    p->png = std::shared_ptr<const std::string>(r.result, &r.result->png);
+    p->pass = out.status->passes;
+    p->samples = out.status->samples;
+    out.preview = std::move(p);
+  }
+  return out;
+}
+
 api::StatusLookup RedisJobService::wait_for_change(const std::string& id, std::uint64_t seen,
                                                    std::chrono::milliseconds timeout) {
   const auto deadline = Steady::now() + timeout;

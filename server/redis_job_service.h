@@ -120,6 +120,7 @@ class RedisJobService final : public api::JobService {
   std::vector<api::JobStatus> list(std::size_t limit, std::optional<api::JobState> state) override;
   api::StatusLookup cancel(const std::string& id) override;
   api::ResultLookup result(const std::string& id) override;
+  api::PreviewLookup preview(const std::string& id) override;
   api::StatusLookup wait_for_change(const std::string& id, std::uint64_t seen,
                                     std::chrono::milliseconds timeout) override;
   void set_diff(const std::string& id, std::string png) override;

@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <charconv>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -24,6 +25,7 @@ constexpr int kExitOk = 0, kExitFailure = 1, kExitBadScene = 2;
 void usage(std::ostream& os) {
   os << "usage: rt-render SCENE OUT [--format png|ppm|pfm|f32] [--threads N]\n"
         "                 [--depth-limit-color background|black] [--integrator flat|whitted] [--strict]\n"
+        "                 [--samples N] [--seed S]\n"
         "  SCENE  a .txt (course format) or .json scene, or - for standard input\n"
         "  OUT    the image to write (format from its extension unless --format), or - for standard output\n";
 }
@@ -49,6 +51,7 @@ int main(int argc, char** argv) {
   std::string scene_path, out_path;
   std::optional<rt::ImageFormat> format;
   std::optional<rt::Integrator> integrator;
+  std::optional<int> samples;  // --samples: overrides the scene's SAMPLES
   rt::RenderOptions options;
   rt::api::DecodeOptions decode;
 
@@ -102,6 +105,24 @@ int main(int argc, char** argv) {
         std::cerr << "rt-render: --integrator is flat or whitted\n";
         return kExitFailure;
       }
+    } else if (a == "--samples") {
+      const auto v = value(a);
+      if (!v) return kExitFailure;
+      int n = 0;
+      const auto [p, ec] = std::from_chars(v->data(), v->data() + v->size(), n);
+      if (ec != std::errc() || p != v->data() + v->size() || n < 1 || n > decode.limits.max_samples) {
+        std::cerr << "rt-render: --samples takes a number from 1 to " << decode.limits.max_samples << "\n";
+        return kExitFailure;
+      }
+      samples = n;
+    } else if (a == "--seed") {
+      const auto v = value(a);
+      if (!v) return kExitFailure;
+      const auto [p, ec] = std::from_chars(v->data(), v->data() + v->size(), options.seed);
+      if (v->empty() || ec != std::errc() || p != v->data() + v->size()) {
+        std::cerr << "rt-render: --seed takes a number from 0 to 18446744073709551615\n";
+        return kExitFailure;
+      }
     } else if (a == "--strict") {
       decode.strict = true;
     } else if (a.size() > 1 && a[0] == '-' && a != "-") {
@@ -147,6 +168,7 @@ int main(int argc, char** argv) {
   }
   rt::Scene& scene = *decoded.scene;
   if (integrator) scene.integrator = *integrator;
+  if (samples) scene.samples = *samples;
 
   rt::ProgressFn progress;
   std::mutex progress_mutex;

@@ -4,6 +4,7 @@ add_executable(rt_server_tests
   fault_test.cpp
   hostile_test.cpp
   load_test.cpp
+  progressive_test.cpp
 )
 target_link_libraries(rt_server_tests PRIVATE
   GTest::gtest_main rt_core nlohmann_json::nlohmann_json PkgConfig::HTTPLIB rt_warnings)

@@ -1,0 +1,74 @@
+#include "server/preview_image.h"
+
+#include <array>
+#include <cstddef>
+
+#include "core/image_io.h"
+
+namespace rt::server {
+
+namespace {
+
+constexpr std::array<std::uint8_t, 3> kKey{255, 0, 255};  // the transparent colour
+
+// CRC-32 of PNG chunks (ISO 3309 polynomial, reflected), bitwise: it runs
+// over the ten bytes of one tRNS chunk.
+std::uint32_t crc32(const std::uint8_t* p, std::size_t n) {
+  std::uint32_t c = 0xffffffffu;
+  for (std::size_t i = 0; i < n; ++i) {
+    c ^= p[i];
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+  }
+  return c ^ 0xffffffffu;
+}
+
+void put_be32(std::string& s, std::uint32_t v) {
+  for (int shift = 24; shift >= 0; shift -= 8) s.push_back(static_cast<char>((v >> shift) & 0xff));
+}
+
+// The tRNS chunk of colour type 2: the key as three 16-bit samples.
+std::string trns_chunk() {
+  std::array<std::uint8_t, 10> body{'t', 'R', 'N', 'S', 0, kKey[0], 0, kKey[1], 0, kKey[2]};
+  std::string c;
+  put_be32(c, 6);
+  c.append(reinterpret_cast<const char*>(body.data()), body.size());
+  put_be32(c, crc32(body.data(), body.size()));
+  return c;
+}
+
+}  // namespace
+
+std::string encode_preview_png(const HdrImage& mean, Integrator integrator, const std::vector<std::uint8_t>& rendered) {
+  Image8 img = to_8bit(mean, integrator);
+  const std::size_t pixels = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height);
+  if (rendered.size() != pixels) return encode_png(img);
+  for (std::size_t i = 0; i < pixels; ++i) {
+    std::uint8_t* p = &img.rgb[i * 3];
+    if (rendered[i] == 0) {
+      p[0] = kKey[0];
+      p[1] = kKey[1];
+      p[2] = kKey[2];
+    } else if (p[0] == kKey[0] && p[1] == kKey[1] && p[2] == kKey[2]) {
+      p[2] = kKey[2] - 1;
+    }
+  }
+  std::string png = encode_png(img);
+  // tRNS goes after IHDR (8 signature bytes + 25 of IHDR) and before IDAT.
+  constexpr std::size_t kAfterIhdr = 8 + 4 + 4 + 13 + 4;
+  if (png.size() > kAfterIhdr && png.compare(12, 4, "IHDR") == 0) png.insert(kAfterIhdr, trns_chunk());
+  return png;
+}
+
+std::shared_ptr<const api::Preview> PreviewSnapshot::encoded() {
+  std::lock_guard lock(mu_);
+  if (!encoded_) {
+    api::Preview p = info_;
+    p.png = std::make_shared<const std::string>(encode_preview_png(mean_, integrator_, rendered_));
+    encoded_ = std::make_shared<const api::Preview>(std::move(p));
+    mean_ = HdrImage{};  // the PNG is all that is asked for from now on
+    rendered_ = {};
+  }
+  return encoded_;
+}
+
+}  // namespace rt::server
