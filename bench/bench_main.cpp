@@ -5,6 +5,8 @@
 //   ours-trace     World::intersect/occluded over the frame's recorded rays
 //   embree-trace   the same rays through rtcIntersect1/rtcOccluded1
 //   embree-trace8  the same rays in packets through rtcIntersect8/rtcOccluded8
+//   ours-samples16, ours-progressive16 (practice2): 16 samples a pixel in one
+//                  pass and in progressive passes, all threads
 // The embree tracers' answers are checked against ours (same object, |dt| <=
 // 1e-3 t, same shadow verdict) and the agreement share is printed.
 
@@ -94,6 +96,35 @@ void print_result(const Result& r) {
   std::fflush(stdout);
 }
 
+// Samples per pixel (issue 12): 16 samples in one pass against 16 x the
+// 1-sample render (goal <= 1.05 x 16), and the same 16 samples in the passes
+// of pass_schedule() with a pass callback, as a progressive job renders them
+// (goal <= 1.05 x the single pass).
+void bench_samples(const std::string& name, const rt::Scene& base, int runs, int threads, std::vector<Result>& results,
+                   std::vector<std::string>& notes) {
+  rt::RenderOptions options;
+  options.threads = threads;
+  rt::RenderStats stats;
+  const double one_ms = median_ms(runs, [&] { (void)rt::render(base, options, {}, nullptr, &stats); });
+  rt::Scene scene = base;
+  scene.samples = 16;
+  const double single_ms = median_ms(runs, [&] { (void)rt::render(scene, options, {}, nullptr, &stats); });
+  results.push_back(Result{name, "ours-samples16", threads, single_ms, stats.rays});
+  print_result(results.back());
+  int passes = 0;
+  const rt::PassFn on_pass = [&passes](const rt::PassInfo& info, const rt::HdrImage&) { passes = info.passes; };
+  const double progressive_ms = median_ms(runs, [&] { (void)rt::render(scene, options, {}, nullptr, &stats, on_pass); });
+  results.push_back(Result{name, "ours-progressive16", threads, progressive_ms, stats.rays});
+  print_result(results.back());
+  std::printf("SAMPLES scene=%s threads=%d one_ms=%.3f samples16_ms=%.3f cost=%.3f progressive16_ms=%.3f passes=%d "
+              "overhead=%.3f\n",
+              name.c_str(), threads, one_ms, single_ms, single_ms / (16.0 * one_ms), progressive_ms, passes,
+              progressive_ms / single_ms);
+  notes.push_back(name + ": 16 samples cost " + std::to_string(single_ms / (16.0 * one_ms)) +
+                  " x 16 single samples; progressive in " + std::to_string(passes) + " passes " +
+                  std::to_string(progressive_ms / single_ms) + " x the single pass");
+}
+
 void usage() {
   std::fprintf(stderr,
                "usage: rt-bench [--runs N] [--scene NAME]... [--data DIR]\n"
@@ -161,6 +192,7 @@ int main(int argc, char** argv) {
       results.push_back(Result{bs.name, "ours", threads, ms, stats.rays});
       print_result(results.back());
     }
+    if (bs.name == "practice2") bench_samples(bs.name, scene, runs, all_threads, results, notes);
     if (bs.name == "practice2") {
       const rt::Image8 img = rt::to_8bit(last, scene.integrator);
       std::size_t bytes = 0;

@@ -117,7 +117,7 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
 }
 
 HdrImage render(const Scene& scene, const RenderOptions& options, const ProgressFn& progress,
-                const std::atomic<bool>* cancel, RenderStats* stats, const PassFn& on_pass) {
+                const std::atomic<bool>* cancel, RenderStats* stats, const PassFn& on_pass, const TileFn& on_tile) {
   const auto start = std::chrono::steady_clock::now();
   HdrImage img;
   img.width = scene.width;
@@ -165,6 +165,7 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
           stopped.store(true, std::memory_order_relaxed);
           break;
         }
+        if (on_tile) on_tile(rect, range, img);
         const long long d = work_done.fetch_add(range.count, std::memory_order_acq_rel) + range.count;
         if (progress) progress(static_cast<int>(d / work_scale), static_cast<int>(total_work / work_scale), total_rays);
       }

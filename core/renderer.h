@@ -68,6 +68,15 @@ struct PassInfo {
 // done, and after the last pass it is the final image.
 using PassFn = std::function<void(const PassInfo&, const HdrImage& mean_so_far)>;
 
+// After each finished tile of each pass (live previews of a long pass), from
+// the render thread that rendered it, possibly concurrently: `sum` is the
+// whole framebuffer of sums. During the call, the pixels of `rect` and of
+// every tile of this pass whose TileFn call has begun hold the sums of
+// samples [0, range.first + range.count) and stay unchanged until the pass
+// ends (a caller that orders its calls by a lock may read them all); the
+// other pixels are being written.
+using TileFn = std::function<void(const PixelRect& rect, SampleRange range, const HdrImage& sum)>;
+
 // The image: per pixel, the sum of its Scene::samples samples divided by
 // their number (one sample: exactly that sample). With on_pass, the samples
 // go in passes of pass_schedule(samples) (core/pass_schedule.h) and on_pass
@@ -78,6 +87,7 @@ using PassFn = std::function<void(const PassInfo&, const HdrImage& mean_so_far)>
                               const ProgressFn& progress = {},
                               const std::atomic<bool>* cancel = nullptr,
                               RenderStats* stats = nullptr,
-                              const PassFn& on_pass = {});
+                              const PassFn& on_pass = {},
+                              const TileFn& on_tile = {});
 
 }  // namespace rt

@@ -12,6 +12,7 @@ add_library(rt_server_lib STATIC
   http_server.cpp
   local_job_service.cpp
   preview_image.cpp
+  preview_maker.cpp
   log.cpp
   redis_client.cpp
   redis_job_service.cpp

@@ -7,7 +7,9 @@
 #include <stdexcept>
 
 #include "core/image_io.h"
+#include "core/pass_schedule.h"
 #include "core/renderer.h"
+#include "server/preview_maker.h"
 
 namespace rt::server {
 
@@ -16,6 +18,8 @@ using Steady = std::chrono::steady_clock;
 
 namespace {
 constexpr std::size_t kMaxGoneIds = 100000;  // remembered ids of dropped jobs (for 410 rather than 404)
+// A long first pass shows its finished tiles at most this often.
+constexpr std::chrono::milliseconds kPreviewInterval{500};
 
 // The fault a scene asks for under --fault-injection (LocalQueueConfig), 0 = none.
 int injected_fault(const Scene& s) {
@@ -99,6 +103,7 @@ api::SubmitResult LocalJobService::submit(api::SubmitRequest req) {
     render->key = req.key;
     render->scene = std::move(req.scene);
     render->options = req.options;
+    render->passes = static_cast<int>(pass_schedule(render->scene.samples).size());
     by_key_.emplace(render->key, render);
     queue_.push_back(render);
     work_.notify_one();
@@ -398,9 +403,29 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
       ++raw->version;
       changed_.notify_all();
     };
+    PreviewMaker previews(r->scene.width, r->scene.height, kPreviewInterval,
+                          [this, raw = r.get()](HdrImage mean, std::vector<std::uint8_t> rendered, int pass,
+                                                int samples, bool partial) {
+                            api::Preview info;
+                            info.pass = pass;
+                            info.samples = samples;
+                            info.partial = partial;
+                            std::lock_guard lock(mu_);
+                            info.seq = raw->preview_seq + 1;
+                            if (!partial) {
+                              raw->pass = pass;
+                              raw->samples_done = samples;
+                            }
+                            publish_preview_locked(*raw, std::make_shared<PreviewSnapshot>(
+                                                             std::move(mean), std::move(rendered), raw->scene.integrator,
+                                                             std::move(info)));
+                          });
     const int fault = config_.fault_injection ? injected_fault(r->scene) : 0;
     if (fault != 0 && fault != 4) throw_injected(fault);
-    HdrImage hdr = rt::render(r->scene, opt, progress, &r->cancel, &stats);
+    HdrImage hdr = rt::render(
+        r->scene, opt, progress, &r->cancel, &stats,
+        [&previews](const PassInfo& info, const HdrImage& mean) { previews.on_pass(info, mean); },
+        [&previews](const PixelRect& rect, SampleRange range, const HdrImage& sum) { previews.on_tile(rect, range, sum); });
     if (!stats.cancelled) {
       if (fault == 4) throw_injected(fault);
       result = std::make_shared<api::RenderResult>();

@@ -96,6 +96,18 @@ std::vector<SseEvent> read_events(httplib::Client& c, const std::string& id,
   return events;
 }
 
+// Three glass spheres at RAY_DEPTH 14: about 1.7 s of CPU on one thread for
+// 480x360 one sample a pixel, a "long single pass".
+std::string glass_scene() {
+  return "DIMENSIONS 480 360\nRAY_DEPTH 14\nBG_COLOR 0.5 0.6 0.9\nAMBIENT_LIGHT 0.1 0.1 0.1\n"
+         "CAMERA_POSITION 0 1 4\nCAMERA_RIGHT 1 0 0\nCAMERA_UP 0 1 0\nCAMERA_FORWARD 0 0 -1\nCAMERA_FOV_X 1.2\n"
+         "NEW_LIGHT\nLIGHT_DIRECTION 0.3 1 0.5\nLIGHT_INTENSITY 1 1 1\n"
+         "NEW_PRIMITIVE\nELLIPSOID 1.2 1.2 1.2\nPOSITION -0.8 1 -1\nDIELECTRIC\nIOR 1.5\n"
+         "NEW_PRIMITIVE\nELLIPSOID 1.2 1.2 1.2\nPOSITION 0.8 1 -1.5\nDIELECTRIC\nIOR 1.33\n"
+         "NEW_PRIMITIVE\nELLIPSOID 0.8 0.8 0.8\nPOSITION 0 0.8 0.5\nDIELECTRIC\nIOR 1.7\n"
+         "NEW_PRIMITIVE\nPLANE 0 1 0\nCOLOR 0.3 0.3 0.3\nMETALLIC\n";
+}
+
 bool has_trns(const std::string& png) { return png.find("tRNS") != std::string::npos; }
 
 TEST(Progressive, SamplesAndSeedQueryOptionsAreCheckedAndBounded) {
@@ -190,6 +202,116 @@ TEST(Progressive, CliSamplesAndSeedAreCheckedAndChangeThePixels) {
   EXPECT_TRUE(s4 != one);  // anti-aliased edges
   EXPECT_TRUE(render_cli(scene, "--samples 4 --seed 0", "cli_s4_again") == s4);
   EXPECT_TRUE(render_cli(scene, "--samples 4 --seed 9", "cli_s4_seed9") != s4);
+}
+
+// A progressive job: a preview event per pass (at most every 500 ms), each
+// preview decodable, all before `done`; the final image equals rt-render's
+// single render of the same scene and samples.
+TEST(Progressive, PreviewEventsArriveBeforeDoneAndTheFinalImageEqualsTheCliRender) {
+  ServerProcess server({"--render-threads", "1"}, "progressive_events");
+  auto c = server.client();
+  auto fetch = server.client();
+  const std::string scene = small_scene(400, 300, 306, 8);
+  const json job = submit(c, scene, "?samples=16");
+  const std::string id = job["id"];
+  EXPECT_EQ(job["samples"], 16);
+  EXPECT_GE(job["passes"].get<int>(), 2);
+  int decoded = 0;
+  std::set<std::string> distinct;
+  const auto events = read_events(c, id, [&](const json& e) {
+    auto r = fetch.Get(e["url"].get<std::string>().c_str());
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << e.dump();
+    EXPECT_EQ(r->get_header_value("Content-Type"), "image/png");
+    const DecodeResult d = decode_image(r->body, 1 << 24);
+    ASSERT_TRUE(d.image) << d.error;
+    EXPECT_EQ(d.image->width, 400);
+    EXPECT_EQ(d.image->height, 300);
+    ++decoded;
+    distinct.insert(r->body);
+  });
+  std::vector<const SseEvent*> previews;
+  std::size_t done_at = events.size();
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    if (events[i].name == "preview") previews.push_back(&events[i]);
+    if (events[i].name == "done" && done_at == events.size()) done_at = i;
+  }
+  ASSERT_LT(done_at, events.size());
+  ASSERT_GE(previews.size(), 1u);
+  EXPECT_EQ(decoded, static_cast<int>(previews.size()));
+  int last_pass = 0;
+  for (std::size_t k = 0; k < previews.size(); ++k) {
+    const json& d = previews[k]->data;
+    EXPECT_TRUE(d["pass"].is_number_integer() && d["passes"].is_number_integer() && d["samples"].is_number_integer() &&
+                d["url"].is_string()) << d.dump();
+    EXPECT_EQ(d["passes"], job["passes"]);
+    EXPECT_GE(d["pass"].get<int>(), last_pass);
+    last_pass = d["pass"];
+    EXPECT_EQ(d["url"].get<std::string>().rfind("/v1/jobs/" + id + "/preview.png?pass=" + std::to_string(last_pass), 0), 0u);
+    if (k > 0) {
+      // The server sends them >= 500 ms apart; arrival times may shrink the gap a little.
+      EXPECT_GE(previews[k]->at - previews[k - 1]->at, std::chrono::milliseconds(400)) << k;
+    }
+  }
+  const json st = json::parse(get_bytes(c, "/v1/jobs/" + id), nullptr, false);
+  EXPECT_EQ(st["state"], "succeeded");
+  EXPECT_EQ(st["samples_done"], 16);
+  EXPECT_EQ(st["pass"], st["passes"]);
+  const std::string image = get_bytes(c, "/v1/jobs/" + id + "/image.png");
+  const std::string cli = render_cli(scene, "--samples 16", "events_cli16");
+  ASSERT_FALSE(cli.empty());
+  if (image != cli) save_pair("events_final", image, cli);
+  EXPECT_TRUE(image == cli) << "the job's image differs from rt-render --samples 16 (see progressive/events_final.*)";
+  EXPECT_TRUE(get_bytes(c, "/v1/jobs/" + id + "/preview.png") == image);
+}
+
+// SAMPLES 16: the same bytes on 1 and 2 render threads, and from rt-render.
+TEST(Progressive, SixteenSamplesAreByteIdenticalAcrossRenderThreads) {
+  const std::string scene = small_scene(96, 64, 307, 6);
+  std::vector<std::string> f32, png;
+  for (const char* threads : {"1", "2"}) {
+    ServerProcess server({"--render-threads", threads}, std::string("progressive_threads_") + threads);
+    auto c = server.client();
+    const json job = submit(c, scene, "?samples=16&seed=3");
+    const json done = wait_terminal(c, job["id"]);
+    ASSERT_EQ(done["state"], "succeeded") << done.dump();
+    f32.push_back(get_bytes(c, "/v1/jobs/" + job["id"].get<std::string>() + "/image.f32"));
+    png.push_back(get_bytes(c, "/v1/jobs/" + job["id"].get<std::string>() + "/image.png"));
+  }
+  ASSERT_EQ(f32[0].size(), 96u * 64u * 12u);
+  EXPECT_TRUE(f32[0] == f32[1]);
+  EXPECT_TRUE(png[0] == png[1]);
+  EXPECT_TRUE(render_cli(scene, "--samples 16 --seed 3 --threads 2", "threads_cli") == png[0]);
+}
+
+// A long single-pass render (samples = 1) shows the tiles done so far, the
+// others transparent, before it ends.
+TEST(Progressive, LongSinglePassRendersSendPartialPreviews) {
+  ServerProcess server({"--render-threads", "1"}, "progressive_partial");
+  auto c = server.client();
+  auto fetch = server.client();
+  const json job = submit(c, glass_scene());
+  const std::string id = job["id"];
+  int partial = 0;
+  const auto events = read_events(c, id, [&](const json& e) {
+    if (!e.value("partial", false) || partial >= 2) return;  // two fetches show it; more only slow the render
+    auto r = fetch.Get(e["url"].get<std::string>().c_str());
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << e.dump();
+    EXPECT_EQ(r->get_header_value("X-Preview-Partial"), "true");
+    EXPECT_TRUE(has_trns(r->body)) << "a partial preview has transparent pixels";
+    const DecodeResult d = decode_image(r->body, 1 << 24);
+    ASSERT_TRUE(d.image) << d.error;
+    EXPECT_EQ(d.image->width, 480);
+    EXPECT_EQ(e["pass"], 1);
+    ++partial;
+  });
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().name, "done");
+  EXPECT_GE(partial, 1) << "no partial preview before done";
+  const std::string image = get_bytes(c, "/v1/jobs/" + id + "/image.png");
+  EXPECT_FALSE(has_trns(image));
+  EXPECT_TRUE(get_bytes(c, "/v1/jobs/" + id + "/preview.png") == image);
 }
 
 }  // namespace
