@@ -1,4 +1,4 @@
-#include "server/local_job_service.h"
+#include "server/jobs/local_job_service.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -9,7 +9,7 @@
 #include "core/image_io.h"
 #include "core/pass_schedule.h"
 #include "core/renderer.h"
-#include "server/preview_maker.h"
+#include "server/jobs/preview_maker.h"
 
 namespace rt::server {
 

@@ -23,7 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/job_service.h"
-#include "server/preview_image.h"
+#include "server/jobs/preview_image.h"
 
 namespace rt::server {
 

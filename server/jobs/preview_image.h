@@ -24,6 +24,8 @@ namespace rt::server {
 // be the key colour is nudged by one step of blue, visible to no one.
 [[nodiscard]] std::string encode_preview_png(const HdrImage& mean, Integrator integrator,
                                              const std::vector<std::uint8_t>& rendered);
+// The same from the 8-bit image (e.g. the 8-bit tiles of the Redis queue).
+[[nodiscard]] std::string encode_preview_png(Image8 img, const std::vector<std::uint8_t>& rendered);
 
 // One preview as the render left it: the mean so far, copied out of the
 // render, and encoded to PNG only when a client first asks for it (a pass

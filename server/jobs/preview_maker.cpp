@@ -1,4 +1,4 @@
-#include "server/preview_maker.h"
+#include "server/jobs/preview_maker.h"
 
 #include <cstddef>
 

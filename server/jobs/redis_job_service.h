@@ -82,8 +82,8 @@
 #include <nlohmann/json.hpp>
 
 #include "api/job_service.h"
-#include "server/local_job_service.h"
-#include "server/redis_client.h"
+#include "server/jobs/local_job_service.h"
+#include "server/jobs/redis_client.h"
 
 namespace rt::server {
 
@@ -166,7 +166,7 @@ class RedisJobService final : public api::JobService {
 
   [[nodiscard]] static double cost_units(const Scene& scene);
   [[nodiscard]] TileGeometry tiling(const Scene& scene) const;
-  // Runs one of the scripts of redis_lua.h (by its address), with the key prefix as ARGV[1].
+  // Runs one of the scripts of jobs/lua/ (lua::k..., by its address), with the key prefix as ARGV[1].
   RedisReply eval(RedisClient& c, const char* script, std::vector<std::string> args);
   [[noreturn]] void unavailable(const RedisReply& r) const;
   api::StatusLookup fetch_status(RedisClient& c, const std::string& id);
@@ -175,8 +175,14 @@ class RedisJobService final : public api::JobService {
                                                          const TileGeometry& geometry);
   enum class TileRead : std::uint8_t { ok, io_error, bad };
   // Reads the tiles of hash `key` into an image of `pixel_bytes` a pixel, rows top to bottom.
+  // With `rendered` (one flag a pixel, zeroed by the caller) a missing tile is
+  // no error: its pixels keep flag 0, the others get 1.
   TileRead read_tiles(RedisClient& c, const std::string& key, const TileGeometry& g, std::size_t pixel_bytes, char* dst,
-                      std::string& error);
+                      std::string& error, std::vector<std::uint8_t>* rendered = nullptr);
+
+  // The preview of a running render: its 8-bit tiles done so far (others transparent).
+  std::shared_ptr<const api::Preview> partial_preview(RedisClient& c, const std::string& rid, const api::JobStatus& st,
+                                                      const TileGeometry& g);
 
   void tile_loop(int index);
   void heartbeat_loop();
@@ -243,6 +249,11 @@ class RedisJobService final : public api::JobService {
   std::mutex results_mu_;
   std::vector<std::pair<std::string, std::shared_ptr<const api::RenderResult>>> results_;  // rid -> result, newest last
   std::size_t results_bytes_ = 0;
+
+  // Previews of running renders assembled from their tiles, a few, newest
+  // last: one per render and tile count, however many clients ask.
+  std::mutex previews_mu_;
+  std::vector<std::pair<std::string, std::shared_ptr<const api::Preview>>> previews_;
 
   std::chrono::steady_clock::time_point next_sweep_{};  // the owner thread's
 

@@ -1,4 +1,4 @@
-#include "server/preview_image.h"
+#include "server/jobs/preview_image.h"
 
 #include <array>
 #include <cstddef>
@@ -39,7 +39,10 @@ std::string trns_chunk() {
 }  // namespace
 
 std::string encode_preview_png(const HdrImage& mean, Integrator integrator, const std::vector<std::uint8_t>& rendered) {
-  Image8 img = to_8bit(mean, integrator);
+  return encode_preview_png(to_8bit(mean, integrator), rendered);
+}
+
+std::string encode_preview_png(Image8 img, const std::vector<std::uint8_t>& rendered) {
   const std::size_t pixels = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height);
   if (rendered.size() != pixels) return encode_png(img);
   for (std::size_t i = 0; i < pixels; ++i) {
