@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "core/flat_integrator.h"
+#include "core/path_integrator.h"
 #include "core/radiance_integrator.h"
 #include "core/whitted_integrator.h"
 #include "core/world.h"
@@ -14,9 +15,7 @@ std::unique_ptr<RadianceIntegrator> make_integrator(const World& world, const Re
   switch (world.scene().integrator) {
     case Integrator::whitted: return std::make_unique<WhittedIntegrator>(world, options);
     case Integrator::flat: return std::make_unique<FlatIntegrator>(world);
-    case Integrator::path:
-      // The path integrator (issue 13) lands here; until then Whitted.
-      return std::make_unique<WhittedIntegrator>(world, options);
+    case Integrator::path: return std::make_unique<PathIntegrator>(world, options);
   }
   return std::make_unique<WhittedIntegrator>(world, options);  // unreachable: every enumerator has a case
 }

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "core/image_io.h"
+#include "core/integrator_name.h"
 #include "core/pass_schedule.h"
 #include "core/renderer.h"
 #include "server/jobs/preview_maker.h"
@@ -128,6 +129,7 @@ api::SubmitResult LocalJobService::submit(api::SubmitRequest req) {
 }
 
 api::JobStatus LocalJobService::status_locked(const Job& j) const {
+  if (j.frozen) return *j.frozen;
   const Render& r = *j.render;
   api::JobStatus s;
   s.id = j.id;
@@ -149,7 +151,7 @@ api::JobStatus LocalJobService::status_locked(const Job& j) const {
     s.preview_samples = r.preview->info().samples;
     s.preview_partial = r.preview->info().partial;
   }
-  s.integrator = r.scene.integrator == Integrator::flat ? "flat" : "whitted";
+  s.integrator = std::string(integrator_name(r.scene.integrator));
   s.warnings = j.warnings;
   s.error = r.error;
   if (j.cancelled) {
@@ -225,6 +227,7 @@ api::StatusLookup LocalJobService::cancel(const std::string& id) {
     j.cancelled = true;
     ++j.version;
     release_locked(*j.render);
+    j.frozen = status_locked(j);  // from now on this job's status is this one
     log({{"event", "job"}, {"job", id}, {"state", "cancelled"}, {"was", api::to_string(before)}});
   }
   changed_.notify_all();
