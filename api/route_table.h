@@ -17,7 +17,7 @@ struct RouteSpec {
 // Job ids: letters, digits, '_' and '-', at most 64.
 #define RT_JOB_ID "([A-Za-z0-9_-]{1,64})"
 
-inline constexpr std::array<RouteSpec, 27> kRoutes{{
+inline constexpr std::array<RouteSpec, 28> kRoutes{{
     {"/healthz", "/healthz", "GET"},
     {"/readyz", "/readyz", "GET"},
     {"/metrics", "/metrics", "GET"},
@@ -36,6 +36,7 @@ inline constexpr std::array<RouteSpec, 27> kRoutes{{
     {"/v1/jobs/{id}/compare", "/v1/jobs/" RT_JOB_ID "/compare", "POST"},
     {"/v1/jobs/{id}/diff.png", "/v1/jobs/" RT_JOB_ID "/diff\\.png", "GET"},
     {"/v1/jobs/{id}/flip.png", "/v1/jobs/" RT_JOB_ID "/flip\\.png", "GET"},
+    {"/v1/jobs/{id}/preview.png", "/v1/jobs/" RT_JOB_ID "/preview\\.png", "GET"},
     {"/v1/render", "/v1/render", "POST"},
     {"/problems/{type}", "/problems/([a-z0-9-]{1,64})", "GET"},
     {"/v1/scenes/random", "/v1/scenes/random", "GET"},

@@ -195,6 +195,19 @@ std::optional<api::JobStatus> RedisJobService::parse_status(const RedisReply& r,
   s.key = rd.at(12).text();
   s.shared = j.at(3).text() == "1";
   s.version = static_cast<std::uint64_t>(to_int(rd.at(13)).value_or(0) + to_int(j.at(6)).value_or(0));
+  // One pass (a tile renders all its samples); the preview is the tiles
+  // done so far, a new one with every tile, then the final image.
+  s.samples = parse_options_field(rd.at(20).text()).samples.value_or(1);
+  s.passes = 1;
+  s.preview_samples = s.samples;
+  if (state == JobState::succeeded) {
+    s.pass = 1;
+    s.samples_done = s.samples;
+    s.preview_seq = static_cast<std::uint64_t>(total) + 1;
+  } else if (state == JobState::running && done > 0) {
+    s.preview_seq = static_cast<std::uint64_t>(done);
+    s.preview_partial = true;
+  }
   if (render_missing && !cancelled) {
     // A record whose render is gone (trimmed, or lost with Redis's data): nothing to serve.
     s.state = JobState::failed;
@@ -412,7 +425,7 @@ api::SubmitResult RedisJobService::submit(api::SubmitRequest req) {
   const std::string id = "j" + new_id();
   const std::string new_rid = "r" + new_id();
   std::string scene_json = api::encode_json_scene(req.scene).dump();
-  const std::string dlc = req.options.depth_limit_color == DepthLimitColor::black ? "black" : "background";
+  const std::string dlc = options_field(req.options, req.scene.samples);
   const std::string integrator(integrator_name(req.scene.integrator));
   const auto created = now_ms();
   auto c = pool_.acquire();

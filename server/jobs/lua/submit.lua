@@ -1,5 +1,5 @@
 -- ARGV: 2 job id, 3 new render id, 4 key, 5 now_ms, 6 warnings JSON, 7 queue capacity,
--- 8 scene JSON, 9 depth-limit colour, 10 integrator, 11 width, 12 height, 13 tile w, 14 tile h,
+-- 8 scene JSON, 9 render options (options_field: depth-limit colour, seed, samples), 10 integrator, 11 width, 12 height, 13 tile w, 14 tile h,
 -- 15 cols, 16 rows, 17 owner, 18 lease_ms.
 -- -> {'ok', rid, shared 0|1, job records} or {'full', queue depth}
 local id, rid, key, now = ARGV[2], ARGV[3], ARGV[4], ARGV[5]
