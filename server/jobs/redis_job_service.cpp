@@ -194,6 +194,17 @@ std::optional<api::JobStatus> RedisJobService::parse_status(const RedisReply& r,
   s.key = rd.at(12).text();
   s.shared = j.at(3).text() == "1";
   s.version = static_cast<std::uint64_t>(to_int(rd.at(13)).value_or(0) + to_int(j.at(6)).value_or(0));
+  if (cancelled && !j.at(10).is_nil()) {
+    // Frozen at cancel time (cancel.lua): a render shared with other jobs goes
+    // on, and this job's progress, timings and version must not follow it.
+    s.progress = static_cast<double>(to_int(j.at(8)).value_or(0)) / static_cast<double>(total);
+    s.started_at.reset();
+    if (auto v = to_int(j.at(9))) s.started_at = from_ms(*v);
+    s.finished_at = from_ms(to_int(j.at(7)).value_or(now_ms()));
+    s.render_ms.reset();
+    s.rays = 0;
+    s.version = static_cast<std::uint64_t>(to_int(j.at(10)).value_or(0) + to_int(j.at(6)).value_or(0));
+  }
   if (render_missing && !cancelled) {
     // A record whose render is gone (trimmed, or lost with Redis's data): nothing to serve.
     s.state = JobState::failed;

@@ -140,6 +140,34 @@ TEST(RedisCluster, JobAcceptedByOneServerIsServedByAnother) {
   EXPECT_EQ(rc.command({"SCARD", "rt:active"}).integer, 0);
 }
 
+// The bug, in the Redis store: a cancelled job that shared a render
+// keeps the status it had when it was cancelled while the render goes on and
+// succeeds for the other job.
+TEST(RedisCluster, ACancelledJobsStatusStaysAsItWasWhenItSharedARender) {
+  RedisServer redis("cancel_shared");
+  ServerProcess a({"--redis", redis.url(), "--tile-workers", "1"}, "redis_cancel_shared");
+  auto c = a.client();
+  const std::string scene = sphere_field(3, 640, 480, 12);
+  const std::string first = submit(c, scene);
+  const std::string second = submit(c, scene);
+  ASSERT_FALSE(first.empty());
+  ASSERT_FALSE(second.empty());
+  ASSERT_TRUE(json::parse(c.Get(("/v1/jobs/" + second).c_str())->body)["shared"].get<bool>());
+  poll_progress(c, first, 0.05, std::chrono::seconds(30));
+  auto del = c.Delete(("/v1/jobs/" + first).c_str());
+  ASSERT_TRUE(del);
+  ASSERT_EQ(del->status, 200) << del->body;
+  const json at_cancel = json::parse(del->body);
+  ASSERT_EQ(at_cancel["state"], "cancelled");
+  ASSERT_LT(at_cancel["progress"].get<double>(), 1.0) << "the render finished before the cancel: make it longer";
+  const json done = poll_terminal(c, second, std::chrono::seconds(120));
+  ASSERT_EQ(done["state"], "succeeded") << done.dump();
+  const json later = json::parse(c.Get(("/v1/jobs/" + first).c_str())->body);
+  for (const char* k : {"state", "progress", "started_at", "finished_at", "render_ms", "rays", "error"}) {
+    EXPECT_EQ(later[k], at_cancel[k]) << k << ": at cancel " << at_cancel.dump() << "\nlater " << later.dump();
+  }
+}
+
 TEST(RedisCluster, WorkerKilledMidJobStillSucceedsWithIdenticalBytes) {
   RedisServer redis("kill_worker");
   const std::vector<std::string> tiles = {"--tile-workers", "1", "--claim-idle-ms", "500"};

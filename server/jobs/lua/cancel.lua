@@ -13,7 +13,12 @@ if st[1] == 'succeeded' then
   if redis.call('HINCRBY', r, 'refs', -1) <= 0 then evict(rid) end
   return 'deleted'
 end
-redis.call('HSET', jk, 'cancelled', 1, 'cancelled_ms', ARGV[3])
+-- The job's status from now on is the one it had at this moment: the render
+-- may go on for the other jobs sharing it (frozen_* fields, read by status.lua).
+local at = redis.call('HMGET', r, 'done', 'started_ms', 'version')
+redis.call('HSET', jk, 'cancelled', 1, 'cancelled_ms', ARGV[3], 'frozen_done', at[1] or 0,
+           'frozen_render_version', at[3] or 0)
+if at[2] then redis.call('HSET', jk, 'frozen_started_ms', at[2]) end
 redis.call('HINCRBY', jk, 'version', 1)
 if redis.call('HINCRBY', r, 'refs', -1) <= 0 then
   stop_render(rid, 'cancelled', '/problems/cancelled', 'Cancelled', 'the render was cancelled', ARGV[3])

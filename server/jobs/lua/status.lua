@@ -1,6 +1,7 @@
 -- ARGV: 2 job id. -> {0} unknown | {1} gone (trimmed) | {2, job fields, render fields}
 local j = redis.call('HMGET', P .. 'job:' .. ARGV[2], 'render', 'created_ms', 'warnings', 'shared', 'cancelled',
-                     'deleted', 'version', 'cancelled_ms')
+                     'deleted', 'version', 'cancelled_ms', 'frozen_done', 'frozen_started_ms',
+                     'frozen_render_version')
 if not j[1] then
   if redis.call('EXISTS', P .. 'gone:' .. ARGV[2]) == 1 then return {1} end
   return {0}
