@@ -295,7 +295,13 @@ class TextDecoder {
 
   void ambient_light(const Line& l) {
     whitted_hint_ = true;
+    light_hint_ = true;
     vec3(l, scene_.ambient);
+  }
+
+  void samples(const Line& l) {
+    path_hint_ = true;
+    count(l, opt_.limits.max_samples, scene_.samples);
   }
 
   // Each camera command is marked seen even when its value is refused: that
@@ -335,6 +341,7 @@ class TextDecoder {
     scene_.objects.emplace_back();
     object_line_.push_back(l.number);
     object_shape_line_.push_back(0);
+    object_color_.push_back(false);
   }
 
   void shape(const Line& l, ShapeType type) {
@@ -376,7 +383,15 @@ class TextDecoder {
   }
 
   void color(const Line& l) {
-    if (Object* o = object(l)) vec3(l, o->color);
+    if (Object* o = object(l)) {
+      vec3(l, o->color);
+      object_color_.back() = true;
+    }
+  }
+
+  void emission(const Line& l) {
+    path_hint_ = true;
+    if (Object* o = object(l)) vec3(l, o->emission);
   }
 
   void material(const Line& l, Material m) {
@@ -400,6 +415,7 @@ class TextDecoder {
   // ------------------------------------------------------- light commands
   void new_light(const Line& l) {
     whitted_hint_ = true;
+    light_hint_ = true;
     no_arguments(l);
     close_light();
     if (static_cast<std::int64_t>(scene_.lights.size()) >= opt_.limits.max_lights) {
@@ -476,7 +492,18 @@ class TextDecoder {
     for (std::size_t i = 0; i < cam_.size(); ++i) {
       if (!cam_[i]) missing({kCam[i]}, 0, 0, "the scene has no " + std::string(kCam[i]));
     }
-    scene_.integrator = whitted_hint_ ? Integrator::whitted : Integrator::flat;
+    // SCENE.md §8 before §1: homework 3's commands without homework 2's lights.
+    if (path_hint_ && !light_hint_) scene_.integrator = Integrator::path;
+    else scene_.integrator = whitted_hint_ ? Integrator::whitted : Integrator::flat;
+    // A path-traced primitive without COLOR is black, as the course's
+    // renderer has it: practice3_3's light has no COLOR, and its reference
+    // matches a black one (block-MAD 0.89 at 256 samples) and not a white
+    // one (3.19, every region 2-5 units too bright).
+    if (scene_.integrator == Integrator::path) {
+      for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
+        if (!object_color_[i]) scene_.objects[i].color = glm::vec3(0.0f);
+      }
+    }
   }
 
   struct Typo {
@@ -493,9 +520,12 @@ class TextDecoder {
   bool stop_ = false;
   bool have_dimensions_ = false;
   bool whitted_hint_ = false;  // RAY_DEPTH, AMBIENT_LIGHT or NEW_LIGHT seen
+  bool light_hint_ = false;    // AMBIENT_LIGHT or NEW_LIGHT seen
+  bool path_hint_ = false;     // SAMPLES or EMISSION seen
   std::array<bool, 5> cam_{};  // CAMERA_POSITION, _RIGHT, _UP, _FORWARD, _FOV_X seen
   std::vector<int> object_line_;        // NEW_PRIMITIVE line of each object
   std::vector<int> object_shape_line_;  // its shape command's line, 0 = none yet
+  std::vector<bool> object_color_;      // whether it has a COLOR
   int light_line_ = 0;
   bool light_kind_ = false;
   bool light_intensity_ = false;
@@ -509,6 +539,7 @@ std::span<const TextDecoder::Command> TextDecoder::commands() {
       {"BG_COLOR", &TextDecoder::bg_color},
       {"RAY_DEPTH", &TextDecoder::ray_depth},
       {"AMBIENT_LIGHT", &TextDecoder::ambient_light},
+      {"SAMPLES", &TextDecoder::samples},
       {"CAMERA_POSITION", &TextDecoder::camera_position},
       {"CAMERA_RIGHT", &TextDecoder::camera_right},
       {"CAMERA_UP", &TextDecoder::camera_up},
@@ -521,6 +552,7 @@ std::span<const TextDecoder::Command> TextDecoder::commands() {
       {"POSITION", &TextDecoder::position},
       {"ROTATION", &TextDecoder::rotation},
       {"COLOR", &TextDecoder::color},
+      {"EMISSION", &TextDecoder::emission},
       {"METALLIC", &TextDecoder::metallic},
       {"DIELECTRIC", &TextDecoder::dielectric},
       {"IOR", &TextDecoder::ior},
@@ -558,9 +590,15 @@ std::string encode_text_scene(const Scene& s) {
   std::string o;
   o += "DIMENSIONS " + std::to_string(s.width) + " " + std::to_string(s.height) + "\n";
   o += "BG_COLOR " + v3(s.background) + "\n";
-  if (s.integrator == Integrator::whitted) {
-    o += "RAY_DEPTH " + std::to_string(s.ray_depth) + "\n";
-    o += "AMBIENT_LIGHT " + v3(s.ambient) + "\n";
+  // The integrator is implied by the commands (SCENE.md §1, §8): a path
+  // scene writes SAMPLES and no AMBIENT_LIGHT (nor lights, which it ignores);
+  // a flat one, neither SAMPLES nor EMISSION (the text cannot say "flat with
+  // samples": that is the one JSON scene the text cannot hold).
+  const bool path = s.integrator == Integrator::path;
+  if (s.integrator != Integrator::flat) o += "RAY_DEPTH " + std::to_string(s.ray_depth) + "\n";
+  if (s.integrator == Integrator::whitted) o += "AMBIENT_LIGHT " + v3(s.ambient) + "\n";
+  if (path || (s.integrator == Integrator::whitted && s.samples != 1)) {
+    o += "SAMPLES " + std::to_string(s.samples) + "\n";
   }
   o += "CAMERA_POSITION " + v3(s.camera.position) + "\n";
   o += "CAMERA_RIGHT " + v3(s.camera.right) + "\n";
@@ -568,6 +606,7 @@ std::string encode_text_scene(const Scene& s) {
   o += "CAMERA_FORWARD " + v3(s.camera.forward) + "\n";
   o += "CAMERA_FOV_X " + format_float(s.camera.fov_x) + "\n";
   for (const Light& l : s.lights) {
+    if (path) break;
     o += "\nNEW_LIGHT\n";
     o += "LIGHT_INTENSITY " + v3(l.intensity) + "\n";
     if (l.type == LightType::directional) {
@@ -586,6 +625,7 @@ std::string encode_text_scene(const Scene& s) {
     o += "ROTATION " + format_float(q.x) + " " + format_float(q.y) + " " + format_float(q.z) + " " +
          format_float(q.w) + "\n";
     o += "COLOR " + v3(ob.color) + "\n";
+    if (s.integrator != Integrator::flat && ob.emission != glm::vec3(0.0f)) o += "EMISSION " + v3(ob.emission) + "\n";
     if (ob.material == Material::metallic) o += "METALLIC\n";
     if (ob.material == Material::dielectric) o += "DIELECTRIC\n";
     // IOR is kept on any material (the decoder reads it anywhere), so the
