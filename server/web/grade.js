@@ -71,14 +71,22 @@ function showDetail(g, c) {
   const d = ui.detail;
   d.replaceChildren();
   d.hidden = false;
+  // Two columns: reference | candidate over diff | FLIP.
+  Object.assign(d.style, { display: 'grid', gridTemplateColumns: 'repeat(2, minmax(0, 1fr))', gap: '8px' });
   d.dataset.case = String(c.index);
-  const fig = (src, caption, id) => el('figure', {}, el('img', { id, src, alt: caption }), el('figcaption', { text: caption }));
+  const fig = (src, caption, id) => {
+    const img = el('img', { id, src, alt: caption });
+    img.style.maxWidth = '100%';
+    return el('figure', {}, img, el('figcaption', { text: caption }));
+  };
   const figs = [];
   if (c.reference_image) figs.push(fig(c.reference_image, 'reference', 'grade-ref'));
   if (c.candidate) figs.push(fig(c.candidate, 'candidate', 'grade-cand'));
   if (c.diff) figs.push(fig(c.diff, 'diff', 'grade-diff'));
   if (c.flip_map) figs.push(fig(c.flip_map, 'FLIP', 'grade-flip'));
-  d.append(el('p', { text: `case ${c.index}: ${c.reason ?? c.state}` }), ...figs);
+  const title = el('p', { text: `case ${c.index}: ${c.reason ?? c.state}` });
+  title.style.gridColumn = '1 / -1';
+  d.append(title, ...figs);
 }
 
 function render(g) {
