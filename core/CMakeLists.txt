@@ -7,8 +7,10 @@ add_library(rt_core STATIC
   image_compare.cpp
   image_io.cpp
   flat_integrator.cpp
+  image_thumbnail.cpp
   integrator_registry.cpp
   pass_schedule.cpp
+  pfm_decode.cpp
   renderer.cpp
   whitted_integrator.cpp
   world.cpp
