@@ -372,10 +372,521 @@ constexpr std::string_view kOpenApi = R"json(
     {"name": "render", "description": "Render synchronously."},
     {"name": "examples", "description": "Example scenes shipped with the server."},
     {"name": "meta", "description": "This document and the scene schema."},
-    {"name": "operations", "description": "Health, readiness, metrics, the browser frontend."}
+    {"name": "operations", "description": "Health, readiness, metrics, the browser frontend."},
+    {"name": "gradings", "description": "Graded runs of many cases, random course scenes."}
   ],
   "security": [{"bearer": []}],
   "paths": {
+    "/v1/jobs/{id}/flip.png": {
+      "parameters": [
+        {
+          "$ref": "#/components/parameters/JobId"
+        }
+      ],
+      "get": {
+        "tags": [
+          "compare"
+        ],
+        "operationId": "getJobFlipMap",
+        "summary": "The FLIP map of the job's last comparison",
+        "description": "Magma colour map of the per-pixel LDR-FLIP error (black: none, pale yellow: 1). Kept in the answering server process for its last 32 comparisons.",
+        "responses": {
+          "200": {
+            "description": "The FLIP map.",
+            "content": {
+              "image/png": {
+                "schema": {
+                  "type": "string",
+                  "contentMediaType": "image/png"
+                }
+              }
+            }
+          },
+          "401": {
+            "$ref": "#/components/responses/Unauthorized"
+          },
+          "404": {
+            "description": "Unknown job, or no FLIP map of it here.",
+            "content": {
+              "application/problem+json": {
+                "schema": {
+                  "$ref": "#/components/schemas/Problem"
+                }
+              }
+            }
+          },
+          "405": {
+            "$ref": "#/components/responses/MethodNotAllowed"
+          },
+          "410": {
+            "$ref": "#/components/responses/Gone"
+          }
+        }
+      }
+    },
+    "/v1/scenes/random": {
+      "get": {
+        "tags": [
+          "gradings"
+        ],
+        "operationId": "getRandomScene",
+        "summary": "A random scene in the course bot's style",
+        "description": "Random camera, lights, primitives, materials, IORs and rotations (w of either sign), with the bot's format noise (comment lines, unknown commands, extra arguments). The same homework, seed and generator version give the same bytes; the first line is a comment naming them. Homework 3 and 5 use SAMPLES, EMISSION and TRIANGLE.",
+        "parameters": [
+          {
+            "name": "homework",
+            "in": "query",
+            "required": true,
+            "schema": {
+              "type": "integer",
+              "enum": [
+                1,
+                2,
+                3,
+                5
+              ]
+            }
+          },
+          {
+            "name": "seed",
+            "in": "query",
+            "required": true,
+            "schema": {
+              "type": "integer",
+              "minimum": 0,
+              "maximum": 18446744073709551615
+            }
+          }
+        ],
+        "responses": {
+          "200": {
+            "description": "The scene as course text.",
+            "headers": {
+              "X-Scene-Generator-Version": {
+                "description": "The generator's version: a new version may give other bytes for a seed.",
+                "schema": {
+                  "type": "integer"
+                }
+              }
+            },
+            "content": {
+              "text/plain": {
+                "schema": {
+                  "type": "string"
+                }
+              }
+            }
+          },
+          "400": {
+            "description": "homework is not 1, 2, 3 or 5, or seed is not a non-negative integer.",
+            "content": {
+              "application/problem+json": {
+                "schema": {
+                  "$ref": "#/components/schemas/Problem"
+                }
+              }
+            }
+          },
+          "401": {
+            "$ref": "#/components/responses/Unauthorized"
+          },
+          "405": {
+            "$ref": "#/components/responses/MethodNotAllowed"
+          }
+        }
+      }
+    },
+    "/v1/gradings": {
+      "post": {
+        "tags": [
+          "gradings"
+        ],
+        "operationId": "createGrading",
+        "summary": "Grade candidate images against reference renders",
+        "description": "Each case's reference renders as an ordinary job (deduplicated and queued like any other). A case whose scene or image is bad, or whose image has the wrong size, fails with the reason; the grading does not. The grading advances as it is looked at (GET or events).",
+        "requestBody": {
+          "required": true,
+          "content": {
+            "application/json": {
+              "schema": {
+                "$ref": "#/components/schemas/GradingRequest"
+              }
+            },
+            "multipart/form-data": {
+              "schema": {
+                "type": "object",
+                "description": "Parts: grading (the JSON document, images optional), policy (JSON), scene<N> (any scene encoding) and image<N> (PNG or PPM bytes) for case N.",
+                "properties": {
+                  "grading": {
+                    "$ref": "#/components/schemas/GradingRequest"
+                  },
+                  "policy": {
+                    "$ref": "#/components/schemas/GradingPolicy"
+                  }
+                },
+                "patternProperties": {
+                  "^scene[0-9]+$": {
+                    "type": "string"
+                  },
+                  "^image[0-9]+$": {
+                    "type": "string",
+                    "contentMediaType": "application/octet-stream"
+                  }
+                }
+              }
+            }
+          }
+        },
+        "responses": {
+          "202": {
+            "description": "The grading, with its first state.",
+            "headers": {
+              "Location": {
+                "description": "/v1/gradings/{id}",
+                "schema": {
+                  "type": "string"
+                }
+              }
+            },
+            "content": {
+              "application/json": {
+                "schema": {
+                  "$ref": "#/components/schemas/Grading"
+                }
+              }
+            }
+          },
+          "400": {
+            "description": "The document is not valid JSON or not a grading; the detail names the JSON Pointer (/cases/0/random/homework, /policy/max_flip).",
+            "content": {
+              "application/problem+json": {
+                "schema": {
+                  "$ref": "#/components/schemas/Problem"
+                }
+              }
+            }
+          },
+          "401": {
+            "$ref": "#/components/responses/Unauthorized"
+          },
+          "405": {
+            "$ref": "#/components/responses/MethodNotAllowed"
+          },
+          "413": {
+            "description": "The body is over the size limit, or more than 32 cases.",
+            "content": {
+              "application/problem+json": {
+                "schema": {
+                  "$ref": "#/components/schemas/Problem"
+                }
+              }
+            }
+          },
+          "415": {
+            "description": "Content-Type is not application/json or multipart/form-data.",
+            "content": {
+              "application/problem+json": {
+                "schema": {
+                  "$ref": "#/components/schemas/Problem"
+                }
+              }
+            }
+          }
+        }
+      }
+    },
+    "/v1/gradings/{id}": {
+      "parameters": [
+        {
+          "name": "id",
+          "in": "path",
+          "required": true,
+          "description": "The grading's id.",
+          "schema": {
+            "type": "string",
+            "pattern": "^[A-Za-z0-9_-]{1,64}$"
+          }
+        }
+      ],
+      "get": {
+        "tags": [
+          "gradings"
+        ],
+        "operationId": "getGrading",
+        "summary": "The grading's status and report",
+        "responses": {
+          "200": {
+            "description": "The report so far.",
+            "content": {
+              "application/json": {
+                "schema": {
+                  "$ref": "#/components/schemas/Grading"
+                }
+              }
+            }
+          },
+          "401": {
+            "$ref": "#/components/responses/Unauthorized"
+          },
+          "404": {
+            "description": "Unknown grading (or evicted: the server keeps its last 16).",
+            "content": {
+              "application/problem+json": {
+                "schema": {
+                  "$ref": "#/components/schemas/Problem"
+                }
+              }
+            }
+          },
+          "405": {
+            "$ref": "#/components/responses/MethodNotAllowed"
+          }
+        }
+      }
+    },
+    "/v1/gradings/{id}/events": {
+      "parameters": [
+        {
+          "name": "id",
+          "in": "path",
+          "required": true,
+          "description": "The grading's id.",
+          "schema": {
+            "type": "string",
+            "pattern": "^[A-Za-z0-9_-]{1,64}$"
+          }
+        }
+      ],
+      "get": {
+        "tags": [
+          "gradings"
+        ],
+        "operationId": "streamGradingEvents",
+        "summary": "Server-sent events of a grading",
+        "description": "progress (the report, whenever it changes) and done (the final report), ids = the grading's version; heartbeat comments; Last-Event-ID resumes.",
+        "responses": {
+          "200": {
+            "description": "The event stream.",
+            "content": {
+              "text/event-stream": {
+                "schema": {
+                  "type": "string"
+                }
+              }
+            }
+          },
+          "401": {
+            "$ref": "#/components/responses/Unauthorized"
+          },
+          "404": {
+            "description": "Unknown grading.",
+            "content": {
+              "application/problem+json": {
+                "schema": {
+                  "$ref": "#/components/schemas/Problem"
+                }
+              }
+            }
+          },
+          "405": {
+            "$ref": "#/components/responses/MethodNotAllowed"
+          },
+          "503": {
+            "description": "Too many event streams are open; try again after Retry-After seconds.",
+            "content": {
+              "application/problem+json": {
+                "schema": {
+                  "$ref": "#/components/schemas/Problem"
+                }
+              }
+            }
+          }
+        }
+      }
+    },
+    "/v1/gradings/{id}/cases/{index}/diff.png": {
+      "parameters": [
+        {
+          "name": "id",
+          "in": "path",
+          "required": true,
+          "description": "The grading's id.",
+          "schema": {
+            "type": "string",
+            "pattern": "^[A-Za-z0-9_-]{1,64}$"
+          }
+        },
+        {
+          "name": "index",
+          "in": "path",
+          "required": true,
+          "description": "The case's index in the grading (from 0).",
+          "schema": {
+            "type": "integer",
+            "minimum": 0,
+            "maximum": 9999
+          }
+        }
+      ],
+      "get": {
+        "tags": [
+          "gradings"
+        ],
+        "operationId": "getGradingCaseDiff",
+        "summary": "A grading case's image: where the candidate differs from the reference (as compare's diff.png)",
+        "responses": {
+          "200": {
+            "description": "The image.",
+            "content": {
+              "image/png": {
+                "schema": {
+                  "type": "string",
+                  "contentMediaType": "image/png"
+                }
+              }
+            }
+          },
+          "401": {
+            "$ref": "#/components/responses/Unauthorized"
+          },
+          "404": {
+            "description": "Unknown grading or case, or the case has no such image (yet).",
+            "content": {
+              "application/problem+json": {
+                "schema": {
+                  "$ref": "#/components/schemas/Problem"
+                }
+              }
+            }
+          },
+          "405": {
+            "$ref": "#/components/responses/MethodNotAllowed"
+          }
+        }
+      }
+    },
+    "/v1/gradings/{id}/cases/{index}/flip.png": {
+      "parameters": [
+        {
+          "name": "id",
+          "in": "path",
+          "required": true,
+          "description": "The grading's id.",
+          "schema": {
+            "type": "string",
+            "pattern": "^[A-Za-z0-9_-]{1,64}$"
+          }
+        },
+        {
+          "name": "index",
+          "in": "path",
+          "required": true,
+          "description": "The case's index in the grading (from 0).",
+          "schema": {
+            "type": "integer",
+            "minimum": 0,
+            "maximum": 9999
+          }
+        }
+      ],
+      "get": {
+        "tags": [
+          "gradings"
+        ],
+        "operationId": "getGradingCaseFlipMap",
+        "summary": "A grading case's image: the magma-coloured FLIP map",
+        "responses": {
+          "200": {
+            "description": "The image.",
+            "content": {
+              "image/png": {
+                "schema": {
+                  "type": "string",
+                  "contentMediaType": "image/png"
+                }
+              }
+            }
+          },
+          "401": {
+            "$ref": "#/components/responses/Unauthorized"
+          },
+          "404": {
+            "description": "Unknown grading or case, or the case has no such image (yet).",
+            "content": {
+              "application/problem+json": {
+                "schema": {
+                  "$ref": "#/components/schemas/Problem"
+                }
+              }
+            }
+          },
+          "405": {
+            "$ref": "#/components/responses/MethodNotAllowed"
+          }
+        }
+      }
+    },
+    "/v1/gradings/{id}/cases/{index}/candidate.png": {
+      "parameters": [
+        {
+          "name": "id",
+          "in": "path",
+          "required": true,
+          "description": "The grading's id.",
+          "schema": {
+            "type": "string",
+            "pattern": "^[A-Za-z0-9_-]{1,64}$"
+          }
+        },
+        {
+          "name": "index",
+          "in": "path",
+          "required": true,
+          "description": "The case's index in the grading (from 0).",
+          "schema": {
+            "type": "integer",
+            "minimum": 0,
+            "maximum": 9999
+          }
+        }
+      ],
+      "get": {
+        "tags": [
+          "gradings"
+        ],
+        "operationId": "getGradingCaseCandidate",
+        "summary": "A grading case's image: the candidate image as PNG",
+        "responses": {
+          "200": {
+            "description": "The image.",
+            "content": {
+              "image/png": {
+                "schema": {
+                  "type": "string",
+                  "contentMediaType": "image/png"
+                }
+              }
+            }
+          },
+          "401": {
+            "$ref": "#/components/responses/Unauthorized"
+          },
+          "404": {
+            "description": "Unknown grading or case, or the case has no such image (yet).",
+            "content": {
+              "application/problem+json": {
+                "schema": {
+                  "$ref": "#/components/schemas/Problem"
+                }
+              }
+            }
+          },
+          "405": {
+            "$ref": "#/components/responses/MethodNotAllowed"
+          }
+        }
+      }
+    },
     "/": {
       "get": {
         "tags": ["operations"],
@@ -1115,6 +1626,311 @@ constexpr std::string_view kOpenApi = R"json(
       }
     },
     "schemas": {
+      "GradingPolicy": {
+        "type": "object",
+        "additionalProperties": false,
+        "description": "When a case passes: at most max_share_over of its pixels differ by more than threshold in a channel, and its FLIP mean is at most max_flip. The defaults accept a correct homework-2 render and reject one darkened by 5 %.",
+        "properties": {
+          "threshold": {
+            "type": "integer",
+            "minimum": 0,
+            "maximum": 255,
+            "default": 8
+          },
+          "max_share_over": {
+            "type": "number",
+            "minimum": 0,
+            "maximum": 1,
+            "default": 0.001
+          },
+          "max_flip": {
+            "type": "number",
+            "minimum": 0,
+            "maximum": 1,
+            "default": 0.05
+          }
+        }
+      },
+      "RandomSceneRef": {
+        "type": "object",
+        "required": [
+          "homework",
+          "seed"
+        ],
+        "additionalProperties": false,
+        "description": "A scene of GET /v1/scenes/random.",
+        "properties": {
+          "homework": {
+            "type": "integer",
+            "enum": [
+              1,
+              2,
+              3,
+              5
+            ]
+          },
+          "seed": {
+            "type": "integer",
+            "minimum": 0
+          }
+        }
+      },
+      "GradingRequest": {
+        "type": "object",
+        "required": [
+          "cases"
+        ],
+        "additionalProperties": false,
+        "properties": {
+          "cases": {
+            "type": "array",
+            "minItems": 1,
+            "maxItems": 32,
+            "items": {
+              "type": "object",
+              "additionalProperties": false,
+              "description": "A scene (course text or JSON, or random) and the candidate image. In multipart/form-data a case's scene and image may come as parts scene<N> and image<N> instead.",
+              "properties": {
+                "scene": {
+                  "oneOf": [
+                    {
+                      "type": "string",
+                      "description": "A course text (or JSON text) scene."
+                    },
+                    {
+                      "$ref": "#/components/schemas/Scene"
+                    }
+                  ]
+                },
+                "random": {
+                  "$ref": "#/components/schemas/RandomSceneRef"
+                },
+                "image": {
+                  "type": "string",
+                  "contentEncoding": "base64",
+                  "description": "The candidate PNG or PPM, base64 (a data: URL is accepted)."
+                }
+              }
+            }
+          },
+          "policy": {
+            "$ref": "#/components/schemas/GradingPolicy"
+          }
+        }
+      },
+      "GradingCase": {
+        "type": "object",
+        "required": [
+          "index",
+          "state",
+          "passed",
+          "scene"
+        ],
+        "description": "One case: its state and, once graded, every compare metric and FLIP, with links to the reference job and the images.",
+        "properties": {
+          "index": {
+            "type": "integer",
+            "minimum": 0
+          },
+          "state": {
+            "type": "string",
+            "enum": [
+              "pending",
+              "graded",
+              "failed",
+              "not_graded"
+            ],
+            "description": "failed: the case could not be graded (bad scene, bad image, failed render); not_graded: path-traced scenes, until a noise-aware comparison exists."
+          },
+          "passed": {
+            "type": [
+              "boolean",
+              "null"
+            ],
+            "description": "null while pending or not graded."
+          },
+          "reason": {
+            "type": "string",
+            "description": "Why it failed (e.g. the candidate's size, the share over the threshold, FLIP above the limit), or \"within the policy\"."
+          },
+          "scene": {
+            "type": "object",
+            "description": "Where the scene came from: {\"source\": \"random\", homework, seed, generator_version, url}, inline or part."
+          },
+          "errors": {
+            "type": "array",
+            "items": {
+              "$ref": "#/components/schemas/SceneIssue"
+            },
+            "description": "A bad scene's errors."
+          },
+          "mean_abs_diff": {
+            "type": "number",
+            "minimum": 0
+          },
+          "max_abs_diff": {
+            "type": "integer",
+            "minimum": 0,
+            "maximum": 255
+          },
+          "rmse": {
+            "type": "number",
+            "minimum": 0
+          },
+          "psnr_db": {
+            "type": [
+              "number",
+              "null"
+            ]
+          },
+          "exact_share": {
+            "type": "number",
+            "minimum": 0,
+            "maximum": 1
+          },
+          "pixels_over": {
+            "type": "object",
+            "properties": {
+              "threshold": {
+                "type": "integer"
+              },
+              "count": {
+                "type": "integer"
+              },
+              "share": {
+                "type": "number"
+              }
+            }
+          },
+          "flip": {
+            "type": "number",
+            "minimum": 0,
+            "maximum": 1,
+            "description": "LDR-FLIP mean at 67.02 pixels per degree."
+          },
+          "flip_weighted_median": {
+            "type": "number",
+            "minimum": 0,
+            "maximum": 1
+          },
+          "flip_max": {
+            "type": "number",
+            "minimum": 0,
+            "maximum": 1
+          },
+          "reference": {
+            "type": "string",
+            "description": "The reference render's job, /v1/jobs/{id}."
+          },
+          "reference_image": {
+            "type": "string"
+          },
+          "candidate": {
+            "type": "string"
+          },
+          "diff": {
+            "type": "string"
+          },
+          "flip_map": {
+            "type": "string"
+          }
+        }
+      },
+      "Grading": {
+        "type": "object",
+        "required": [
+          "id",
+          "state",
+          "progress",
+          "passed",
+          "score",
+          "worst",
+          "cases",
+          "policy"
+        ],
+        "properties": {
+          "id": {
+            "type": "string"
+          },
+          "state": {
+            "type": "string",
+            "enum": [
+              "queued",
+              "running",
+              "succeeded"
+            ]
+          },
+          "progress": {
+            "type": "number",
+            "minimum": 0,
+            "maximum": 1
+          },
+          "version": {
+            "type": "integer",
+            "description": "Grows with every change; the event ids."
+          },
+          "created_at": {
+            "type": "string",
+            "format": "date-time"
+          },
+          "finished_at": {
+            "type": "string",
+            "format": "date-time"
+          },
+          "passed": {
+            "type": [
+              "boolean",
+              "null"
+            ],
+            "description": "Every graded case passed; null until every case is done."
+          },
+          "score": {
+            "type": [
+              "number",
+              "null"
+            ],
+            "minimum": 0,
+            "maximum": 1,
+            "description": "Share of the graded cases that passed; null until done."
+          },
+          "worst": {
+            "type": [
+              "integer",
+              "null"
+            ],
+            "description": "The worst case's index: failed before passed, then the larger FLIP (a failure without metrics is worst)."
+          },
+          "cases_total": {
+            "type": "integer"
+          },
+          "cases_done": {
+            "type": "integer"
+          },
+          "cases_passed": {
+            "type": "integer"
+          },
+          "policy": {
+            "$ref": "#/components/schemas/GradingPolicy"
+          },
+          "cases": {
+            "type": "array",
+            "items": {
+              "$ref": "#/components/schemas/GradingCase"
+            }
+          },
+          "links": {
+            "type": "object",
+            "properties": {
+              "self": {
+                "type": "string"
+              },
+              "events": {
+                "type": "string"
+              }
+            }
+          }
+        }
+      },
       "Scene": {},
       "JobState": {
         "type": "string",
@@ -1213,7 +2029,7 @@ constexpr std::string_view kOpenApi = R"json(
       "CompareResult": {
         "type": "object",
         "description": "Per-channel differences of the job's 8-bit image and the reference, in 0..255 units.",
-        "required": ["mean_abs_diff", "max_abs_diff", "rmse", "psnr_db", "exact_share", "width", "height", "pixels_over", "diff"],
+        "required": ["mean_abs_diff", "max_abs_diff", "rmse", "psnr_db", "exact_share", "width", "height", "pixels_over", "diff", "flip", "flip_map"],
         "properties": {
           "mean_abs_diff": {"type": "number", "minimum": 0, "description": "Mean absolute difference over all channels."},
           "max_abs_diff": {"type": "integer", "minimum": 0, "maximum": 255, "description": "Largest channel difference."},
@@ -1232,7 +2048,9 @@ constexpr std::string_view kOpenApi = R"json(
               "share": {"type": "number", "minimum": 0, "maximum": 1}
             }
           },
-          "diff": {"type": "string", "description": "Where the diff image is.", "examples": ["/v1/jobs/j000001a1b2c3d4e5/diff.png"]}
+          "diff": {"type": "string", "description": "Where the diff image is.", "examples": ["/v1/jobs/j000001a1b2c3d4e5/diff.png"]},
+          "flip": {"type": "number", "minimum": 0, "maximum": 1, "description": "LDR-FLIP mean (Andersson et al. 2020) at 67.02 pixels per degree, the uploaded image as the reference."},
+          "flip_map": {"type": "string", "description": "Where the magma-coloured FLIP map of this comparison is (kept by this server process for the last 32 comparisons).", "examples": ["/v1/jobs/j000001a1b2c3d4e5/flip.png"]}
         }
       },
       "Size": {
