@@ -306,6 +306,17 @@ struct HttpApi::Impl {
     }
   }
 
+  // A grading case's images, one handler each for the binding table below.
+  void get_grading_diff(const Request& req, Response& res) {
+    get_grading_image(req, res, GradingService::Artifact::diff);
+  }
+  void get_grading_flip_map(const Request& req, Response& res) {
+    get_grading_image(req, res, GradingService::Artifact::flip_map);
+  }
+  void get_grading_candidate(const Request& req, Response& res) {
+    get_grading_image(req, res, GradingService::Artifact::candidate);
+  }
+
   // Every route of kRoutes with a handler, one row each.
   void register_routes() {
     using Fn = void (Impl::*)(const Request&, Response&);
@@ -335,14 +346,14 @@ struct HttpApi::Impl {
         {"/v1/jobs/{id}/diff.png", "GET", &Impl::get_diff},
         {"/v1/jobs/{id}/flip.png", "GET", &Impl::get_flip_map},
         {"/v1/render", "POST", &Impl::post_render},
+        {"/problems/{type}", "GET", &Impl::get_problem_type},
         {"/v1/scenes/random", "GET", &Impl::get_random_scene},
         {"/v1/gradings", "POST", &Impl::post_grading},
         {"/v1/gradings/{id}", "GET", &Impl::get_grading},
         {"/v1/gradings/{id}/events", "GET", &Impl::grading_events},
         {"/v1/gradings/{id}/cases/{index}/diff.png", "GET", &Impl::get_grading_diff},
-        {"/v1/gradings/{id}/cases/{index}/flip.png", "GET", &Impl::get_grading_flip},
+        {"/v1/gradings/{id}/cases/{index}/flip.png", "GET", &Impl::get_grading_flip_map},
         {"/v1/gradings/{id}/cases/{index}/candidate.png", "GET", &Impl::get_grading_candidate},
-        {"/problems/{type}", "GET", &Impl::get_problem_type},
     };
     for (const Binding& b : kBindings) {
       on(b.route, b.method, [this, fn = b.fn](const Request& req, Response& res) { (this->*fn)(req, res); });
@@ -886,12 +897,6 @@ struct HttpApi::Impl {
     }
     res.set_header("Cache-Control", "no-cache");
     res.set_content(std::move(*png), "image/png");
-  }
-
-  void get_grading_diff(const Request& req, Response& res) { get_grading_image(req, res, GradingService::Artifact::diff); }
-  void get_grading_flip(const Request& req, Response& res) { get_grading_image(req, res, GradingService::Artifact::flip_map); }
-  void get_grading_candidate(const Request& req, Response& res) {
-    get_grading_image(req, res, GradingService::Artifact::candidate);
   }
 
   // Events: "progress" (the report, whenever a case finishes), "done" (the

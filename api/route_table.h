@@ -37,6 +37,7 @@ inline constexpr std::array<RouteSpec, 27> kRoutes{{
     {"/v1/jobs/{id}/diff.png", "/v1/jobs/" RT_JOB_ID "/diff\\.png", "GET"},
     {"/v1/jobs/{id}/flip.png", "/v1/jobs/" RT_JOB_ID "/flip\\.png", "GET"},
     {"/v1/render", "/v1/render", "POST"},
+    {"/problems/{type}", "/problems/([a-z0-9-]{1,64})", "GET"},
     {"/v1/scenes/random", "/v1/scenes/random", "GET"},
     {"/v1/gradings", "/v1/gradings", "POST"},
     {"/v1/gradings/{id}", "/v1/gradings/" RT_JOB_ID, "GET"},
@@ -44,7 +45,6 @@ inline constexpr std::array<RouteSpec, 27> kRoutes{{
     {"/v1/gradings/{id}/cases/{index}/diff.png", "/v1/gradings/" RT_JOB_ID "/cases/([0-9]{1,4})/diff\\.png", "GET"},
     {"/v1/gradings/{id}/cases/{index}/flip.png", "/v1/gradings/" RT_JOB_ID "/cases/([0-9]{1,4})/flip\\.png", "GET"},
     {"/v1/gradings/{id}/cases/{index}/candidate.png", "/v1/gradings/" RT_JOB_ID "/cases/([0-9]{1,4})/candidate\\.png", "GET"},
-    {"/problems/{type}", "/problems/([a-z0-9-]{1,64})", "GET"},
 }};
 
 #undef RT_JOB_ID

@@ -2,9 +2,9 @@
 // pixels. PNG and PPM are read as they are; a PFM (linear radiance, as
 // rt-render --format pfm writes) is tone-mapped first as the renderer's PNG
 // would be (--tonemap). Prints the metrics; with a third argument writes the
-// diff image (PNG). flip= is the LDR-FLIP mean (core/flip.h) at the default
-// 67 pixels per degree, EXPECTED as the reference; --flip-map PATH writes its
-// magma map (PNG). Exit codes: 0 compared, 1 otherwise.
+// diff image (PNG), with --flip-map PATH the magma LDR-FLIP map (PNG). flip=
+// is the LDR-FLIP mean at the default 67 pixels per degree, EXPECTED as the
+// reference. Exit codes: 0 compared, 1 otherwise.
 
 #include <cerrno>
 #include <charconv>
@@ -31,7 +31,7 @@ void usage(std::ostream& os) {
         "  DIFF.png          where they differ (black: equal, blue: within the threshold, red: over it)\n"
         "  --threshold N     a pixel is over when a channel differs by more than N (0..255, default 8)\n"
         "  --tonemap T       how a PFM becomes 8-bit: whitted (ACES + gamma, default) or flat (clamp)\n"
-        "  --flip-map P      write the LDR-FLIP error map (magma colours) to P (PNG)\n";
+        "  --flip-map PATH   writes the LDR-FLIP error map (magma colours) as PNG\n";
 }
 
 struct Args {
@@ -64,8 +64,6 @@ std::optional<int> parse_args(int argc, char** argv, Args& a) {
         return kExitFailure;
       }
       a.threshold = t;
-    } else if (s == "--flip-map") {
-      a.flip_path = argv[++i];
     } else if (s == "--tonemap") {
       const std::string_view v = argv[++i];
       if (v == "whitted") a.tonemap = rt::Integrator::whitted;
@@ -74,6 +72,8 @@ std::optional<int> parse_args(int argc, char** argv, Args& a) {
         std::cerr << "rt-compare: --tonemap is whitted or flat\n";
         return kExitFailure;
       }
+    } else if (s == "--flip-map") {
+      a.flip_path = argv[++i];
     } else if (s.size() > 1 && s[0] == '-') {
       std::cerr << "rt-compare: unknown option '" << s << "'\n";
       usage(std::cerr);
@@ -161,7 +161,7 @@ int main(int argc, char** argv) {
     return kExitFailure;
   }
   const auto r = rt::compare_images(*img[0], *img[1], a.threshold);
-  const rt::FlipResult f = rt::flip(*img[1], *img[0]);
+  const auto f = rt::flip(*img[1], *img[0]);
   std::printf("exact=%.4f%% mad=%.5f max=%d rmse=%.4f psnr=%.2f over%d=%lld (%.4f%%) flip=%.6f\n",
               100 * r.share_exact(), r.mean_abs_diff, r.max_abs_diff, r.rmse, r.psnr_db, a.threshold,
               (long long)r.pixels_over, 100 * r.share_over(), f.mean);
