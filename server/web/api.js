@@ -1,5 +1,74 @@
-// Thin wrappers over the HTTP contract (shared/spec/API.md). Every request goes
-// to this page's own origin: the page loads nothing from anywhere else.
+// Thin wrappers over the HTTP contract (docs/API.md). Every request goes to
+// this page's own origin: the page loads nothing from anywhere else.
+//
+// A server started with --token answers 401 to every /v1/ request without
+// `Authorization: Bearer <token>`. Every request here goes through
+// apiFetch(), which adds the token and, on a 401, asks the page for one
+// (setTokenPrompt) and retries. The token is kept in sessionStorage: for this
+// tab only, gone when it closes. Images, downloads and the event stream are
+// fetched the same way (an <img src>, <a href> or EventSource cannot send
+// the header).
+
+const kTokenKey = 'rt.token';
+let token = readToken();
+let tokenPrompt = null;    // async (reason: 'missing'|'wrong', problem) => token string, or null to give up
+let pendingPrompt = null;  // one prompt at a time, shared by the requests that got 401 meanwhile
+
+function readToken() {
+  try {
+    return sessionStorage.getItem(kTokenKey) || '';
+  } catch {
+    return '';
+  }
+}
+
+/** The token in use ('' when none). */
+export function currentToken() {
+  return token;
+}
+
+export function setToken(t) {
+  token = t || '';
+  try {
+    if (token) sessionStorage.setItem(kTokenKey, token);
+    else sessionStorage.removeItem(kTokenKey);
+  } catch { /* storage off: the token lasts as long as the page */ }
+}
+
+/** fn(reason, problem) -> Promise<string|null>: asked for a token after a 401. */
+export function setTokenPrompt(fn) {
+  tokenPrompt = fn;
+}
+
+function withAuth(init = {}) {
+  if (!token) return init;
+  const headers = new Headers(init.headers ?? {});
+  headers.set('Authorization', `Bearer ${token}`);
+  return { ...init, headers };
+}
+
+/**
+ * fetch() with the bearer token. On 401 asks for a token (once for all the
+ * requests waiting) and retries with it; answers the 401 when the user gives up.
+ */
+export async function apiFetch(url, init = {}) {
+  for (;;) {
+    const sent = token;
+    const res = await fetch(url, withAuth(init));
+    if (res.status !== 401 || !tokenPrompt) return res;
+    if (token && token !== sent) continue;  // another request got a new token meanwhile
+    let problem = null;
+    try { problem = await res.clone().json(); } catch { /* not JSON */ }
+    if (!pendingPrompt) {
+      pendingPrompt = Promise.resolve(tokenPrompt(sent ? 'wrong' : 'missing', problem)).finally(() => {
+        pendingPrompt = null;
+      });
+    }
+    const t = await pendingPrompt;
+    if (!t) return res;
+    if (t !== token) setToken(t);
+  }
+}
 
 /** An error answer (application/problem+json, RFC 9457) as a thrown value. */
 export class ProblemError extends Error {
@@ -23,7 +92,7 @@ async function readProblem(res) {
 }
 
 async function json(url, init) {
-  const res = await fetch(url, init);
+  const res = await apiFetch(url, init);
   if (!res.ok) throw await readProblem(res);
   return { body: await res.json(), res };
 }
@@ -32,9 +101,10 @@ async function json(url, init) {
  * POST /v1/jobs. encoding: 'text' | 'json'. Answers the 202 job status;
  * throws ProblemError (400/413 with `errors`, 429 with Retry-After, …).
  */
-export async function submitJob(source, encoding, { strict = false, blackAtLimit = false } = {}) {
+export async function submitJob(source, encoding, { strict = false, blackAtLimit = false, samples = null } = {}) {
   const params = new URLSearchParams();
   if (strict) params.set('strict', 'true');
+  if (samples != null) params.set('samples', String(samples));
   if (blackAtLimit) params.set('depth_limit_color', 'black');
   const q = params.toString();
   const { body } = await json('/v1/jobs' + (q ? '?' + q : ''), {
@@ -62,14 +132,14 @@ export async function listExamples() {
 }
 
 export async function getExample(url) {
-  const res = await fetch(url);
+  const res = await apiFetch(url);
   if (!res.ok) throw await readProblem(res);
   return res.text();
 }
 
 /** The job's linear radiance: {width, height, data: Float32Array (RGB, rows top to bottom)}. */
 export async function getFloatImage(status) {
-  const res = await fetch(status.links.f32);
+  const res = await apiFetch(status.links.f32);
   if (!res.ok) throw await readProblem(res);
   const width = Number(res.headers.get('X-Image-Width')) || status.width;
   const height = Number(res.headers.get('X-Image-Height')) || status.height;
@@ -92,9 +162,41 @@ export async function decodeImage(blob) {
 }
 
 export async function getPngPixels(status) {
-  const res = await fetch(status.links.png);
+  return decodeImage(await getBlob(status.links.png));
+}
+
+/** Any /v1/ resource as a Blob (with the token); throws ProblemError. */
+export async function getBlob(url) {
+  const res = await apiFetch(url);
   if (!res.ok) throw await readProblem(res);
-  return decodeImage(await res.blob());
+  return res.blob();
+}
+
+/**
+ * A gallery thumbnail: thumb.png (longest side <= 256 px) when the server has
+ * the route, else the full image.png. Answers a Blob.
+ */
+export async function getThumbnail(status) {
+  if (status.links.thumb || (await serverHas('/v1/jobs/{id}/thumb.png'))) {
+    const res = await apiFetch(status.links.thumb ?? `${status.links.self}/thumb.png`);
+    if (res.ok) return res.blob();
+    if (res.status !== 404) throw await readProblem(res);
+  }
+  return getBlob(status.links.png);
+}
+
+let paths = null;  // Promise<Set<string>> of the OpenAPI document's paths
+/**
+ * Whether the server's OpenAPI document has a path (e.g. a route newer than
+ * this page). Asked instead of probing, since a probe's 404 is logged as an
+ * error in the browser's console.
+ */
+export function serverHas(path) {
+  paths ??= json('/v1/openapi.json').then(({ body }) => new Set(Object.keys(body.paths ?? {})), () => {
+    paths = null;  // ask again next time (e.g. after a token was given)
+    return new Set();
+  });
+  return paths.then((set) => set.has(path));
 }
 
 /** POST /v1/jobs/{id}/compare with the reference file's bytes. */

@@ -4,6 +4,7 @@ import * as api from './api.js';
 import { Editor } from './editor.js';
 import { lineOfPointer, indexJson } from './jsonlocate.js';
 import { Viewer } from './viewer.js';
+import { JobEvents } from './events.js';
 import { Compare } from './compare.js';
 import { Gallery, formatMs, formatRate } from './gallery.js';
 import { saveScene, loadScene, saveDraft, loadDraft } from './scenes.js';
@@ -13,10 +14,14 @@ const TERMINAL = new Set(['succeeded', 'failed', 'cancelled', 'gone']);
 
 const state = {
   job: null,          // the status of the job shown
-  events: null,       // its EventSource while it is queued or running
+  events: null,       // its JobEvents stream while it is queued or running
   runStart: null,     // performance.now() when it was seen running (client clock)
   timer: null,
   exampleName: null,  // the example the editor was loaded from, if any
+  editorJob: null,    // the job whose scene the editor holds (submitted or reopened), if any
+  editorEdited: false,  // the editor text changed since editorJob's scene was put there
+  cancelledHere: null,  // the job this page's Cancel button cancelled
+  preview: { wanted: null, busy: false, shown: 0, samples: null },
 };
 
 // ---------------------------------------------------------------- editor
@@ -29,8 +34,12 @@ const editor = new Editor({
   backdrop: $('backdrop'),
   notes: $('notes'),
   onChange: () => {
+    if (state.editorJob && !state.editorEdited && editor && editor.value !== state.editorSource) {
+      state.editorEdited = true;
+      updateLink();
+    }
     clearTimeout(draftTimer);
-    draftTimer = setTimeout(() => saveDraft({ source: editor.value, encoding: $('encoding').value, name: state.exampleName }), 300);
+    draftTimer = setTimeout(() => saveDraft({ source: editor.value, encoding: $('encoding').value, name: state.exampleName, job: state.editorJob, edited: state.editorEdited }), 300);
   },
   onCursor: (line, col) => {
     cursorPos.textContent = `Ln ${line}, Col ${col}`;
@@ -111,8 +120,14 @@ async function loadExamples() {
       sel.appendChild(o);
     }
   } catch (err) {
-    showSubmitMessage(`could not list the examples: ${err.message}`);
+    showLoadError('the examples', err);
   }
+}
+
+/** A list that did not load: a missing token said as such, anything else as it is. */
+function showLoadError(what, err) {
+  if (err instanceof api.ProblemError && err.status === 401) updateTokenState('refused');
+  else showSubmitMessage(`could not list ${what}: ${err.message}`);
 }
 
 $('examples').addEventListener('change', async (e) => {
@@ -123,14 +138,67 @@ $('examples').addEventListener('change', async (e) => {
     const text = await api.getExample(opt.value);
     state.exampleName = opt.dataset.name;
     $('encoding').value = 'auto';
-    editor.value = text;
+    setEditor(text, null);
     $('problems').replaceChildren();
     showSubmitMessage(`loaded example ${opt.dataset.name}`, 'muted');
   } catch (err) {
     showSubmitMessage(`could not load ${opt.dataset.name}: ${err.message}`);
   }
-  sel.value = '';
+  showExampleInMenu();
 });
+
+/** The menu shows the example the editor was loaded from (kept across reloads in the draft). */
+function showExampleInMenu() {
+  const sel = $('examples');
+  const opt = [...sel.options].find((o) => o.value && o.dataset.name === state.exampleName);
+  sel.value = opt ? opt.value : '';
+}
+
+// ---------------------------------------------------------------- editor <-> image
+
+/** Puts a scene in the editor; jobId: the job it is the scene of, or null. */
+function setEditor(source, jobId) {
+  state.editorJob = jobId;
+  state.editorSource = source;
+  state.editorEdited = false;
+  editor.value = source;
+  clearTimeout(draftTimer);  // saved at once: a reload right after keeps which job's scene this is
+  saveDraft({ source, encoding: $('encoding').value, name: state.exampleName, job: jobId, edited: false });
+  updateLink();
+}
+
+/**
+ * Says which job is on screen and whether the editor holds its scene, so that
+ * editor and image never silently disagree (issue 17.8).
+ */
+function updateLink() {
+  const j = state.job;
+  const shown = $('on-screen');
+  const link = $('editor-link');
+  const same = j && state.editorJob === j.id;
+  let kind;
+  if (!j) {
+    kind = 'none';
+    shown.textContent = state.submitFailed ? 'Nothing on screen: the last submit was refused.' : 'Nothing on screen.';
+    link.textContent = '';
+  } else if (same && !state.editorEdited) {
+    kind = 'same';
+    shown.textContent = `On screen: job ${j.id}, rendered from the scene in the editor.`;
+    link.textContent = `Editor: the scene of job ${j.id}.`;
+  } else if (same) {
+    kind = 'edited';
+    shown.textContent = `On screen: job ${j.id}; the editor has changed since (render again to see the changes).`;
+    link.textContent = `Editor: the scene of job ${j.id}, edited since.`;
+  } else {
+    kind = 'other';
+    shown.textContent = `On screen: job ${j.id}; its scene is not in the editor.`;
+    link.textContent = loadScene(j.id) ? `Editor: not the scene of job ${j.id}.`
+      : `Editor: not the scene of job ${j.id} (it was not submitted from this browser, and the server does not return scenes).`;
+  }
+  shown.dataset.job = j?.id ?? '';
+  link.dataset.link = kind;
+  shown.dataset.link = kind;
+}
 
 // ---------------------------------------------------------------- jobs
 
@@ -139,6 +207,7 @@ function closeEvents() {
     state.events.close();
     state.events = null;
   }
+  state.preview.wanted = null;
 }
 
 function stopTimer() {
@@ -153,7 +222,26 @@ function setProgress(p) {
 }
 
 function tick() {
-  if (state.runStart != null) $('elapsed').textContent = formatMs(performance.now() - state.runStart);
+  if (state.runStart == null) return;
+  const ms = performance.now() - state.runStart;
+  $('elapsed').textContent = formatMs(ms);
+  // time left from the share done so far (progress events, or samples of the passes)
+  const j = state.job;
+  let done = Number(j?.progress);
+  const total = Number(j?.samples);
+  const so = state.preview.samples ?? (Number.isFinite(Number(j?.samples_done)) ? Number(j.samples_done) : null);
+  if (!(done > 0) && so != null && total > 0) done = so / total;
+  const eta = $('eta');
+  $('eta-stat').hidden = false;
+  eta.textContent = done > 0.01 && done < 1 && ms > 300 ? `≈ ${formatMs((ms * (1 - done)) / done)}` : '—';
+}
+
+function showSamples() {
+  const j = state.job;
+  const so = state.preview.samples ?? (j && Number.isFinite(Number(j.samples_done)) ? Number(j.samples_done) : null);
+  const total = j && Number(j.samples) > 0 ? Number(j.samples) : null;
+  $('samples-stat').hidden = so == null && total == null;
+  $('samples-done').textContent = so == null ? (total == null ? '—' : `0 / ${total}`) : total == null ? String(so) : `${so} / ${total}`;
 }
 
 /** Updates the job bar from a status (a full one or a progress event merged into one). */
@@ -183,16 +271,21 @@ function applyStatus(st) {
     $('rays-per-s').textContent = '—';
     $('viewer-empty').textContent = j.state === 'queued' ? 'Queued…' : `Rendering… ${$('progress-label').textContent}`;
   }
+  showSamples();
+  if (TERMINAL.has(j.state)) $('eta-stat').hidden = true;
   const err = $('job-error');
   if (j.state === 'failed' || j.state === 'cancelled' || j.state === 'gone') {
     err.hidden = false;
     err.className = `message ${j.state === 'failed' ? 'error' : 'muted'}`;
-    err.textContent = j.state === 'gone' ? `job ${j.id} is gone (deleted or evicted)`
-      : `${j.state}${j.error ? ': ' + (j.error.detail || j.error.title) : ''}`;
+    if (j.state === 'gone') err.textContent = `job ${j.id} is gone (deleted or evicted)`;
+    // the server's detail ("cancelled by a DELETE request") speaks HTTP: say it as the user did it
+    else if (j.state === 'cancelled') err.textContent = state.cancelledHere === j.id ? 'Cancelled.' : 'Cancelled (by a request from elsewhere).';
+    else err.textContent = `Failed${j.error ? ': ' + (j.error.detail || j.error.title) : ''}`;
   } else {
     err.hidden = true;
   }
   if (j.state !== 'gone') gallery.upsert(j);
+  updateLink();
 }
 
 function showDownloads(st) {
@@ -206,6 +299,29 @@ function showDownloads(st) {
   }
 }
 
+// With an API token a plain link cannot download (it sends no Authorization
+// header): fetch the file with the token and save it from a blob: URL.
+for (const f of ['png', 'pfm', 'f32', 'ppm']) {
+  $(`dl-${f}`).addEventListener('click', async (e) => {
+    if (!api.currentToken()) return;  // an open server: the link as it is
+    e.preventDefault();
+    const a = e.currentTarget;
+    try {
+      const blob = await api.getBlob(a.getAttribute('href'));
+      const url = URL.createObjectURL(blob);
+      const tmp = document.createElement('a');
+      tmp.href = url;
+      tmp.download = a.download;
+      document.body.appendChild(tmp);
+      tmp.click();
+      tmp.remove();
+      setTimeout(() => URL.revokeObjectURL(url), 60000);
+    } catch (err) {
+      showSubmitMessage(`could not download ${a.download}: ${err.message}`);
+    }
+  });
+}
+
 function finished(st) {
   closeEvents();
   compare.setJob(st);
@@ -215,6 +331,32 @@ function finished(st) {
   gallery.refresh().catch(() => {});
 }
 
+/** A preview event: fetch its image, never more than one fetch at a time, newest wins. */
+function onPreview(st, d) {
+  state.preview.wanted = d;
+  if (Number.isFinite(Number(d.samples))) state.preview.samples = Number(d.samples);
+  showSamples();
+  if (state.preview.busy) return;
+  state.preview.busy = true;
+  (async () => {
+    while (state.preview.wanted && state.job?.id === st.id && !TERMINAL.has(state.job.state)) {
+      const want = state.preview.wanted;
+      state.preview.wanted = null;
+      try {
+        const img = await api.decodeImage(await api.getBlob(want.url));
+        if (state.job?.id !== st.id || TERMINAL.has(state.job.state)) break;
+        if (viewer.showPreview(state.job, img, want)) {
+          ++state.preview.shown;
+          $('viewer').dataset.previews = String(state.preview.shown);
+        }
+      } catch {
+        // a preview that is gone (the job finished meanwhile) is not worth a message
+      }
+    }
+    state.preview.busy = false;
+  })();
+}
+
 /** Shows a job: subscribes to its event stream while it runs, loads its result when done. */
 function openJob(st) {
   try { localStorage.setItem('rt.current', st.id); } catch { /* storage off: nothing to restore then */ }
@@ -222,6 +364,10 @@ function openJob(st) {
   stopTimer();
   state.job = st;
   state.runStart = null;
+  state.submitFailed = false;
+  state.preview = { wanted: null, busy: false, shown: 0, samples: null };
+  $('viewer').dataset.previews = '0';
+  $('eta-stat').hidden = true;
   gallery.setCurrent(st.id);
   $('elapsed').textContent = '—';
   $('rays-per-s').textContent = '—';
@@ -233,27 +379,36 @@ function openJob(st) {
     return;
   }
   viewer.clear(st.state === 'queued' ? 'Queued…' : 'Rendering…');
-  const es = new EventSource(st.links.events);
-  state.events = es;
+  let es = null;
   const mine = () => state.events === es;
-  es.addEventListener('state', (e) => {
-    if (mine()) applyStatus(JSON.parse(e.data));
-  });
-  es.addEventListener('progress', (e) => {
-    if (!mine()) return;
-    const d = JSON.parse(e.data);
-    applyStatus({ id: st.id, progress: d.progress, state: d.state });
-  });
-  es.addEventListener('done', (e) => {
-    if (!mine()) return;
-    es.close();  // the server ends the stream after done; do not let EventSource reconnect
-    const d = JSON.parse(e.data);
-    applyStatus({ ...d, id: st.id });
-    finished(state.job);
-  });
-  es.addEventListener('error', () => {
-    // EventSource reconnects by itself (resuming with Last-Event-ID); if it gave up, ask once.
-    if (mine() && es.readyState === EventSource.CLOSED) {
+  const parse = (data) => {
+    try { return JSON.parse(data); } catch { return null; }
+  };
+  es = new JobEvents(st.links.events, {
+    state: (data) => {
+      const d = parse(data);
+      if (mine() && d) applyStatus(d);
+    },
+    progress: (data) => {
+      const d = parse(data);
+      if (!mine() || !d) return;
+      const { state: s, progress, ...rest } = d;
+      applyStatus({ ...rest, id: st.id, progress, state: s });
+    },
+    preview: (data) => {
+      const d = parse(data);
+      if (mine() && d && typeof d.url === 'string') onPreview(st, d);
+    },
+    done: (data) => {
+      if (!mine()) return;
+      es.close();  // the server ends the stream after done
+      const d = parse(data) ?? {};
+      applyStatus({ ...d, id: st.id });
+      finished(state.job);
+    },
+    error: (err, fatal) => {
+      // JobEvents reconnects by itself (resuming with Last-Event-ID); if it gave up, ask once.
+      if (!mine() || !fatal) return;
       state.events = null;
       api.getJob(st.id).then((s) => {
         if (state.job?.id !== st.id) return;
@@ -263,9 +418,45 @@ function openJob(st) {
         } else {
           openJob(s);
         }
-      }).catch((err) => showSubmitMessage(`lost the job's event stream: ${err.message}`));
-    }
+      }).catch((e) => showSubmitMessage(`lost the job's event stream: ${e.message}`));
+    },
   });
+  state.events = es;
+}
+
+/** After a refused submit: no job on screen, so no old image beside the new scene. */
+function showNoJob() {
+  try { localStorage.removeItem('rt.current'); } catch { /* ignore */ }
+  closeEvents();
+  stopTimer();
+  state.job = null;
+  state.runStart = null;
+  state.submitFailed = true;
+  gallery.setCurrent(null);
+  const badge = $('job-state');
+  badge.textContent = 'no job';
+  badge.dataset.state = 'none';
+  setProgress(0);
+  $('elapsed').textContent = '—';
+  $('rays-per-s').textContent = '—';
+  $('samples-stat').hidden = true;
+  $('eta-stat').hidden = true;
+  $('job-id').textContent = '';
+  $('job-error').hidden = true;
+  $('cancel').disabled = true;
+  compare.setJob(null);
+  showDownloads(null);
+  viewer.clear('Nothing rendered: the scene was not accepted.');
+  updateLink();
+}
+
+/** The samples field: empty for the scene's own, else a whole number >= 1. */
+function samplesOption() {
+  const raw = $('samples').value.trim();
+  if (!raw) return { value: null };
+  const n = Number(raw);
+  if (!Number.isInteger(n) || n < 1) return { error: `Samples must be a whole number of at least 1 (got "${raw}").` };
+  return { value: n };
 }
 
 async function render() {
@@ -275,14 +466,23 @@ async function render() {
     return;
   }
   const encoding = encodingOf(source);
+  const samples = samplesOption();
+  if (samples.error) {
+    showSubmitMessage(samples.error);
+    $('samples').focus();
+    return;
+  }
   const btn = $('render');
   btn.disabled = true;
   showSubmitMessage('submitting…', 'muted');
   $('problems').replaceChildren();
   editor.clearMarkers();
   try {
-    const st = await api.submitJob(source, encoding, { strict: $('strict').checked, blackAtLimit: $('black-limit').checked });
+    const st = await api.submitJob(source, encoding, { strict: $('strict').checked, blackAtLimit: $('black-limit').checked, samples: samples.value });
     saveScene(st.id, { source, encoding, name: state.exampleName });
+    state.editorJob = st.id;
+    state.editorSource = source;
+    state.editorEdited = editor.value !== source;
     showSubmitMessage(st.warnings?.length
       ? `job ${st.id} accepted with ${st.warnings.length} warning${st.warnings.length > 1 ? 's' : ''}`
       : `job ${st.id} accepted`, st.warnings?.length ? 'warning' : 'ok');
@@ -290,6 +490,12 @@ async function render() {
     gallery.upsert(st);
     openJob(st);
   } catch (err) {
+    // The scene itself was refused (400, 413, 415, 422): no job, so the old
+    // image must not stay beside it. A full queue (429), an unavailable server
+    // (5xx) or a missing token leave the job shown as it is: it is still
+    // there, and the editor line says the editor changed since.
+    if (err instanceof api.ProblemError && err.status >= 400 && err.status < 500 && err.status !== 429 && err.status !== 401) showNoJob();
+    else updateLink();
     if (err instanceof api.ProblemError) {
       const p = err.problem;
       if (err.status === 429) {
@@ -301,6 +507,8 @@ async function render() {
         showIssues(p.errors, p.warnings, source, encoding);
         const first = $('problems').querySelector('li.error');
         if (first) editor.goToLine(Number(first.dataset.line));
+      } else if (err.status === 401) {
+        showSubmitMessage('Not rendered: the server needs an API token (use the "API token" button above).');
       } else {
         showSubmitMessage(`${p.title || 'Refused'} (${err.status}): ${p.detail || ''}`);
       }
@@ -316,6 +524,7 @@ async function cancel() {
   if (!state.job) return;
   const id = state.job.id;
   $('cancel').disabled = true;
+  state.cancelledHere = id;
   try {
     const st = await api.cancelJob(id);
     applyStatus(st);  // the event stream brings "done" too
@@ -331,11 +540,13 @@ function reopen(st) {
   if (saved) {
     state.exampleName = saved.name ?? null;
     $('encoding').value = saved.encoding === 'json' ? 'json' : 'text';
-    editor.value = saved.source;
+    setEditor(saved.source, st.id);
+    showExampleInMenu();
     $('problems').replaceChildren();
+    editor.clearMarkers();
     showSubmitMessage(`reopened job ${st.id} and its scene${saved.name ? ` (${saved.name})` : ''}`, 'muted');
   } else {
-    showSubmitMessage(`reopened job ${st.id}; its scene was not submitted from this browser, so it is not kept here`, 'muted');
+    showSubmitMessage(`reopened job ${st.id}: its scene is not in the editor (it was not submitted from this browser, and the server does not return scenes)`, 'warning');
   }
   // the list's status may be old: ask for the current one
   api.getJob(st.id).then(openJob).catch(() => openJob(st));
@@ -350,6 +561,7 @@ const viewer = new Viewer({
   size: $('image-size'),
   pixel: $('pixel'),
   check: $('tonemap-check'),
+  glCanvas: $('gl-canvas'),
   exposure: $('exposure'),
   exposureValue: $('exposure-value'),
   exposureReset: $('exposure-reset'),
@@ -375,6 +587,13 @@ const compare = new Compare({
 const gallery = new Gallery($('gallery'), { onOpen: reopen, hasScene: (id) => loadScene(id) != null });
 
 $('render').addEventListener('click', render);
+$('token-button').addEventListener('click', async () => {
+  const t = await askToken('change');
+  if (t) {
+    api.setToken(t);
+    await reloadLists();
+  }
+});
 $('cancel').addEventListener('click', cancel);
 $('gallery-refresh').addEventListener('click', () => gallery.refresh().catch((e) => showSubmitMessage(e.message)));
 document.addEventListener('keydown', (e) => {
@@ -387,12 +606,81 @@ document.addEventListener('keydown', (e) => {
 window.addEventListener('dragover', (e) => e.preventDefault());
 window.addEventListener('drop', (e) => e.preventDefault());
 
+// ---------------------------------------------------------------- the API token (rt-server --token)
+
+let tokenAsk = null;
+/**
+ * Asks for the token in a dialog. reason: 'missing' (the server answered 401
+ * to a request without one), 'wrong' (it refused the one given), 'change'.
+ * Answers the token, or null when the user cancels.
+ */
+function askToken(reason, problem) {
+  if (tokenAsk) return tokenAsk;
+  const dlg = $('token-dialog');
+  const input = $('token-input');
+  const why = $('token-reason');
+  why.className = `message ${reason === 'wrong' ? 'error' : 'muted'}`;
+  why.textContent = reason === 'wrong'
+    ? `The server refused this token (401${problem?.detail ? `: ${problem.detail}` : ''}). Check it and try again.`
+    : reason === 'missing'
+      ? 'This server was started with --token: every API request needs the token. Examples, jobs and renders load once it is given.'
+      : 'The token sent with every API request of this tab.';
+  dlg.dataset.reason = reason;
+  input.value = reason === 'wrong' ? api.currentToken() : '';
+  tokenAsk = new Promise((resolve) => {
+    const done = (t) => {
+      dlg.removeEventListener('close', onClose);
+      $('token-cancel').removeEventListener('click', onCancel);
+      tokenAsk = null;
+      if (dlg.open) dlg.close();
+      if (t || reason !== 'change') updateTokenState(t ? 'given' : 'refused');
+      resolve(t);
+    };
+    const onClose = () => done(dlg.returnValue === 'ok' && input.value.trim() ? input.value.trim() : null);
+    const onCancel = () => {
+      dlg.returnValue = 'cancel';
+      done(null);
+    };
+    dlg.returnValue = '';
+    dlg.addEventListener('close', onClose);
+    $('token-cancel').addEventListener('click', onCancel);
+    dlg.showModal();
+    input.focus();
+    if (reason === 'wrong') input.select();
+  });
+  return tokenAsk;
+}
+
+/** The header's token button: shown once the server asked for a token. */
+function updateTokenState(what) {
+  const b = $('token-button');
+  b.hidden = false;
+  b.dataset.state = what;
+  b.textContent = what === 'refused' ? 'API token needed' : 'API token';
+  if (what === 'refused') {
+    showSubmitMessage('No API token: this server answers 401 to every request, so examples, jobs and renders stay empty. Use the "API token needed" button above.');
+  }
+}
+
+api.setTokenPrompt(askToken);
+
+async function reloadLists() {
+  const sel = $('examples');
+  while (sel.options.length > 1) sel.remove(1);
+  showSubmitMessage('');
+  await Promise.all([loadExamples(), gallery.refresh().catch((e) => showLoadError('the jobs', e))]);
+  showExampleInMenu();
+}
+
 async function start() {
+  if (api.currentToken()) updateTokenState('given');
+  updateLink();
   const draft = loadDraft();
   if (draft?.source) {
     state.exampleName = draft.name ?? null;
     if (['auto', 'text', 'json'].includes(draft.encoding)) $('encoding').value = draft.encoding;
-    editor.value = draft.source;
+    setEditor(draft.source, typeof draft.job === 'string' ? draft.job : null);
+    state.editorEdited = draft.edited === true;
   }
   api.health().then((ok) => {
     $('server-state').textContent = ok ? 'server ok' : 'server unhealthy';
@@ -401,7 +689,8 @@ async function start() {
     $('server-state').textContent = 'server unreachable';
     $('server-state').dataset.ok = 'false';
   });
-  await Promise.all([loadExamples(), gallery.refresh().catch((e) => showSubmitMessage(`could not list jobs: ${e.message}`))]);
+  await Promise.all([loadExamples(), gallery.refresh().catch((e) => showLoadError('the jobs', e))]);
+  showExampleInMenu();
   // after a reload, show again the job this browser showed last (if the server still has it)
   let last = null;
   try { last = localStorage.getItem('rt.current'); } catch { /* ignore */ }

@@ -1,7 +1,7 @@
 // Comparison with a reference image: the file goes to POST /v1/jobs/{id}/compare,
 // the metrics come back, and the views show render and reference side by side,
 // with a wipe slider, or the server's diff image.
-import { compareJob, decodeImage, ProblemError } from './api.js';
+import { compareJob, currentToken, decodeImage, getBlob, ProblemError } from './api.js';
 
 /** Decodes a binary (P6) or ASCII (P3) PPM into a PNG blob the page can show. */
 export async function ppmToBlob(buf) {
@@ -164,9 +164,18 @@ export class Compare {
       }
     }
     this.refUrl = refBlob ? URL.createObjectURL(refBlob) : null;
-    const renderUrl = job.links.png;
-    e.cmpRender.src = renderUrl;
-    e.wipeRender.src = renderUrl;
+    // fetched (with the API token, when there is one) and shown from blob: URLs
+    if (this.renderUrl) URL.revokeObjectURL(this.renderUrl);
+    this.renderUrl = null;
+    try {
+      const blob = await getBlob(job.links.png);
+      if (this.job !== job) return;
+      this.renderUrl = URL.createObjectURL(blob);
+      e.cmpRender.src = this.renderUrl;
+      e.wipeRender.src = this.renderUrl;
+    } catch (err) {
+      this.message(`could not load the render: ${err.message}`);
+    }
     if (this.refUrl) {
       e.cmpRef.src = this.refUrl;
       e.wipeRef.src = this.refUrl;
@@ -176,11 +185,14 @@ export class Compare {
     // diff.png changes with every comparison: a fresh query defeats the cache
     const seq = ++this.diffSeq;
     const diffUrl = `${r.diff}?n=${seq}`;
-    e.diffLink.href = diffUrl;
     try {
-      const res = await fetch(diffUrl);
-      if (!res.ok) throw new Error(`HTTP ${res.status}`);
-      const img = await decodeImage(await res.blob());
+      const blob = await getBlob(diffUrl);
+      if (seq !== this.diffSeq) return;
+      if (this.diffUrl) URL.revokeObjectURL(this.diffUrl);
+      this.diffUrl = URL.createObjectURL(blob);
+      // the server's URL when it is open; with a token only the fetched copy opens
+      e.diffLink.href = currentToken() ? this.diffUrl : diffUrl;
+      const img = await decodeImage(blob);
       if (seq !== this.diffSeq) return;
       this.diffPixels = img;
       this.drawDiff();

@@ -1,7 +1,10 @@
 // A plain textarea with a line-number gutter and a backdrop that marks lines:
 // the server's validation errors and warnings appear in the gutter, as a tint
-// of the line and as a note right of the line's text (kept inside the visible
-// area when the line is long). No wrapping, so a text line is a screen line.
+// of the line and as a note level with the line in a lane right of the text
+// area. The lane is a column of its own, so a note never covers the text it
+// describes, however long the line (issue 17.9: a note drawn after the text
+// and pinned to the right edge hid "48 7" of `DIMENSIONS 64 48 7`). No
+// wrapping, so a text line is a screen line.
 
 export class Editor {
   /**
@@ -13,7 +16,12 @@ export class Editor {
     this.gutter = gutter;
     this.backdrop = backdrop;
     this.notes = notes;
-    this.noteList = [];  // {el, line, chars}
+    this.noteList = [];  // {el, line}
+    this.editorEl = textarea.closest('.editor');
+    this.notes.addEventListener('click', (e) => {
+      const line = Number(e.target.closest('.note')?.dataset.line);
+      if (line) this.goToLine(line);
+    });
     this.onChange = onChange ?? (() => {});
     this.onCursor = onCursor ?? (() => {});
     this.markers = [];   // {line, message, severity: 'error'|'warning'}
@@ -96,38 +104,14 @@ export class Editor {
     return parseFloat(getComputedStyle(this.ta).lineHeight) || 20;
   }
 
-  /** Width of one character of the editor's monospace font. */
-  charWidth() {
-    if (!this.ch) {
-      const probe = document.createElement('span');
-      probe.textContent = 'x'.repeat(100);
-      probe.style.visibility = 'hidden';
-      this.backdrop.appendChild(probe);
-      this.ch = probe.getBoundingClientRect().width / 100 || 8;
-      probe.remove();
-    }
-    return this.ch;
-  }
-
   syncScroll() {
     const { scrollTop: top, scrollLeft: left } = this.ta;
     this.gutter.scrollTop = top;
     this.backdrop.style.transform = `translate(${-left}px, ${-top}px)`;
     if (!this.noteList.length) return;
-    const cs = getComputedStyle(this.ta);
-    const padL = parseFloat(cs.paddingLeft) || 0;
-    const padT = parseFloat(cs.paddingTop) || 0;
+    const padT = parseFloat(getComputedStyle(this.ta).paddingTop) || 0;
     const lh = this.lineHeight();
-    const ch = this.charWidth();
-    const view = this.ta.clientWidth;
-    for (const n of this.noteList) {
-      // right of the text, or pinned to the right edge when the text runs past it
-      const want = padL + (n.chars + 3) * ch - left;
-      const max = view - n.el.offsetWidth - 4;
-      n.el.style.left = `${Math.max(padL, Math.min(want, max))}px`;
-      n.el.style.top = `${padT + (n.line - 1) * lh - top}px`;
-      n.el.classList.toggle('pinned', want > max);
-    }
+    for (const n of this.noteList) n.el.style.top = `${padT + (n.line - 1) * lh - top}px`;
   }
 
   render() {
@@ -183,14 +167,15 @@ export class Editor {
           note.className = `note ${sev}`;
           note.dataset.line = String(n);
           note.textContent = ms.map((m) => m.message).join(' · ');
+          note.title = ms.map((m) => m.message).join('\n');
           notes.appendChild(note);
-          const text = lines[n - 1] ?? '';
-          this.noteList.push({ el: note, line: n, chars: text.replace(/\t/g, '    ').length });
+          this.noteList.push({ el: note, line: n });
         }
         b.appendChild(d);
       }
     }
     this.notes.replaceChildren(notes);
+    this.editorEl?.classList.toggle('has-notes', this.noteList.length > 0);
     this.notes.classList.toggle('stale', this.stale);
     this.backdrop.replaceChildren(b);
     this.lineCount = count;

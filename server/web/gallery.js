@@ -1,8 +1,10 @@
 // Recent jobs, from the server's job list (GET /v1/jobs, newest first), so the
-// gallery survives a reload. A card shows a thumbnail (the job's PNG), its
-// state and timings; clicking it reopens the job and, when this browser
-// submitted it, its scene.
-import { listJobs } from './api.js';
+// gallery survives a reload. A card shows a thumbnail (thumb.png, at most
+// 256 px, or image.png from a server without that route), its state and
+// timings; clicking it reopens the job and, when this browser submitted it,
+// its scene. Thumbnails are fetched (with the API token, when there is one)
+// when their card scrolls into view, and shown from blob: URLs.
+import { listJobs, getThumbnail } from './api.js';
 
 export function formatMs(ms) {
   if (ms == null || !Number.isFinite(ms)) return '—';
@@ -27,6 +29,13 @@ export class Gallery {
     this.current = null;
     this.jobs = new Map();
     this.cards = new Map();
+    this.seen = new IntersectionObserver((entries) => {
+      for (const e of entries) {
+        if (!e.isIntersecting) continue;
+        this.seen.unobserve(e.target);
+        this.loadThumb(e.target);
+      }
+    }, { rootMargin: '200px' });
   }
 
   async refresh() {
@@ -40,6 +49,7 @@ export class Gallery {
       cards.set(j.id, card);
       frag.appendChild(card);
     }
+    for (const [id, card] of this.cards) if (!cards.has(id)) this.drop(card);
     this.cards = cards;
     this.list.replaceChildren(frag);
     if (!jobs.length) {
@@ -85,20 +95,36 @@ export class Gallery {
     return li;
   }
 
+  drop(card) {
+    this.seen.unobserve(card);
+    const img = card.querySelector('.thumb img');
+    if (img?.src.startsWith('blob:')) URL.revokeObjectURL(img.src);
+  }
+
+  async loadThumb(card) {
+    const j = this.jobs.get(card.dataset.id);
+    const thumb = card.querySelector('.thumb');
+    if (!j || j.state !== 'succeeded' || thumb.querySelector('img')) return;
+    try {
+      const blob = await getThumbnail(j);
+      if (this.cards.get(j.id) !== card || thumb.querySelector('img')) return;
+      const img = document.createElement('img');
+      img.alt = `job ${j.id}`;
+      img.src = URL.createObjectURL(blob);
+      thumb.replaceChildren(img);
+    } catch {
+      thumb.textContent = 'result gone';
+    }
+  }
+
   fill(card, j) {
     card.dataset.state = j.state;
     const thumb = card.querySelector('.thumb');
     if (j.state === 'succeeded') {
-      if (!thumb.querySelector('img')) {
-        const img = document.createElement('img');
-        img.loading = 'lazy';
-        img.alt = `job ${j.id}`;
-        img.src = j.links.png;
-        img.addEventListener('error', () => {
-          img.remove();
-          thumb.textContent = 'result gone';
-        });
-        thumb.replaceChildren(img);
+      if (!thumb.querySelector('img') && !card.dataset.thumb) {
+        card.dataset.thumb = 'wanted';
+        thumb.textContent = '';
+        this.seen.observe(card);
       }
     } else {
       thumb.textContent = j.state === 'running' ? `${Math.floor((j.progress ?? 0) * 100)} %` : j.state;

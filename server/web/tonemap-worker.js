@@ -1,5 +1,6 @@
-// Tone mapping off the main thread, so that dragging the exposure slider over
-// a 1920x1080 float image keeps the page responsive.
+// Tone mapping off the main thread: the check that the browser's float32 tone
+// map reproduces the server's PNG (at 0 EV), and the exposure steps when the
+// page has no WebGL2 (or the image is larger than a texture).
 import { toneMap, countDiffering } from './tonemap.js';
 
 let current = null;  // {id, hdr: Float32Array, integrator}
@@ -7,28 +8,27 @@ let current = null;  // {id, hdr: Float32Array, integrator}
 self.onmessage = (e) => {
   const msg = e.data;
   if (msg.type === 'load') {
-    // The integrator is not in the job status: find which mapping reproduces the
-    // server's PNG (whitted: ACES + gamma; flat: the colour as it is).
+    // Try the curve the job's integrator names first; if it does not
+    // reproduce the PNG, the other one (whitted: ACES + gamma; flat: clamp).
     const hdr = new Float32Array(msg.hdr);
     const png = new Uint8ClampedArray(msg.png);
-    let rgba = toneMap(hdr, new Uint8ClampedArray(png.length), 0, 'whitted');
-    let integrator = 'whitted';
-    let mismatches = countDiffering(rgba, png);
+    const first = msg.curve === 'flat' ? 'flat' : 'whitted';
+    const other = first === 'flat' ? 'whitted' : 'flat';
+    let integrator = first;
+    let mismatches = countDiffering(toneMap(hdr, new Uint8ClampedArray(png.length), 0, first), png);
     if (mismatches > 0) {
-      const flat = toneMap(hdr, new Uint8ClampedArray(png.length), 0, 'flat');
-      const m = countDiffering(flat, png);
+      const m = countDiffering(toneMap(hdr, new Uint8ClampedArray(png.length), 0, other), png);
       if (m < mismatches) {
-        rgba = flat;
-        integrator = 'flat';
+        integrator = other;
         mismatches = m;
       }
     }
     current = { id: msg.id, hdr, integrator };
-    self.postMessage({ type: 'loaded', id: msg.id, integrator, mismatches, rgba: rgba.buffer }, [rgba.buffer]);
+    self.postMessage({ type: 'loaded', id: msg.id, integrator, mismatches });
   } else if (msg.type === 'expose') {
     if (!current || current.id !== msg.id) return;
     const rgba = toneMap(current.hdr, new Uint8ClampedArray(current.hdr.length / 3 * 4), msg.exposure, current.integrator);
-    self.postMessage({ type: 'exposed', id: msg.id, seq: msg.seq, exposure: msg.exposure, rgba: rgba.buffer }, [rgba.buffer]);
+    self.postMessage({ type: 'exposed', id: msg.id, exposure: msg.exposure, rgba: rgba.buffer }, [rgba.buffer]);
   } else if (msg.type === 'clear') {
     current = null;
   }

@@ -1,23 +1,39 @@
 // The result view: the image at its real size or fitted to the window, the
-// pixel under the cursor (8-bit as displayed and linear HDR from image.f32),
-// and an exposure slider that re-tone-maps the float result in the browser
-// (tonemap-worker.js); at 0 EV that equals the server's PNG.
-import { getFloatImage, getPngPixels } from './api.js';
+// pixel under the cursor, previews while a job renders, and an exposure
+// slider that re-tone-maps the float result in the browser.
+//
+// What a step of the slider costs decides how it feels, so (issue 17.7):
+// - the image shows from image.png alone, and the slider is usable at once;
+// - image.f32 (12 bytes a pixel: 51.8 MB at 2400x1800) is fetched only when
+//   the slider is first touched, never for a job that is just looked at;
+// - with WebGL2 a step is one draw call on a float texture (exposure-gl.js);
+//   without it (or for an image larger than a texture) the worker tone-maps;
+// - at 0 EV the canvas shows the server's PNG itself, and the worker checks
+//   in the background that its float32 tone map reproduces that PNG exactly.
+import { apiFetch, getPngPixels, ProblemError } from './api.js';
+import { encodeChannel } from './tonemap.js';
+import { ExposureGl } from './exposure-gl.js';
 
 const fmt = (v) => (Number.isFinite(v) ? (Math.abs(v) >= 1000 ? v.toExponential(3) : v.toFixed(4)) : String(v));
+const kMaxFloatBytes = 1 << 30;  // refuse to allocate more for one image.f32
 
 export class Viewer {
   constructor(els) {
     this.els = els;
     this.ctx = els.canvas.getContext('2d', { willReadFrequently: true });
-    this.seq = 0;          // bumps on every show()/clear(): late answers are dropped
-    this.hdr = null;       // Float32Array, RGB
-    this.pixels = null;    // ImageData on the canvas
+    this.seq = 0;          // bumps on every show()/clear()/preview: late answers are dropped
+    this.status = null;    // the job whose result is shown
+    this.hdr = null;       // Float32Array RGB, once fetched
+    this.floats = null;    // Promise of the float data, from the first touch of the slider
+    this.pixels = null;    // ImageData on the 2D canvas (the PNG or a preview)
     this.width = 0;
     this.height = 0;
     this.exposure = 0;
-    this.busy = false;     // a tone-map request is in the worker
+    this.curve = 'whitted';  // the tone map of the job's integrator (confirmed by the worker check)
+    this.busy = false;     // a worker tone-map request is out (worker mode only)
     this.pending = null;   // the latest exposure asked for meanwhile
+    this.gl = els.glCanvas ? ExposureGl.create(els.glCanvas) : null;
+    this.mode = null;      // 'gl' | 'worker' once the float data is loaded
     this.worker = new Worker(new URL('./tonemap-worker.js', import.meta.url), { type: 'module' });
     this.worker.onmessage = (e) => this.onWorker(e.data);
     this.worker.onerror = (e) => {
@@ -25,6 +41,8 @@ export class Viewer {
       this.els.check.textContent = 'tone mapping failed: ' + (e.message || 'worker error');
     };
 
+    const touch = () => this.touch();
+    for (const ev of ['pointerdown', 'keydown', 'focus']) els.exposure.addEventListener(ev, touch);
     els.exposure.addEventListener('input', () => this.setExposure(Number(els.exposure.value)));
     els.exposureReset.addEventListener('click', () => {
       els.exposure.value = '0';
@@ -32,10 +50,12 @@ export class Viewer {
     });
     els.fit.addEventListener('click', () => this.setFit(true));
     els.actual.addEventListener('click', () => this.setFit(false));
-    els.canvas.addEventListener('mousemove', (e) => this.readout(e));
-    els.canvas.addEventListener('mouseleave', () => {
-      els.pixel.textContent = '';
-    });
+    for (const c of [els.canvas, els.glCanvas].filter(Boolean)) {
+      c.addEventListener('mousemove', (e) => this.readout(e));
+      c.addEventListener('mouseleave', () => {
+        els.pixel.textContent = '';
+      });
+    }
     new ResizeObserver(() => this.updateZoomLabel()).observe(els.viewer);
     this.clear('The rendered image appears here.');
   }
@@ -50,24 +70,61 @@ export class Viewer {
     this.updateZoomLabel();
   }
 
+  /** The canvas on screen: the WebGL one while it shows an exposure, else the 2D one. */
+  visible() {
+    return this.els.glCanvas && !this.els.glCanvas.hidden ? this.els.glCanvas : this.els.canvas;
+  }
+
   updateZoomLabel() {
     if (!this.width) return;
-    const zoom = this.els.canvas.clientWidth / this.width;
+    const zoom = this.visible().clientWidth / this.width;
     this.els.size.textContent = `${this.width}×${this.height} · ${Math.round(zoom * 100)}%`;
+  }
+
+  resetExposure() {
+    this.exposure = 0;
+    this.pending = null;
+    this.els.exposure.value = '0';
+    this.els.exposureValue.textContent = '0.0';
+  }
+
+  dropFloats() {
+    this.hdr = null;
+    this.floats = null;
+    this.mode = null;
+    this.busy = false;
+    this.gl?.unload();
+    this.worker.postMessage({ type: 'clear' });
+    const c = this.els.canvas;
+    delete c.dataset.mismatches;
+    delete c.dataset.integrator;
+    delete c.dataset.floats;
+  }
+
+  setGlVisible(on) {
+    if (!this.els.glCanvas) return;
+    this.els.glCanvas.hidden = !on;
+    this.els.canvas.hidden = on || !this.width;
+    this.els.viewer.dataset.showing = on ? 'gl' : this.els.viewer.dataset.base ?? 'png';
   }
 
   clear(message) {
     ++this.seq;
-    this.hdr = null;
+    this.status = null;
+    this.dropFloats();
+    this.resetExposure();
     this.pixels = null;
     this.width = this.height = 0;
-    this.worker.postMessage({ type: 'clear' });
     const c = this.els.canvas;
     c.width = 0;
     c.height = 0;
     c.hidden = true;
+    if (this.els.glCanvas) this.els.glCanvas.hidden = true;
     c.dataset.ready = 'false';
     delete c.dataset.job;
+    delete c.dataset.exposure;
+    delete c.dataset.preview;
+    this.els.viewer.dataset.showing = 'none';
     this.els.empty.hidden = false;
     this.els.empty.textContent = message;
     this.els.size.textContent = '';
@@ -77,106 +134,267 @@ export class Viewer {
     this.els.exposureReset.disabled = true;
   }
 
-  /** Shows a succeeded job's result. */
+  /** Puts decoded pixels on the 2D canvas and shows it. */
+  paint(img, jobId) {
+    const c = this.els.canvas;
+    this.width = img.width;
+    this.height = img.height;
+    if (c.width !== img.width || c.height !== img.height) {
+      c.width = img.width;
+      c.height = img.height;
+    }
+    this.pixels = img;
+    this.ctx.putImageData(img, 0, 0);
+    c.dataset.job = jobId;
+    this.els.empty.hidden = true;
+    this.setGlVisible(false);
+    c.hidden = false;
+    this.updateZoomLabel();
+  }
+
+  /**
+   * A preview of a running job (a decoded preview.png): shown as it is, with
+   * no exposure (the float data of a preview is not served). Answers false
+   * when the view moved on meanwhile.
+   */
+  showPreview(status, img, info) {
+    if (this.status && this.status.id !== status.id) return false;
+    if (!this.status) {
+      ++this.seq;
+      this.dropFloats();
+      this.resetExposure();
+      this.status = status;
+    }
+    this.els.viewer.dataset.base = 'preview';
+    this.paint(img, status.id);
+    const c = this.els.canvas;
+    c.dataset.preview = String(info.pass ?? '');
+    c.dataset.ready = 'false';
+    this.els.exposure.disabled = true;
+    this.els.exposureReset.disabled = true;
+    this.els.check.textContent = info.samples != null ? `preview · ${info.samples} sample${info.samples === 1 ? '' : 's'} a pixel` : 'preview';
+    return true;
+  }
+
+  /** Shows a succeeded job's result: the PNG at once; the floats wait for the slider. */
   async show(status) {
     const seq = ++this.seq;
     const c = this.els.canvas;
+    const same = this.status?.id === status.id && !!this.hdr;
+    if (!same) {
+      this.dropFloats();
+      this.resetExposure();  // a new job starts at the server's tone mapping (0 EV)
+    }
+    this.status = status;
+    this.curve = status.integrator === 'flat' ? 'flat' : 'whitted';
     c.dataset.ready = 'false';
-    this.els.empty.hidden = false;
-    this.els.empty.textContent = 'loading the result…';
-    let png, hdr;
+    if (!this.pixels || c.dataset.job !== status.id) {
+      this.els.empty.hidden = false;
+      this.els.empty.textContent = 'loading the result…';
+    }
+    let png;
     try {
-      [png, hdr] = await Promise.all([getPngPixels(status), getFloatImage(status)]);
+      png = await getPngPixels(status);
     } catch (err) {
       if (seq === this.seq) this.clear(`could not load the result: ${err.message}`);
       return;
     }
     if (seq !== this.seq) return;
-    this.width = png.width;
-    this.height = png.height;
+    this.els.viewer.dataset.base = 'png';
+    delete c.dataset.preview;
+    this.paint(png, status.id);
+    this.els.exposure.disabled = false;
+    this.els.exposureReset.disabled = false;
+    if (!this.hdr) this.els.check.textContent = 'server PNG · the exposure slider loads the float data';
+    if (this.exposure !== 0) {
+      this.setExposure(this.exposure);
+      return;
+    }
+    this.ready(0);
+  }
+
+  ready(ev) {
+    const c = this.els.canvas;
+    c.dataset.exposure = String(ev);
+    c.dataset.ready = 'true';
+    c.dispatchEvent(new CustomEvent('rt-ready'));
+  }
+
+  /** The slider was touched: fetch the float data now (once per job). */
+  touch() {
+    if (!this.status || this.els.exposure.disabled || this.floats) return;
+    const seq = this.seq;
+    const status = this.status;
+    performance.mark('rt-floats-asked');  // the phases of the first response, for the browser test's figures
+    this.floats = this.fetchFloats(status).then((hdr) => {
+      if (seq !== this.seq) return;
+      performance.mark('rt-floats-fetched');
+      this.loadFloats(hdr);
+    }, (err) => {
+      if (seq !== this.seq) return;
+      this.floats = null;  // the next touch tries again
+      this.els.check.textContent = `could not load the float data: ${err.message}`;
+      if (this.exposure !== 0) {
+        this.resetExposure();
+        this.ready(0);
+      }
+    });
+  }
+
+  /** image.f32, read into one buffer with progress in the status line. */
+  async fetchFloats(status) {
+    const res = await apiFetch(status.links.f32);
+    if (!res.ok) {
+      let problem = null;
+      try { problem = await res.json(); } catch { /* not JSON */ }
+      throw new ProblemError(res.status, problem ?? { detail: `HTTP ${res.status}` }, res.headers);
+    }
+    const width = Number(res.headers.get('X-Image-Width')) || status.width;
+    const height = Number(res.headers.get('X-Image-Height')) || status.height;
+    const bytes = width * height * 12;
+    if (!(bytes > 0) || bytes > kMaxFloatBytes) throw new Error(`image.f32 of ${width}×${height} is out of range`);
+    // Float32Array reads the platform's byte order; the wire format is little-endian.
+    if (new Uint8Array(new Uint16Array([1]).buffer)[0] !== 1) throw new Error('big-endian platform: image.f32 needs swapping');
+    const buf = new Uint8Array(bytes);
+    const reader = res.body.getReader();
+    let got = 0;
+    let shown = -1;
+    for (;;) {
+      const { value, done } = await reader.read();
+      if (done) break;
+      if (got + value.length > bytes) throw new Error(`image.f32 is longer than ${bytes} bytes`);
+      buf.set(value, got);
+      got += value.length;
+      const pct = Math.floor((got / bytes) * 100);
+      if (pct !== shown && pct % 10 === 0) {
+        shown = pct;
+        this.els.check.textContent = `loading the float data… ${pct}%`;
+      }
+    }
+    if (got !== bytes) throw new Error(`image.f32 has ${got} bytes, expected ${bytes}`);
+    return { width, height, data: new Float32Array(buf.buffer) };
+  }
+
+  loadFloats(hdr) {
+    if (hdr.width !== this.width || hdr.height !== this.height) {
+      this.els.check.textContent = `image.f32 is ${hdr.width}×${hdr.height}, the PNG ${this.width}×${this.height}`;
+      return;
+    }
     this.hdr = hdr.data;
-    c.width = png.width;
-    c.height = png.height;
-    c.hidden = false;
-    c.dataset.job = status.id;
-    this.els.empty.hidden = true;
-    this.pixels = png;
-    this.ctx.putImageData(png, 0, 0);  // the server's PNG at once; the browser tone map follows
-    this.updateZoomLabel();
-    this.els.check.textContent = 'tone mapping…';
-    // copies go to the worker; this thread keeps the float data for the readout
+    this.els.canvas.dataset.floats = 'true';
+    this.mode = 'worker';
+    if (this.gl && this.gl.fits(hdr.width, hdr.height)) {
+      try {
+        this.gl.load(hdr.width, hdr.height, hdr.data);
+        performance.mark('rt-floats-uploaded');
+        this.mode = 'gl';
+      } catch (err) {
+        this.els.check.textContent = `WebGL: ${err.message}; tone mapping in a worker`;
+      }
+    }
+    this.els.viewer.dataset.mode = this.mode;
+    // The worker checks the browser's tone map against the server's PNG (and
+    // is the tone mapper itself without WebGL). It gets copies: this thread
+    // keeps the floats for the pixel readout.
     const hdrCopy = hdr.data.slice().buffer;
-    const pngCopy = png.data.slice().buffer;
-    this.busy = true;
-    this.pending = null;
-    this.worker.postMessage({ type: 'load', id: seq, hdr: hdrCopy, png: pngCopy }, [hdrCopy, pngCopy]);
+    const pngCopy = this.pixels.data.slice().buffer;
+    this.els.check.textContent = 'checking the browser tone map…';
+    this.busy = this.mode === 'worker';
+    this.worker.postMessage({ type: 'load', id: this.seq, hdr: hdrCopy, png: pngCopy, curve: this.curve }, [hdrCopy, pngCopy]);
+    if (this.mode === 'gl' && this.exposure !== 0) this.setExposure(this.exposure);
   }
 
   setExposure(ev) {
     this.exposure = ev;
     this.els.exposureValue.textContent = (ev > 0 ? '+' : '') + ev.toFixed(1);
-    if (!this.hdr) return;
+    if (!this.status || !this.pixels) return;
+    const c = this.els.canvas;
+    if (ev === 0) {
+      // the server's own pixels
+      this.pending = null;
+      if (this.mode === 'worker' && this.busy) {
+        this.pending = 0;
+        return;
+      }
+      this.ctx.putImageData(this.pixels, 0, 0);
+      this.setGlVisible(false);
+      this.ready(0);
+      return;
+    }
+    if (!this.hdr) {
+      c.dataset.ready = 'false';
+      this.touch();  // setExposure(this.exposure) follows when the floats are in
+      return;
+    }
+    if (this.mode === 'gl') {
+      this.gl.draw(ev, this.curve);
+      if (!performance.getEntriesByName('rt-first-draw').length) performance.mark('rt-first-draw');
+      this.setGlVisible(true);
+      this.ready(ev);
+      return;
+    }
     if (this.busy) {
       this.pending = ev;
       return;
     }
     this.busy = true;
-    this.els.canvas.dataset.ready = 'false';
-    this.worker.postMessage({ type: 'expose', id: this.seq, exposure: ev, seq: this.seq });
+    c.dataset.ready = 'false';
+    this.worker.postMessage({ type: 'expose', id: this.seq, exposure: ev });
   }
 
   onWorker(msg) {
     if (msg.id !== this.seq) return;  // an answer about an image no longer shown
-    this.busy = false;
     const c = this.els.canvas;
     if (msg.type === 'loaded') {
       const n = this.width * this.height;
-      this.integrator = msg.integrator;
-      this.els.check.textContent = msg.mismatches === 0
-        ? `${msg.integrator} tone map in the browser = server PNG (${n} px)`
-        : `browser tone map differs from the server PNG in ${msg.mismatches} of ${n} px`;
       c.dataset.integrator = msg.integrator;
       c.dataset.mismatches = String(msg.mismatches);
-      // At 0 EV keep the server's own pixels (identical when mismatches is 0).
-      if (msg.mismatches === 0) this.put(msg.rgba);
-      this.els.exposure.disabled = false;
-      this.els.exposureReset.disabled = false;
-      if (this.exposure !== 0) {
-        this.pending = null;
-        this.setExposure(this.exposure);
-        return;
+      this.els.check.textContent = msg.mismatches === 0
+        ? `${msg.integrator} tone map in the browser = server PNG (${n} px)${this.mode === 'gl' ? ' · exposure on the GPU' : ''}`
+        : `browser tone map differs from the server PNG in ${msg.mismatches} of ${n} px`;
+      if (msg.integrator !== this.curve) {
+        this.curve = msg.integrator;
+        if (this.mode === 'gl' && this.exposure !== 0) this.gl.draw(this.exposure, this.curve);
       }
-    } else if (msg.type === 'exposed') {
-      this.put(msg.rgba);
-      c.dataset.exposure = String(msg.exposure);
+      if (this.mode === 'gl') return;
+      this.busy = false;
+      const ev = this.pending ?? this.exposure;
+      this.pending = null;
+      this.setExposure(ev);
+      return;
     }
+    if (msg.type !== 'exposed') return;
+    this.busy = false;
     if (this.pending !== null) {
       const ev = this.pending;
       this.pending = null;
       this.setExposure(ev);
       return;
     }
-    c.dataset.ready = 'true';
-    c.dispatchEvent(new CustomEvent('rt-ready'));
-  }
-
-  put(buffer) {
-    const img = new ImageData(new Uint8ClampedArray(buffer), this.width, this.height);
-    this.pixels = img;
+    if (msg.exposure !== this.exposure) return;
+    const img = new ImageData(new Uint8ClampedArray(msg.rgba), this.width, this.height);
     this.ctx.putImageData(img, 0, 0);
+    this.ready(msg.exposure);
   }
 
   readout(e) {
-    if (!this.pixels || !this.hdr) return;
-    const r = this.els.canvas.getBoundingClientRect();
+    if (!this.pixels) return;
+    const r = e.currentTarget.getBoundingClientRect();
     const x = Math.floor(((e.clientX - r.left) / r.width) * this.width);
     const y = Math.floor(((e.clientY - r.top) / r.height) * this.height);
     if (x < 0 || y < 0 || x >= this.width || y >= this.height) return;
     const i = y * this.width + x;
-    const p = this.pixels.data;
     const h = this.hdr;
-    this.els.pixel.textContent =
-      `(${x}, ${y})  8-bit ${p[4 * i]} ${p[4 * i + 1]} ${p[4 * i + 2]}  ` +
-      `linear ${fmt(h[3 * i])} ${fmt(h[3 * i + 1])} ${fmt(h[3 * i + 2])}`;
+    let rgb;
+    if (this.exposure !== 0 && h) {
+      // what the server's tone map gives at this exposure (the GPU may differ by one level)
+      const s = Math.fround(Math.pow(2, this.exposure));
+      rgb = [0, 1, 2].map((k) => encodeChannel(Math.fround(h[3 * i + k] * s), this.curve));
+    } else {
+      const p = this.pixels.data;
+      rgb = [p[4 * i], p[4 * i + 1], p[4 * i + 2]];
+    }
+    this.els.pixel.textContent = `(${x}, ${y})  8-bit ${rgb.join(' ')}  ` +
+      (h ? `linear ${fmt(h[3 * i])} ${fmt(h[3 * i + 1])} ${fmt(h[3 * i + 2])}` : 'linear: touch the exposure slider to load');
   }
 }

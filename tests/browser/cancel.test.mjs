@@ -33,7 +33,8 @@ test('cancel a long render; a queued job; a full queue', { timeout: 100000 }, as
     await page.click('#cancel');
     await waitForState(page, 'cancelled', 30000);
     assert.equal(await page.isDisabled('#cancel'), true);
-    assert.match(await page.textContent('#job-error'), /cancelled/);
+    // said as the user did it, not as HTTP ("cancelled by a DELETE request")
+    assert.equal(await page.textContent('#job-error'), 'Cancelled.');
     assert.match(await page.textContent('#viewer-empty'), /cancelled/);
     assert.equal(await page.locator('#downloads').isHidden(), true);
     const st = await (await page.request.get(`${url}/v1/jobs/${jobId}`)).json();
@@ -57,8 +58,10 @@ test('cancel a long render; a queued job; a full queue', { timeout: 100000 }, as
     await pickExample(page, 'hw2_sample.txt');
     await page.keyboard.press('Control+Enter');
     await page.waitForFunction(() => /queue is full: retry in \d+ s/.test(document.querySelector('#submit-message').textContent));
-    // the queued job is still the one shown; cancel it
+    // the queued job is still the one shown (the refusal was not about the scene); cancel it
     assert.equal((await page.textContent('#job-id')).trim(), queuedId);
+    assert.equal(await page.getAttribute('#on-screen', 'data-job'), queuedId);
+    assert.equal(await page.getAttribute('#on-screen', 'data-link'), 'other');
     await screenshot(page, T, 'queue-full');
     await page.click('#cancel');
     await waitForState(page, 'cancelled', 10000);

@@ -1,6 +1,7 @@
 // Load the page, pick the official practice2 example, render it, watch the
 // progress reach 100 %, and check the image: 1920x1080, pixels equal to the
-// PNG from the API, the exposure slider changes them, downloads are there.
+// PNG from the API, the exposure slider changes them (on the GPU, after
+// fetching image.f32 on the first touch), downloads are there.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { withApp, openApp, pickExample, waitForState, screenshot } from './harness.mjs';
@@ -55,15 +56,11 @@ test('render practice2 from the example menu', { timeout: 110000 }, async () => 
       const png = ctx.getImageData(0, 0, c.width, c.height).data;
       let differing = 0;
       for (let k = 0; k < png.length; ++k) if (png[k] !== shown[k]) ++differing;
-      return { width: canvas.width, height: canvas.height, pngW: bmp.width, pngH: bmp.height, differing,
-        mismatches: canvas.dataset.mismatches, integrator: canvas.dataset.integrator };
+      return { width: canvas.width, height: canvas.height, pngW: bmp.width, pngH: bmp.height, differing };
     }, jobId);
     assert.deepEqual({ w: check.width, h: check.height }, { w: 1920, h: 1080 });
     assert.deepEqual({ w: check.pngW, h: check.pngH }, { w: 1920, h: 1080 });
     assert.equal(check.differing, 0, 'canvas pixels differ from image.png');
-    // the browser's own tone map of image.f32 at 0 EV reproduces the PNG exactly
-    assert.equal(check.integrator, 'whitted');
-    assert.equal(check.mismatches, '0');
     assert.match(await page.textContent('#image-size'), /^1920×1080/);
     assert.match(await page.textContent('#rays-per-s'), /\d/);
     assert.notEqual(await page.textContent('#elapsed'), '—');
@@ -75,29 +72,44 @@ test('render practice2 from the example menu', { timeout: 110000 }, async () => 
     const fitted = await page.evaluate(() => document.querySelector('#canvas').clientWidth);
     assert.ok(fitted < 1280 && fitted > 300, `fitted width ${fitted}`);
 
-    // Pixel readout under the cursor: 8-bit and linear.
+    // Pixel readout under the cursor: 8-bit, and linear once the float data is in.
     const box = await page.locator('#canvas').boundingBox();
     await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.25);
-    const readout = await page.textContent('#pixel');
-    assert.match(readout, /^\(\d+, \d+\) {2}8-bit \d+ \d+ \d+ {2}linear [\d.e+-]+ [\d.e+-]+ [\d.e+-]+$/);
+    assert.match(await page.textContent('#pixel'), /^\(\d+, \d+\) {2}8-bit \d+ \d+ \d+ {2}linear: touch the exposure slider/);
+    // image.f32 is not fetched until the slider is touched
+    const f32Fetched = () => page.evaluate(() => performance.getEntriesByType('resource').filter((e) => /image\.f32/.test(e.name)).length);
+    assert.equal(await f32Fetched(), 0);
 
     // Exposure: the pixels change, and back at 0 EV they equal the PNG again.
     const sample = () => page.evaluate(() => {
-      const c = document.querySelector('#canvas');
-      const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      const gl = document.querySelector('#gl-canvas');
+      const src = gl && !gl.hidden ? gl : document.querySelector('#canvas');
+      const c = new OffscreenCanvas(src.width, src.height);
+      const ctx = c.getContext('2d');
+      ctx.drawImage(src, 0, 0);
+      const d = ctx.getImageData(0, 0, c.width, c.height).data;
       let sum = 0;
       for (let k = 0; k < d.length; k += 4 * 97) sum += d[k] + d[k + 1] + d[k + 2];
       return sum;
     });
     const before = await sample();
     await page.locator('#exposure').fill('1.5');
-    await page.waitForSelector('#canvas[data-ready="true"][data-exposure="1.5"]', { timeout: 30000 });
+    await page.waitForSelector('#canvas[data-ready="true"][data-exposure="1.5"]', { state: 'attached', timeout: 30000 });
     assert.equal(await page.textContent('#exposure-value'), '+1.5');
     const brighter = await sample();
     assert.ok(brighter > before * 1.1, `exposure +1.5: ${before} -> ${brighter}`);
+    assert.equal(await f32Fetched(), 1);
+    assert.equal(await page.getAttribute('#viewer', 'data-mode'), 'gl');
+    assert.equal(await page.getAttribute('#viewer', 'data-showing'), 'gl');
+    // the browser's own float32 tone map of image.f32 at 0 EV reproduces the PNG exactly
+    await page.waitForSelector('#canvas[data-mismatches]', { state: 'attached', timeout: 30000 });
+    assert.equal(await page.getAttribute('#canvas', 'data-integrator'), 'whitted');
+    assert.equal(await page.getAttribute('#canvas', 'data-mismatches'), '0');
+    await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.25);
+    assert.match(await page.textContent('#pixel'), /^\(\d+, \d+\) {2}8-bit \d+ \d+ \d+ {2}linear [\d.e+-]+ [\d.e+-]+ [\d.e+-]+$/);
     await screenshot(page, T, 'exposure-plus-1.5');
     await page.click('#exposure-reset');
-    await page.waitForSelector('#canvas[data-ready="true"][data-exposure="0"]', { timeout: 30000 });
+    await page.waitForSelector('#canvas[data-ready="true"][data-exposure="0"]', { state: 'attached', timeout: 30000 });
     assert.equal(await sample(), before);
 
     // Downloads: PNG, PFM, float32 (and PPM) of this job, served by the server.

@@ -83,7 +83,10 @@ test('a NaN on line 5 is shown at line 5, and nothing renders', { timeout: 60000
     assert.equal(await page.locator('#gutter .ln.error').count(), 0);
     assert.deepEqual(await page.$$eval('#gutter .ln.warning', (els) => els.map((e) => e.dataset.line)), ['9']);
     await page.waitForSelector('#canvas[data-ready="true"]');
-    // practice1 has none of RAY_DEPTH, AMBIENT_LIGHT, NEW_LIGHT: a flat scene, and the browser saw that
+    // practice1 has none of RAY_DEPTH, AMBIENT_LIGHT, NEW_LIGHT: a flat scene, and the browser saw
+    // that (its check runs once the exposure slider fetched the float data)
+    await page.focus('#exposure');
+    await page.waitForSelector('#canvas[data-mismatches]', { state: 'attached', timeout: 30000 });
     assert.equal(await page.getAttribute('#canvas', 'data-integrator'), 'flat');
     assert.equal(await page.getAttribute('#canvas', 'data-mismatches'), '0');
     await screenshot(page, T, 'text-fixed-rendered');
@@ -110,12 +113,14 @@ test('JSON scene errors are shown at the line of their JSON Pointer', { timeout:
     assert.deepEqual(items.find((i) => i.path === '/camera/fov_x')?.line, lineOf('"wide"'));
     // /objects/0/radii or, more precisely, /objects/0/radii/1: the same line
     assert.deepEqual(items.find((i) => i.path?.startsWith('/objects/0/radii'))?.line, lineOf('[1, -1, 1]'));
-    // a long line's note stays inside the editor, on its line
+    // a long line's note stays inside the editor, on its line, in the lane right of the text
     const wide = page.locator(`#notes .note[data-line="${lineOf('"wide"')}"]`);
     assert.match(await wide.textContent(), /must be a number/);
     const wideBox = await wide.boundingBox();
     const codeBox = await page.locator('#source').boundingBox();
-    assert.ok(wideBox.x >= codeBox.x && wideBox.x + wideBox.width <= codeBox.x + codeBox.width, 'note inside the editor');
+    const editorBox = await page.locator('#editor').boundingBox();
+    assert.ok(wideBox.x >= codeBox.x + codeBox.width - 1, 'note right of the text area, not over it');
+    assert.ok(wideBox.x + wideBox.width <= editorBox.x + editorBox.width + 1, 'note inside the editor');
     const wideLine = await page.locator(`#gutter .ln[data-line="${lineOf('"wide"')}"]`).boundingBox();
     assert.ok(Math.abs(wideBox.y - wideLine.y) < 3, 'note on its line');
 
