@@ -8,6 +8,9 @@
 //   the slider is first touched, never for a job that is just looked at;
 // - with WebGL2 a step is one draw call on a float texture (exposure-gl.js);
 //   without it (or for an image larger than a texture) the worker tone-maps;
+// - until the floats are in, the GPU works from the PNG with the tone map
+//   undone (exact but where the PNG clips), so the first step answers at
+//   once; the exact frame replaces it (canvas data-exact="true");
 // - at 0 EV the canvas shows the server's PNG itself, and the worker checks
 //   in the background that its float32 tone map reproduces that PNG exactly.
 import { apiFetch, getPngPixels, ProblemError } from './api.js';
@@ -56,7 +59,10 @@ export class Viewer {
         els.pixel.textContent = '';
       });
     }
-    new ResizeObserver(() => this.updateZoomLabel()).observe(els.viewer);
+    new ResizeObserver(() => {
+      this.redrawGl();
+      this.updateZoomLabel();
+    }).observe(els.viewer);
     this.clear('The rendered image appears here.');
   }
 
@@ -67,7 +73,37 @@ export class Viewer {
     this.els.actual.classList.toggle('on', !fit);
     this.els.fit.setAttribute('aria-pressed', String(fit));
     this.els.actual.setAttribute('aria-pressed', String(!fit));
+    this.redrawGl();
     this.updateZoomLabel();
+  }
+
+  /**
+   * The WebGL canvas's size: the image's at 1:1; when fitted, the size it is
+   * shown at (in device pixels), set as its CSS size too so it lays out as
+   * the 2D canvas does.
+   */
+  glOut() {
+    const w = this.width, h = this.height;
+    const g = this.els.glCanvas;
+    if (this.els.viewer.classList.contains('actual')) {
+      g.style.width = `${w}px`;
+      g.style.height = `${h}px`;
+      return [w, h];
+    }
+    const vw = this.els.viewer.clientWidth || w;
+    const vh = Math.max(1, window.innerHeight * 0.58);
+    const scale = Math.min(1, vw / w, vh / h);
+    const dpr = window.devicePixelRatio || 1;
+    g.style.width = `${w * scale}px`;
+    g.style.height = `${h * scale}px`;
+    return [Math.max(1, Math.min(w, Math.round(w * scale * dpr))), Math.max(1, Math.min(h, Math.round(h * scale * dpr)))];
+  }
+
+  /** After a zoom or resize: the GPU frame again at the new size. */
+  redrawGl() {
+    if (!this.els.glCanvas || this.els.glCanvas.hidden || this.exposure === 0) return;
+    if (this.mode === 'gl') this.gl.draw(this.exposure, this.curve, 'float', this.glOut());
+    else if (this.gl?.pngKey === this.seq) this.gl.draw(this.exposure, this.curve, 'png', this.glOut());
   }
 
   /** The canvas on screen: the WebGL one while it shows an exposure, else the 2D one. */
@@ -206,6 +242,24 @@ export class Viewer {
     this.els.exposure.disabled = false;
     this.els.exposureReset.disabled = false;
     if (!this.hdr) this.els.check.textContent = 'server PNG · the exposure slider loads the float data';
+    if (this.gl && this.gl.fits(png.width, png.height) && this.gl.pngKey !== seq) {
+      // after this frame: the PNG as a texture, for the first slider steps
+      setTimeout(() => {
+        if (seq !== this.seq || this.gl.pngKey === seq) return;
+        try {
+          // the stand-in frames are shown fitted: the PNG at that size is enough
+          const [tw, th] = this.glOut();
+          let src = png;
+          if (tw < png.width) {
+            src = new OffscreenCanvas(tw, th);
+            src.getContext('2d').drawImage(this.els.canvas, 0, 0, tw, th);
+          }
+          this.gl.loadPng(seq, src, png.width, png.height);
+        } catch (err) {
+          this.els.check.textContent = `WebGL: ${err.message}`;
+        }
+      }, 0);
+    }
     if (this.exposure !== 0) {
       this.setExposure(this.exposure);
       return;
@@ -213,9 +267,11 @@ export class Viewer {
     this.ready(0);
   }
 
-  ready(ev) {
+  /** The frame for exposure ev is on screen; exact: from the float data (or the PNG itself at 0 EV). */
+  ready(ev, exact = true) {
     const c = this.els.canvas;
     c.dataset.exposure = String(ev);
+    c.dataset.exact = String(exact);
     c.dataset.ready = 'true';
     c.dispatchEvent(new CustomEvent('rt-ready'));
   }
@@ -322,13 +378,20 @@ export class Viewer {
       return;
     }
     if (!this.hdr) {
-      c.dataset.ready = 'false';
       this.touch();  // setExposure(this.exposure) follows when the floats are in
+      if (this.gl && this.gl.pngKey === this.seq) {
+        this.gl.draw(ev, this.curve, 'png', this.glOut());
+        if (!performance.getEntriesByName('rt-first-draw').length) performance.mark('rt-first-draw');
+        this.setGlVisible(true);
+        this.ready(ev, false);
+      } else {
+        c.dataset.ready = 'false';
+      }
       return;
     }
     if (this.mode === 'gl') {
-      this.gl.draw(ev, this.curve);
-      if (!performance.getEntriesByName('rt-first-draw').length) performance.mark('rt-first-draw');
+      this.gl.draw(ev, this.curve, 'float', this.glOut());
+      if (!performance.getEntriesByName('rt-exact-draw').length) performance.mark('rt-exact-draw');
       this.setGlVisible(true);
       this.ready(ev);
       return;
@@ -354,7 +417,7 @@ export class Viewer {
         : `browser tone map differs from the server PNG in ${msg.mismatches} of ${n} px`;
       if (msg.integrator !== this.curve) {
         this.curve = msg.integrator;
-        if (this.mode === 'gl' && this.exposure !== 0) this.gl.draw(this.exposure, this.curve);
+        if (this.mode === 'gl' && this.exposure !== 0) this.gl.draw(this.exposure, this.curve, 'float', this.glOut());
       }
       if (this.mode === 'gl') return;
       this.busy = false;

@@ -1,7 +1,8 @@
 // The exposure slider on a large render (2400x1800, 51.8 MB of image.f32):
 // the image shows from the PNG alone, the float data is fetched only when
-// the slider is first touched, and the first response and every step after
-// it are timed. The figures go to stdout (and docs/PERFORMANCE.md by hand).
+// the slider is first touched, the first step answers from the PNG on the
+// GPU (tone map undone) and the exact frame from the floats follows; the
+// first response, the exact one and every step after them are timed. The figures go to stdout (and docs/PERFORMANCE.md by hand).
 // The timing bounds are loose (a busy 2-core machine, software WebGL): they
 // catch the old behaviour (seconds), not small regressions.
 import { test } from 'node:test';
@@ -19,7 +20,7 @@ function largeScene() {
   return src.replace(/^DIMENSIONS .*$/m, `DIMENSIONS ${W} ${H}`);
 }
 
-/** Sum of a sparse sample of the visible image's pixels (the 2D canvas or the WebGL one). */
+/** Mean of a sparse sample of the visible image's pixels (the 2D canvas or the WebGL one). */
 const visibleSum = (page) => page.evaluate(() => {
   const gl = document.querySelector('#gl-canvas');
   const src = gl && !gl.hidden ? gl : document.querySelector('#canvas');
@@ -27,9 +28,9 @@ const visibleSum = (page) => page.evaluate(() => {
   const ctx = c.getContext('2d');
   ctx.drawImage(src, 0, 0);
   const d = ctx.getImageData(0, 0, c.width, c.height).data;
-  let sum = 0;
-  for (let k = 0; k < d.length; k += 4 * 101) sum += d[k] + d[k + 1] + d[k + 2];
-  return sum;
+  let sum = 0, n = 0;
+  for (let k = 0; k < d.length; k += 4 * 101, ++n) sum += d[k] + d[k + 1] + d[k + 2];
+  return sum / n;  // a mean: the WebGL canvas is as large as shown, not as the image
 });
 
 test('exposure on a 2400x1800 render: floats fetched on first touch, steps timed', { timeout: 170000 }, async () => {
@@ -56,6 +57,9 @@ test('exposure on a 2400x1800 render: floats fetched on first touch, steps timed
     await page.locator('#exposure').fill('1');
     await page.waitForSelector('#canvas[data-ready="true"][data-exposure="1"]', { state: 'attached', timeout: 60000 });
     const t1 = await page.evaluate(() => performance.now());
+    const firstExact = await page.getAttribute('#canvas', 'data-exact');
+    await page.waitForSelector('#canvas[data-ready="true"][data-exposure="1"][data-exact="true"]', { state: 'attached', timeout: 60000 });
+    const t2 = await page.evaluate(() => performance.now());
     const brighter = await visibleSum(page);
     assert.ok(brighter > before * 1.1, `+1 EV: ${before} -> ${brighter}`);
     await screenshot(page, T, 'plus-1');
@@ -76,8 +80,8 @@ test('exposure on a 2400x1800 render: floats fetched on first touch, steps timed
           const mo = new MutationObserver(() => { if (done()) { mo.disconnect(); resolve(); } });
           mo.observe(c, { attributes: true });
         });
-        // and until the browser painted it
-        await new Promise((r) => requestAnimationFrame(() => r()));
+        // and until the browser painted it (the frame after the next one has begun)
+        await new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(() => r())));
         return performance.now() - start;
       }, Number(ev.toFixed(1)));
       steps.push(s);
@@ -90,11 +94,13 @@ test('exposure on a 2400x1800 render: floats fetched on first touch, steps timed
     assert.equal(await visibleSum(page), before);
 
     const phases = await page.evaluate(() => Object.fromEntries(
-      ['rt-floats-asked', 'rt-floats-fetched', 'rt-floats-uploaded', 'rt-first-draw']
+      ['rt-floats-asked', 'rt-floats-fetched', 'rt-floats-uploaded', 'rt-first-draw', 'rt-exact-draw']
         .map((n) => [n, performance.getEntriesByName(n)[0]?.startTime]).filter(([, t]) => t != null)));
     const figures = {
       slider_enabled_after_done_ms: Math.round(tEnabled - tDone),
       first_response_ms: Math.round(t1 - t0),
+      first_response_exact: firstExact === 'true',
+      exact_response_ms: Math.round(t2 - t0),
       first_response_after_done_ms: Math.round(t1 - tDone),
       step_median_ms: Math.round(median),
       step_max_ms: Math.round(steps.at(-1)),
@@ -103,11 +109,12 @@ test('exposure on a 2400x1800 render: floats fetched on first touch, steps timed
     console.log(`exposure figures (${W}x${H}): ${JSON.stringify(figures)}`);
     if (phases['rt-floats-asked'] != null) {
       const t = (n) => Math.round(phases[n] - phases['rt-floats-asked']);
-      console.log(`first response phases (ms after the touch): fetched ${t('rt-floats-fetched')}, uploaded ${t('rt-floats-uploaded')}, drawn ${t('rt-first-draw')}`);
+      console.log(`first response phases (ms after the touch): first frame drawn ${t('rt-first-draw')}, floats fetched ${t('rt-floats-fetched')}, uploaded ${t('rt-floats-uploaded')}, exact frame drawn ${t('rt-exact-draw')}`);
     }
     if (process.env.RT_EXPOSURE_BASELINE) return;  // measuring the old frontend: no bounds
     assert.equal(fetchedBeforeTouch, 0, 'image.f32 fetched before the slider was touched');
     assert.ok(figures.slider_enabled_after_done_ms < 5000, `slider enabled ${figures.slider_enabled_after_done_ms} ms after done`);
     assert.ok(figures.step_median_ms < 250, `median exposure step ${figures.step_median_ms} ms`);
+    assert.ok(figures.first_response_ms < 1500, `first response ${figures.first_response_ms} ms`);
   });
 });

@@ -88,9 +88,9 @@ test('render practice2 from the example menu', { timeout: 110000 }, async () => 
       const ctx = c.getContext('2d');
       ctx.drawImage(src, 0, 0);
       const d = ctx.getImageData(0, 0, c.width, c.height).data;
-      let sum = 0;
-      for (let k = 0; k < d.length; k += 4 * 97) sum += d[k] + d[k + 1] + d[k + 2];
-      return sum;
+      let sum = 0, n = 0;
+      for (let k = 0; k < d.length; k += 4 * 97, ++n) sum += d[k] + d[k + 1] + d[k + 2];
+      return sum / n;  // a mean: the WebGL canvas is as large as shown, not as the image
     });
     const before = await sample();
     await page.locator('#exposure').fill('1.5');
