@@ -134,3 +134,68 @@ test('JSON scene errors are shown at the line of their JSON Pointer', { timeout:
     assert.equal(await page.getAttribute('#job-state', 'data-state'), 'none');
   });
 });
+
+// Issue 17.9: the note of `DIMENSIONS 64 48 7` hid "48 7". Notes now sit in a
+// lane right of the text area: no note may overlap the text of any line, in
+// the default width and in a narrow window, scrolled sideways or not.
+test('error notes never cover the text they describe', { timeout: 60000 }, async () => {
+  await withPage(async ({ page, url, allowConsoleError }) => {
+    await openApp(page, url);
+    await pickExample(page, 'practice1.txt');
+    const text = (await page.inputValue('#source')).replace('DIMENSIONS 640 480', 'DIMENSIONS 64 48 7')
+      .replace('CAMERA_FOV_X 1.5708', 'CAMERA_FOV_X 1.5708 and a long tail of extra arguments that runs past the editor edge');
+    await replaceSource(page, text);
+    await page.check('#strict');
+    allowConsoleError(/status of 400/);
+    await page.click('#render');
+    await page.waitForSelector('#notes .note.error[data-line="1"]');
+    const fovLine = text.split('\n').findIndex((l) => l.startsWith('CAMERA_FOV_X')) + 1;
+
+    const overlaps = () => page.evaluate(() => {
+      const ta = document.querySelector('#source');
+      const r = ta.getBoundingClientRect();
+      const cs = getComputedStyle(ta);
+      // the text area's visible text region: notes must lie outside it, and inside the editor
+      const textRight = r.left + ta.clientWidth;
+      const ed = document.querySelector('#editor').getBoundingClientRect();
+      const out = [];
+      for (const n of document.querySelectorAll('#notes .note')) {
+        const b = n.getBoundingClientRect();
+        if (b.height === 0 || b.bottom < r.top || b.top > r.bottom) continue;  // scrolled out of view
+        if (b.left < textRight - 0.5) out.push(`line ${n.dataset.line}: note at x=${b.left} over the text (text area ends at ${textRight})`);
+        if (b.right > ed.right + 0.5) out.push(`line ${n.dataset.line}: note past the editor`);
+      }
+      return { out, padL: parseFloat(cs.paddingLeft), width: ta.clientWidth };
+    });
+    let o = await overlaps();
+    assert.deepEqual(o.out, []);
+    // "DIMENSIONS 64 48 7" itself is fully visible: the text area is wider than that line
+    const ch = await page.evaluate(() => {
+      const s = document.createElement('span');
+      s.textContent = 'x'.repeat(100);
+      s.style.font = getComputedStyle(document.querySelector('#source')).font;
+      s.style.visibility = 'hidden';
+      document.body.appendChild(s);
+      const w = s.getBoundingClientRect().width / 100;
+      s.remove();
+      return w;
+    });
+    assert.ok(o.padL + 'DIMENSIONS 64 48 7'.length * ch < o.width, 'the first line fits beside the notes');
+    // the notes stay level with their lines
+    for (const line of [1, fovLine]) {
+      const nb = await page.locator(`#notes .note[data-line="${line}"]`).boundingBox();
+      const lb = await page.locator(`#gutter .ln[data-line="${line}"]`).boundingBox();
+      assert.ok(Math.abs(nb.y - lb.y) < 3, `note of line ${line} level with it`);
+    }
+    await screenshot(page, T, 'notes-beside-the-text');
+
+    // scrolled sideways to the end of the long line, and in a narrow window: still no overlap
+    await page.evaluate(() => { const t = document.querySelector('#source'); t.scrollLeft = t.scrollWidth; t.dispatchEvent(new Event('scroll')); });
+    o = await overlaps();
+    assert.deepEqual(o.out, []);
+    await page.setViewportSize({ width: 420, height: 860 });
+    o = await overlaps();
+    assert.deepEqual(o.out, []);
+    await screenshot(page, T, 'notes-narrow');
+  });
+});
