@@ -58,7 +58,8 @@ test('exposure on a 2400x1800 render: floats fetched on first touch, steps timed
     await page.waitForSelector('#canvas[data-ready="true"][data-exposure="1"]', { state: 'attached', timeout: 60000 });
     const t1 = await page.evaluate(() => performance.now());
     const firstExact = await page.getAttribute('#canvas', 'data-exact');
-    await page.waitForSelector('#canvas[data-ready="true"][data-exposure="1"][data-exact="true"]', { state: 'attached', timeout: 60000 });
+    // (the frontend before issue 17.7 had only exact frames, and no data-exact)
+    if (!process.env.RT_EXPOSURE_BASELINE) await page.waitForSelector('#canvas[data-ready="true"][data-exposure="1"][data-exact="true"]', { state: 'attached', timeout: 60000 });
     const t2 = await page.evaluate(() => performance.now());
     const brighter = await visibleSum(page);
     assert.ok(brighter > before * 1.1, `+1 EV: ${before} -> ${brighter}`);

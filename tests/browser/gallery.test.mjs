@@ -34,10 +34,16 @@ test('the gallery survives a reload and reopens a scene', { timeout: 90000 }, as
     assert.deepEqual(cards, [{ id: second, state: 'succeeded' }, { id: first, state: 'succeeded' }]);
     const card = page.locator(`#gallery .card[data-id="${first}"]`);
     await card.locator('img').scrollIntoViewIfNeeded();
-    await page.waitForFunction((id) => {
+    // thumb.png (longest side <= 256) when the server has it, else image.png (640 wide)
+    const thumbRoute = await page.evaluate(async () =>
+      '/v1/jobs/{id}/thumb.png' in ((await (await fetch('/v1/openapi.json')).json()).paths ?? {}));
+    await page.waitForFunction(({ id, thumbRoute }) => {
       const img = document.querySelector(`#gallery .card[data-id="${id}"] img`);
-      return img && img.complete && img.naturalWidth === 640;
-    }, first);
+      if (!img || !img.complete || !img.naturalWidth) return false;
+      return thumbRoute ? Math.max(img.naturalWidth, img.naturalHeight) <= 256 : img.naturalWidth === 640;
+    }, { id: first, thumbRoute });
+    const fetched = await page.evaluate(() => performance.getEntriesByType('resource').map((e) => new URL(e.name).pathname));
+    assert.ok(fetched.includes(`/v1/jobs/${first}/${thumbRoute ? 'thumb' : 'image'}.png`), `thumbnail fetched: ${fetched.filter((u) => /jobs\//.test(u))}`);
     assert.match(await card.locator('.size').textContent(), /^640×480$/);
     assert.match(await card.locator('.time').textContent(), /\d+(\.\d+)? (ms|s)/);
     await screenshot(page, T, 'after-reload', { fullPage: true });

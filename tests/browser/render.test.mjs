@@ -108,6 +108,30 @@ test('render practice2 from the example menu', { timeout: 110000 }, async () => 
     await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.25);
     assert.match(await page.textContent('#pixel'), /^\(\d+, \d+\) {2}8-bit \d+ \d+ \d+ {2}linear [\d.e+-]+ [\d.e+-]+ [\d.e+-]+$/);
     await screenshot(page, T, 'exposure-plus-1.5');
+    // the GPU's frame at 1:1 against the float32 tone map of tonemap.js (the server's arithmetic):
+    // within one 8-bit level in every channel (the GPU's pow() and rounding are not the CPU's)
+    await page.click('#actual');
+    const gpu = await page.evaluate(async (id) => {
+      const { toneMap } = await import('/tonemap.js');
+      const g = document.querySelector('#gl-canvas');
+      const o = new OffscreenCanvas(g.width, g.height);
+      o.getContext('2d').drawImage(g, 0, 0);
+      const shown = o.getContext('2d').getImageData(0, 0, g.width, g.height).data;
+      const f32 = new Float32Array(await (await fetch(`/v1/jobs/${id}/image.f32`)).arrayBuffer());
+      const want = toneMap(f32, new Uint8ClampedArray(shown.length), 1.5, 'whitted');
+      let over = 0, max = 0;
+      for (let k = 0; k < want.length; k += 4) {
+        for (let c = 0; c < 3; ++c) {
+          const d = Math.abs(want[k + c] - shown[k + c]);
+          if (d > max) max = d;
+          if (d > 1) ++over;
+        }
+      }
+      return { w: g.width, h: g.height, over, max };
+    }, jobId);
+    assert.deepEqual([gpu.w, gpu.h], [1920, 1080], 'the GPU frame is full size at 1:1');
+    assert.equal(gpu.over, 0, `GPU exposure frame off by more than one level in ${gpu.over} channels (max ${gpu.max})`);
+    await page.click('#fit');
     await page.click('#exposure-reset');
     await page.waitForSelector('#canvas[data-ready="true"][data-exposure="0"]', { state: 'attached', timeout: 30000 });
     assert.equal(await sample(), before);
