@@ -483,6 +483,8 @@ async function render() {
     state.editorJob = st.id;
     state.editorSource = source;
     state.editorEdited = editor.value !== source;
+    clearTimeout(draftTimer);
+    saveDraft({ source: editor.value, encoding: $('encoding').value, name: state.exampleName, job: st.id, edited: state.editorEdited });
     showSubmitMessage(st.warnings?.length
       ? `job ${st.id} accepted with ${st.warnings.length} warning${st.warnings.length > 1 ? 's' : ''}`
       : `job ${st.id} accepted`, st.warnings?.length ? 'warning' : 'ok');
