@@ -108,6 +108,8 @@ export class Editor {
     const { scrollTop: top, scrollLeft: left } = this.ta;
     this.gutter.scrollTop = top;
     this.backdrop.style.transform = `translate(${-left}px, ${-top}px)`;
+    // as wide as the text scrolls, so a marked line stays tinted when scrolled sideways
+    this.backdrop.style.width = `${this.ta.scrollWidth}px`;
     if (!this.noteList.length) return;
     const padT = parseFloat(getComputedStyle(this.ta).paddingTop) || 0;
     const lh = this.lineHeight();

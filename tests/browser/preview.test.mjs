@@ -34,12 +34,11 @@ test('a long render shows previews that refine before done', { timeout: 170000 }
     page.on('request', (r) => { if (r.method() === 'POST' && /\/v1\/jobs/.test(r.url())) posted.push(r.url()); });
     await openApp(page, url);
     await pickExample(page, 'practice2.txt');
-    // about 5 s of one thread's CPU on an idle machine: several 500 ms previews
-    const src = (await page.inputValue('#source'))
-      .replace('DIMENSIONS 1920 1080', 'DIMENSIONS 2400 1800')
-      .replace('RAY_DEPTH 8', 'RAY_DEPTH 64');
+    // 16 samples of 1600x1200 on one thread, about 3 s on an idle machine: passes of 1, 4
+    // and 16 samples (and previews of the tiles done so far in between, at most every 500 ms)
+    const src = (await page.inputValue('#source')).replace('DIMENSIONS 1920 1080', 'DIMENSIONS 1600 1200');
     await page.fill('#source', src);
-    await page.fill('#samples', '1');
+    await page.fill('#samples', '16');
     // every preview shown: its pass and a mean of a sparse pixel sample, and the job bar then
     await page.evaluate(() => {
       window.__previews = [];
@@ -71,7 +70,7 @@ test('a long render shows previews that refine before done', { timeout: 170000 }
     const fetches = await page.evaluate(() => window.__previewFetch);
     console.log(`previews shown: ${previews.length}, preview fetches: ${fetches.total} (at most ${fetches.max} at once), etas: ${etas.slice(0, 6).join(' | ')}`);
 
-    assert.match(posted[0], /[?&]samples=1(&|$)/, `POST ${posted[0]}`);
+    assert.match(posted[0], /[?&]samples=16(&|$)/, `POST ${posted[0]}`);
     const running = previews.filter((p) => p.state === 'running');
     const distinct = new Set(running.map((p) => p.mean.toFixed(3)));
     assert.ok(distinct.size >= 2, `different previews before done: ${distinct.size} (${JSON.stringify(previews)})`);
