@@ -119,3 +119,25 @@ test('exposure on a 2400x1800 render: floats fetched on first touch, steps timed
     assert.ok(figures.first_response_ms < 1500, `first response ${figures.first_response_ms} ms`);
   });
 });
+
+// Without WebGL2 (a browser with WebGL off) the worker tone-maps every step.
+test('exposure without WebGL: the worker tone-maps', { timeout: 90000 }, async () => {
+  await withApp({ browserArgs: ['--disable-webgl', '--disable-3d-apis'] }, async ({ page, url }) => {
+    await openApp(page, url);
+    assert.equal(await page.evaluate(() => !!document.createElement('canvas').getContext('webgl2')), false, 'WebGL2 is off');
+    await page.fill('#source', readFileSync(path.join(examplesDir, 'hw2_sample.txt'), 'utf8'));
+    await page.click('#render');
+    await waitForState(page, 'succeeded', 60000);
+    await page.waitForSelector('#canvas[data-ready="true"]', { timeout: 30000 });
+    const before = await visibleSum(page);
+    await page.locator('#exposure').fill('1');
+    await page.waitForSelector('#canvas[data-ready="true"][data-exposure="1"][data-exact="true"]', { state: 'attached', timeout: 60000 });
+    assert.equal(await page.getAttribute('#viewer', 'data-mode'), 'worker');
+    assert.ok((await visibleSum(page)) > before * 1.1);
+    await page.waitForSelector('#canvas[data-mismatches="0"]', { state: 'attached', timeout: 30000 });
+    await page.click('#exposure-reset');
+    await page.waitForSelector('#canvas[data-ready="true"][data-exposure="0"]', { state: 'attached', timeout: 30000 });
+    assert.equal(await visibleSum(page), before);
+    await screenshot(page, T, 'worker-reset');
+  });
+});

@@ -62,11 +62,11 @@ export async function startServer(extraArgs = []) {
   return { url, proc, stop, stderr: () => stderr };
 }
 
-export async function launchBrowser() {
+export async function launchBrowser(extraArgs = []) {
   return chromium.launch({
     executablePath: process.env.RT_CHROMIUM ?? '/usr/bin/chromium',
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-      '--disable-component-update', '--disable-sync', '--no-first-run'],
+      '--disable-component-update', '--disable-sync', '--no-first-run', ...extraArgs],
   });
 }
 
@@ -145,7 +145,7 @@ export async function withApp(options, fn) {
   const server = await startServer(options.serverArgs ?? []);
   let browser;
   try {
-    browser = await launchBrowser();
+    browser = await launchBrowser(options.browserArgs ?? []);
     const g = await guardedPage(browser, server.url, options);
     await fn({ ...g, server, browser, url: server.url });
     g.assertClean();
