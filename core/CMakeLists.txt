@@ -3,11 +3,16 @@
 add_library(rt_core STATIC
   bvh.cpp
   image.cpp
+  flip.cpp
   image_compare.cpp
   image_io.cpp
   flat_integrator.cpp
+  image_thumbnail.cpp
   integrator_registry.cpp
+  light_sampler.cpp
   pass_schedule.cpp
+  path_integrator.cpp
+  pfm_decode.cpp
   renderer.cpp
   whitted_integrator.cpp
   world.cpp
