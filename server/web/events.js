@@ -1,4 +1,4 @@
-// A job's server-sent event stream (text/event-stream) read with fetch(), so
+// A server-sent event stream (text/event-stream: a job's or a grading's) read with fetch(), so
 // that it carries the bearer token (EventSource cannot send headers). It
 // follows the EventSource rules the page relies on: `event:`/`data:`/`id:`/
 // `retry:` fields, a blank line ends an event, and after a dropped connection

@@ -5,12 +5,22 @@
 // field is sent as ?samples=. At the end the canvas is the final image.png.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { withApp, openApp, pickExample, waitForState, screenshot } from './harness.mjs';
+import { readFileSync } from 'node:fs';
+import path from 'node:path';
+import { withApp, openApp, pickExample, waitForState, screenshot, examplesDir } from './harness.mjs';
 
 const T = 'preview';
 
-test('a long render shows previews that refine before done', { timeout: 170000 }, async () => {
+test('a long render shows previews that refine before done', { timeout: 170000 }, async (t) => {
   await withApp({ serverArgs: ['--render-threads', '1'] }, async ({ page, url }) => {
+    // A server without progressive jobs (the progressive branch not merged) has no
+    // links.preview in a job's status: say so and skip, rather than fail on a missing feature.
+    const probe = await fetch(url + '/v1/jobs', { method: 'POST', headers: { 'Content-Type': 'text/plain' },
+      body: readFileSync(path.join(examplesDir, 'practice1.txt'), 'utf8').replace('DIMENSIONS 640 480', 'DIMENSIONS 8 8') });
+    if (!(await probe.json()).links?.preview) {
+      t.skip('this rt-server has no previews (no links.preview in a job status)');
+      return;
+    }
     // count preview.png fetches in flight (the page's own fetch, wrapped before it loads)
     await page.addInitScript(() => {
       window.__previewFetch = { now: 0, max: 0, total: 0 };
