@@ -172,31 +172,24 @@ export async function getBlob(url) {
   return res.blob();
 }
 
+let thumbRoute = true;  // until a server answers 404 for thumb.png (one older than the route)
+
 /**
  * A gallery thumbnail: thumb.png (longest side <= 256 px) when the server has
  * the route, else the full image.png. Answers a Blob.
  */
 export async function getThumbnail(status) {
-  if (status.links.thumb || (await serverHas('/v1/jobs/{id}/thumb.png'))) {
+  if (thumbRoute) {
     const res = await apiFetch(status.links.thumb ?? `${status.links.self}/thumb.png`);
     if (res.ok) return res.blob();
     if (res.status !== 404) throw await readProblem(res);
+    // 404 from an older server (no such route) or for a job gone meanwhile: image.png tells which
+    const png = await apiFetch(status.links.png);
+    if (!png.ok) throw await readProblem(png);
+    thumbRoute = false;
+    return png.blob();
   }
   return getBlob(status.links.png);
-}
-
-let paths = null;  // Promise<Set<string>> of the OpenAPI document's paths
-/**
- * Whether the server's OpenAPI document has a path (e.g. a route newer than
- * this page). Asked instead of probing, since a probe's 404 is logged as an
- * error in the browser's console.
- */
-export function serverHas(path) {
-  paths ??= json('/v1/openapi.json').then(({ body }) => new Set(Object.keys(body.paths ?? {})), () => {
-    paths = null;  // ask again next time (e.g. after a token was given)
-    return new Set();
-  });
-  return paths.then((set) => set.has(path));
 }
 
 /** POST /v1/jobs/{id}/compare with the reference file's bytes. */

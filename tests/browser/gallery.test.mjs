@@ -35,8 +35,7 @@ test('the gallery survives a reload and reopens a scene', { timeout: 90000 }, as
     const card = page.locator(`#gallery .card[data-id="${first}"]`);
     await card.locator('img').scrollIntoViewIfNeeded();
     // thumb.png (longest side <= 256) when the server has it, else image.png (640 wide)
-    const thumbRoute = await page.evaluate(async () =>
-      '/v1/jobs/{id}/thumb.png' in ((await (await fetch('/v1/openapi.json')).json()).paths ?? {}));
+    const thumbRoute = (await page.request.get(`${url}/v1/jobs/${first}/thumb.png`)).status() === 200;
     await page.waitForFunction(({ id, thumbRoute }) => {
       const img = document.querySelector(`#gallery .card[data-id="${id}"] img`);
       if (!img || !img.complete || !img.naturalWidth) return false;
