@@ -58,9 +58,9 @@ constexpr std::string_view kSceneSchema = R"json(
     },
     "integrator": {
       "title": "integrator",
-      "description": "How a pixel is computed. \"whitted\": lighting, shadows, reflection and refraction, then ACES tone mapping and gamma 1/2.2 (lecture 2). \"flat\": the colour of the object hit, no lighting, no tone mapping, no gamma (lecture 1). Type: string. Default: \"whitted\".",
+      "description": "How a pixel is computed. \"whitted\": lighting, shadows, reflection and refraction, then ACES tone mapping and gamma 1/2.2 (lecture 2). \"flat\": the colour of the object hit, no lighting, no tone mapping, no gamma (lecture 1). \"path\": Monte Carlo path tracing (SCENE.md §8, lectures 3 and 4): objects emit (emission), rays that escape see the background, lights and ambient play no part, diffuse bounces mix cosine-weighted and light sampling; samples rays a pixel averaged before ACES and gamma. Type: string. Default: \"whitted\".",
       "type": "string",
-      "enum": ["whitted", "flat"],
+      "enum": ["whitted", "flat", "path"],
       "default": "whitted"
     },
     "ray_depth": {
@@ -70,6 +70,14 @@ constexpr std::string_view kSceneSchema = R"json(
       "type": "integer",
       "minimum": 1,
       "default": 8
+    },
+    "samples": {
+      "title": "samples",
+      "description": "Rays per pixel, their linear radiance averaged before tone mapping (SCENE.md §7). 1 is the ray through the pixel centre; more are spread over the pixel by a deterministic sequence keyed by the pixel, the sample and the job's seed. Type: integer. Unit: rays per pixel. Default: 1.",
+      "$ref": "#/$defs/number",
+      "type": "integer",
+      "minimum": 1,
+      "default": 1
     },
     "ambient": {
       "title": "ambient",
@@ -254,6 +262,12 @@ constexpr std::string_view kSceneSchema = R"json(
       "$ref": "#/$defs/rgb",
       "default": [1, 1, 1]
     },
+    "emission": {
+      "title": "emission",
+      "description": "Light the surface emits, the same in every direction (Le = emission), seen by the path integrator only; an emitting box or ellipsoid is also sampled as a light. Type: rgb. Unit: linear RGB radiance. Default: [0, 0, 0].",
+      "$ref": "#/$defs/rgb",
+      "default": [0, 0, 0]
+    },
     "material": {
       "title": "material",
       "description": "\"diffuse\": lit by the lights and the ambient light; \"metallic\": colour times the reflected ray; \"dielectric\": Schlick-weighted reflection and refraction (glass, see ior). Type: string. Default: \"diffuse\".",
@@ -284,6 +298,7 @@ constexpr std::string_view kSceneSchema = R"json(
         "position": {"$ref": "#/$defs/position"},
         "rotation": {"$ref": "#/$defs/object_rotation"},
         "color": {"$ref": "#/$defs/color"},
+        "emission": {"$ref": "#/$defs/emission"},
         "material": {"$ref": "#/$defs/material"},
         "ior": {"$ref": "#/$defs/ior"}
       }
@@ -304,6 +319,7 @@ constexpr std::string_view kSceneSchema = R"json(
         "position": {"$ref": "#/$defs/position"},
         "rotation": {"$ref": "#/$defs/object_rotation"},
         "color": {"$ref": "#/$defs/color"},
+        "emission": {"$ref": "#/$defs/emission"},
         "material": {"$ref": "#/$defs/material"},
         "ior": {"$ref": "#/$defs/ior"}
       }
@@ -324,6 +340,7 @@ constexpr std::string_view kSceneSchema = R"json(
         "position": {"$ref": "#/$defs/position"},
         "rotation": {"$ref": "#/$defs/object_rotation"},
         "color": {"$ref": "#/$defs/color"},
+        "emission": {"$ref": "#/$defs/emission"},
         "material": {"$ref": "#/$defs/material"},
         "ior": {"$ref": "#/$defs/ior"}
       }
@@ -1333,6 +1350,8 @@ json build_scene_schema() {
                                       std::to_string(limits.max_pixels) + ".");
   append_description(p["ray_depth"], "Server limit (413 over it, configurable): " +
                                          std::to_string(limits.max_ray_depth) + " by default.");
+  append_description(p["samples"], "Server limit (413 over it, configurable): " +
+                                       std::to_string(limits.max_samples) + " by default.");
   append_description(p["lights"], "Server limit (413 over it, configurable): " + std::to_string(limits.max_lights) +
                                       " lights by default.");
   append_description(p["objects"], "Server limit (413 over it, configurable): " +

@@ -62,6 +62,7 @@ std::vector<Option> options(ServerConfig& c, LogFormat& fmt_out, bool& fmt_set) 
       {"--max-height", "RT_MAX_HEIGHT", "height limit (default 16384)", integer(c.api.limits.max_height, 1, 1 << 20)},
       {"--max-ray-depth", "RT_MAX_RAY_DEPTH", "RAY_DEPTH limit (default 64)", integer(c.api.limits.max_ray_depth, 1, 1024)},
       {"--max-objects", "RT_MAX_OBJECTS", "objects per scene (default 100000)", integer(c.api.limits.max_objects, 0, kBig)},
+      {"--max-samples", "RT_MAX_SAMPLES", "samples per pixel (default 65536)", integer(c.api.limits.max_samples, 1, 2147483647)},
       {"--max-lights", "RT_MAX_LIGHTS", "lights per scene (default 1024)", integer(c.api.limits.max_lights, 0, kBig)},
       {"--max-compare-pixels", "RT_MAX_COMPARE_PIXELS", "reference image pixel limit (default 16777216)", integer(c.api.max_compare_pixels, 1, kBig)},
       {"--retain-results", "RT_RETAIN_RESULTS", "results kept (default 64)", integer(c.queue.max_results, 0, kBig)},

@@ -82,15 +82,15 @@ double rmse(const HdrImage& a, const HdrImage& b) {
   return std::sqrt(sum / static_cast<double>(a.rgb.size()));
 }
 
-// practice3_3 at 32x32: the linear RMSE against a 4096-sample render falls
+// practice3_3 at 32x32: the linear RMSE against a 2048-sample render falls
 // by sqrt(4) = 2 per 4x the samples. With the reference's own noise the
-// expected ratios are sqrt((1/16 + 1/4096) / (1/64 + 1/4096)) = 1.99 and
-// 1.95 (64 -> 256); each RMSE averages 3072 squared errors, whose spread
+// expected ratios are sqrt((1/16 + 1/2048) / (1/64 + 1/2048)) = 1.98 and
+// 1.92 (64 -> 256); each RMSE averages 3072 squared errors, whose spread
 // (heavy-tailed: a few bright paths) moves a ratio by some per cent, so
 // the bounds are [1.6, 2.5].
 TEST(PathEstimators, error_falls_like_one_over_sqrt_n) {
   const Scene s = small_course_scene("practice3_3", 32, 32);
-  const HdrImage reference = render_path(s, 1, 4096);
+  const HdrImage reference = render_path(s, 1, 2048);
   const double e16 = rmse(render_path(s, 2, 16), reference);
   const double e64 = rmse(render_path(s, 3, 64), reference);
   const double e256 = rmse(render_path(s, 4, 256), reference);
