@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <cstdlib>
 #include <ctime>
 #include <memory>
 #include <optional>
@@ -81,6 +82,42 @@ inline std::string hostname() {
   char buf[256] = {};
   if (gethostname(buf, sizeof buf - 1) != 0) return "host";
   return buf;
+}
+
+// The render hash's `dlc` field carries the render options that change
+// pixels: the depth-limit colour, then " seed=S" and " samples=N" when they
+// are not the defaults (a field written before samples existed reads as
+// seed 0, the scene's samples).
+inline std::string options_field(const RenderOptions& o, int samples) {
+  std::string f = o.depth_limit_color == DepthLimitColor::black ? "black" : "background";
+  if (o.seed != 0) f += " seed=" + std::to_string(o.seed);
+  if (samples != 1) f += " samples=" + std::to_string(samples);
+  return f;
+}
+
+struct OptionsField {
+  RenderOptions options;
+  std::optional<int> samples;
+};
+
+inline OptionsField parse_options_field(const std::string& f) {
+  OptionsField out;
+  std::size_t pos = 0;
+  for (bool first = true; pos <= f.size(); first = false) {
+    std::size_t end = f.find(' ', pos);
+    if (end == std::string::npos) end = f.size();
+    const std::string word = f.substr(pos, end - pos);
+    if (first) {
+      out.options.depth_limit_color = word == "black" ? DepthLimitColor::black : DepthLimitColor::background;
+    } else if (word.rfind("seed=", 0) == 0) {
+      out.options.seed = std::strtoull(word.c_str() + 5, nullptr, 10);
+    } else if (word.rfind("samples=", 0) == 0) {
+      const long v = std::strtol(word.c_str() + 8, nullptr, 10);
+      if (v >= 1 && v <= (1 << 24)) out.samples = static_cast<int>(v);
+    }
+    pos = end + 1;
+  }
+  return out;
 }
 
 // Permissive limits for decoding a scene a server already accepted under its own limits.

@@ -120,6 +120,7 @@ class RedisJobService final : public api::JobService {
   std::vector<api::JobStatus> list(std::size_t limit, std::optional<api::JobState> state) override;
   api::StatusLookup cancel(const std::string& id) override;
   api::ResultLookup result(const std::string& id) override;
+  api::PreviewLookup preview(const std::string& id) override;
   api::StatusLookup wait_for_change(const std::string& id, std::uint64_t seen,
                                     std::chrono::milliseconds timeout) override;
   void set_diff(const std::string& id, std::string png) override;
@@ -174,8 +175,14 @@ class RedisJobService final : public api::JobService {
                                                          const TileGeometry& geometry);
   enum class TileRead : std::uint8_t { ok, io_error, bad };
   // Reads the tiles of hash `key` into an image of `pixel_bytes` a pixel, rows top to bottom.
+  // With `rendered` (one flag a pixel, zeroed by the caller) a missing tile is
+  // no error: its pixels keep flag 0, the others get 1.
   TileRead read_tiles(RedisClient& c, const std::string& key, const TileGeometry& g, std::size_t pixel_bytes, char* dst,
-                      std::string& error);
+                      std::string& error, std::vector<std::uint8_t>* rendered = nullptr);
+
+  // The preview of a running render: its 8-bit tiles done so far (others transparent).
+  std::shared_ptr<const api::Preview> partial_preview(RedisClient& c, const std::string& rid, const api::JobStatus& st,
+                                                      const TileGeometry& g);
 
   void tile_loop(int index);
   void heartbeat_loop();
@@ -242,6 +249,11 @@ class RedisJobService final : public api::JobService {
   std::mutex results_mu_;
   std::vector<std::pair<std::string, std::shared_ptr<const api::RenderResult>>> results_;  // rid -> result, newest last
   std::size_t results_bytes_ = 0;
+
+  // Previews of running renders assembled from their tiles, a few, newest
+  // last: one per render and tile count, however many clients ask.
+  std::mutex previews_mu_;
+  std::vector<std::pair<std::string, std::shared_ptr<const api::Preview>>> previews_;
 
   std::chrono::steady_clock::time_point next_sweep_{};  // the owner thread's
 

@@ -4,7 +4,11 @@
 // order), and watch the table fill in from the grading's event stream; a row
 // opens the case's reference, candidate, diff and FLIP map side by side.
 // Builds its own DOM inside <section id="grade">; the rest of the page does
-// not know it is here.
+// not know it is here. Requests go through api.js's apiFetch and the event
+// stream through events.js, so they carry the API token of rt-server --token
+// (an EventSource or an <img src> cannot); images are shown from blob: URLs then.
+import { apiFetch, currentToken, getBlob } from './api.js';
+import { JobEvents } from './events.js';
 
 const root = document.getElementById('grade');
 
@@ -71,14 +75,24 @@ function showDetail(g, c) {
   const d = ui.detail;
   d.replaceChildren();
   d.hidden = false;
+  // Two columns: reference | candidate over diff | FLIP.
+  Object.assign(d.style, { display: 'grid', gridTemplateColumns: 'repeat(2, minmax(0, 1fr))', gap: '8px' });
   d.dataset.case = String(c.index);
-  const fig = (src, caption, id) => el('figure', {}, el('img', { id, src, alt: caption }), el('figcaption', { text: caption }));
+  const fig = (src, caption, id) => {
+    const img = el('img', { id, alt: caption });
+    if (!currentToken()) img.src = src;
+    else getBlob(src).then((b) => { img.src = URL.createObjectURL(b); }, (e) => { img.alt = `${caption}: ${e.message}`; });
+    img.style.maxWidth = '100%';
+    return el('figure', {}, img, el('figcaption', { text: caption }));
+  };
   const figs = [];
   if (c.reference_image) figs.push(fig(c.reference_image, 'reference', 'grade-ref'));
   if (c.candidate) figs.push(fig(c.candidate, 'candidate', 'grade-cand'));
   if (c.diff) figs.push(fig(c.diff, 'diff', 'grade-diff'));
   if (c.flip_map) figs.push(fig(c.flip_map, 'FLIP', 'grade-flip'));
-  d.append(el('p', { text: `case ${c.index}: ${c.reason ?? c.state}` }), ...figs);
+  const title = el('p', { text: `case ${c.index}: ${c.reason ?? c.state}` });
+  title.style.gridColumn = '1 / -1';
+  d.append(title, ...figs);
 }
 
 function render(g) {
@@ -124,18 +138,20 @@ async function grade() {
   images.forEach((f, i) => form.append(`image${i}`, f, f.name));
   ui.run.disabled = true;
   try {
-    const res = await fetch('/v1/gradings', { method: 'POST', body: form });
+    const res = await apiFetch('/v1/gradings', { method: 'POST', body: form });
     const body = await res.json();
     if (!res.ok) return say(body.detail || `HTTP ${res.status}`, true);
     render(body);
-    stream = new EventSource(`/v1/gradings/${encodeURIComponent(body.id)}/events`);
-    const update = (e) => {
-      if (e.type === 'done') stream.close();
-      const g = JSON.parse(e.data);
+    const update = (type) => (data) => {
+      if (type === 'done') stream.close();
+      const g = JSON.parse(data);
       if (g.cases) render(g);
     };
-    stream.addEventListener('progress', update);
-    stream.addEventListener('done', update);
+    stream = new JobEvents(`/v1/gradings/${encodeURIComponent(body.id)}/events`, {
+      progress: update('progress'),
+      done: update('done'),
+      error: (err, fatal) => { if (fatal) say(`lost the grading's event stream: ${err.message}`, true); },
+    });
   } catch (e) {
     say(String(e.message || e), true);
   } finally {

@@ -3,9 +3,11 @@
 add_executable(rt_core_tests
   analytic_test.cpp
   flip_test.cpp
+  channel_table_test.cpp
   golden_test.cpp
   identity_test.cpp
   image_io_test.cpp
+  png_filter_test.cpp
   property_test.cpp
   random_scene_test.cpp
   samples_test.cpp

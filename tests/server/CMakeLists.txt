@@ -5,6 +5,7 @@ add_executable(rt_server_tests
   grading_test.cpp
   hostile_test.cpp
   load_test.cpp
+  progressive_test.cpp
   rt_grade_test.cpp
 )
 target_link_libraries(rt_server_tests PRIVATE
