@@ -473,6 +473,9 @@ TEST(SceneSchema, DefaultsAreTheDecodersDefaults) {
     for (const auto& [k, v] : props.items()) {
       const json& p = with_member(schema, v, "default");
       if (!p.contains("default") || (where.empty() && (k == "lights" || k == "objects"))) continue;
+      // The keys of homework 3 are left out at their defaults, so older
+      // scenes keep their canonical bytes and job keys (api/scene_json.cpp).
+      if ((k == "samples" || k == "emission") && !encoded.contains(k)) continue;
       ++with_default;
       EXPECT_TRUE(encoded.contains(k)) << where << "/" << k;
       if (encoded.contains(k)) {
