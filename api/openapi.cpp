@@ -61,6 +61,8 @@ json build_scene_schema() {
                                       std::to_string(limits.max_pixels) + ".");
   append_description(p["ray_depth"], "Server limit (413 over it, configurable): " +
                                          std::to_string(limits.max_ray_depth) + " by default.");
+  append_description(p["samples"], "Server limit (413 over it, configurable): " +
+                                       std::to_string(limits.max_samples) + " by default.");
   append_description(p["lights"], "Server limit (413 over it, configurable): " + std::to_string(limits.max_lights) +
                                       " lights by default.");
   append_description(p["objects"], "Server limit (413 over it, configurable): " +
