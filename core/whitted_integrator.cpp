@@ -2,13 +2,15 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cassert>
 #include <cmath>
 #include <limits>
 #include <optional>
 #include <vector>
 
-#include "core/light_sample.h"
+#include "core/lanes.h"
+#include "core/light_sample_lanes.h"
 #include "core/optics.h"
 
 namespace rt {
@@ -106,6 +108,18 @@ struct Wavefront {
   std::vector<float> shadow_t = std::vector<float>(kMaxPathNodes);
   std::vector<std::uint32_t> shadow_of = std::vector<std::uint32_t>(kMaxPathNodes);
   std::vector<glm::vec3> shadow_term = std::vector<glm::vec3>(kMaxPathNodes);
+  // The current level's diffuse hits as lanes for the lights: point, normal
+  // and shadow-ray origin per axis, and the level slot; `diffuse` of them,
+  // the arrays padded to whole lanes (the padding lanes are masked off).
+  static constexpr std::size_t kLaneCapacity = kMaxPathNodes + lanes::F4::kWidth;
+  std::vector<float> point[3] = {std::vector<float>(kLaneCapacity), std::vector<float>(kLaneCapacity),
+                                 std::vector<float>(kLaneCapacity)};
+  std::vector<float> normal[3] = {std::vector<float>(kLaneCapacity), std::vector<float>(kLaneCapacity),
+                                  std::vector<float>(kLaneCapacity)};
+  std::vector<float> shadow_origin[3] = {std::vector<float>(kLaneCapacity), std::vector<float>(kLaneCapacity),
+                                  std::vector<float>(kLaneCapacity)};
+  std::vector<std::uint32_t> slot = std::vector<std::uint32_t>(kLaneCapacity);
+  std::size_t diffuse = 0;
 
   // Appends a node for the ray from `origin` along `direction`; its index.
   std::uint32_t add(const glm::vec3& origin, const glm::vec3& direction) {
@@ -144,7 +158,7 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
     rays_ += count;
     if (log_ != nullptr) log_->nearest(&wf.rays[begin], static_cast<int>(count), static_cast<int>(depth));
     world_.intersect_n(&wf.rays[begin], static_cast<int>(count), wf.hits.data());
-    bool any_diffuse = false;
+    wf.diffuse = 0;
     for (std::size_t j = 0; j < count; ++j) {
       PathNode& node = wf.nodes[begin + j];
       const std::optional<Hit>& hit = wf.hits[j];
@@ -157,7 +171,14 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
       if (obj.material == Material::diffuse) {
         node.kind = kDiffuse;
         wf.sums[j] = scene_.ambient;
-        any_diffuse = true;
+        // The shadow rays' origin is spawn_ray(point, normal, l).origin for every light.
+        const glm::vec3 o = spawn_ray(hit->point, hit->normal, hit->normal).origin;
+        for (int a = 0; a < 3; ++a) {
+          wf.point[a][wf.diffuse] = hit->point[a];
+          wf.normal[a][wf.diffuse] = hit->normal[a];
+          wf.shadow_origin[a][wf.diffuse] = o[a];
+        }
+        wf.slot[wf.diffuse++] = static_cast<std::uint32_t>(j);
         continue;
       }
       const glm::vec3 d = wf.rays[begin + j].direction;
@@ -182,21 +203,41 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
       node.kind = hit->inside ? kGlassInside : kGlassOutside;
       wf.add(spawn_ray(hit->point, refr.direction, refr.direction).origin, refr.direction);
     }
-    if (any_diffuse) {
+    if (wf.diffuse > 0) {
       for (std::size_t light_index = 0; light_index < lights.size(); ++light_index) {
         const Light& light = lights[light_index];
+        // sample_light() of four diffuse hits at a time; a shadow ray for
+        // each one not behind its surface, in hit order (the scalar test:
+        // cos_theta <= 0 skips, so a NaN keeps its ray).
         std::size_t shadows = 0;
-        for (std::size_t j = 0; j < count; ++j) {
-          if (wf.nodes[begin + j].kind != kDiffuse) continue;
-          const Hit& hit = *wf.hits[j];
-          const LightSample ls = sample_light(light, hit);
-          if (ls.cos_theta <= 0.0f) continue;  // behind the surface: no light, no shadow ray needed
-          wf.shadow[shadows].origin = spawn_ray(hit.point, hit.normal, ls.l).origin;
-          wf.shadow[shadows].direction = ls.l;
-          wf.shadow_t[shadows] = ls.t_max;
-          wf.shadow_of[shadows] = static_cast<std::uint32_t>(j);
-          wf.shadow_term[shadows] = ls.term;
-          ++shadows;
+        for (std::size_t i = 0; i < wf.diffuse; i += lanes::F4::kWidth) {
+          lanes::F4 p[3], nrm[3];
+          for (int a = 0; a < 3; ++a) {
+            p[a] = lanes::F4{_mm_loadu_ps(&wf.point[a][i])};
+            nrm[a] = lanes::F4{_mm_loadu_ps(&wf.normal[a][i])};
+          }
+          const LightSampleLanes ls = sample_light_lanes(light, p, nrm);
+          const std::size_t valid = std::min<std::size_t>(lanes::F4::kWidth, wf.diffuse - i);
+          unsigned keep = ~static_cast<unsigned>(movemask(le(ls.cos_theta, lanes::F4::zero()))) &
+                          ((1u << valid) - 1u);
+          if (keep == 0) continue;
+          alignas(16) float l[3][4], t_max[4], term[3][4];
+          for (int a = 0; a < 3; ++a) {
+            _mm_store_ps(l[a], ls.l[a].v);
+            _mm_store_ps(term[a], ls.term[a].v);
+          }
+          _mm_store_ps(t_max, ls.t_max.v);
+          for (; keep != 0; keep &= keep - 1) {
+            const int lane = std::countr_zero(keep);
+            const std::size_t h = i + static_cast<std::size_t>(lane);
+            Ray& ray = wf.shadow[shadows];
+            ray.origin = glm::vec3(wf.shadow_origin[0][h], wf.shadow_origin[1][h], wf.shadow_origin[2][h]);
+            ray.direction = glm::vec3(l[0][lane], l[1][lane], l[2][lane]);
+            wf.shadow_t[shadows] = t_max[lane];
+            wf.shadow_of[shadows] = wf.slot[h];
+            wf.shadow_term[shadows] = glm::vec3(term[0][lane], term[1][lane], term[2][lane]);
+            ++shadows;
+          }
         }
         rays_ += shadows;
         std::array<bool, kBatch> blocked;

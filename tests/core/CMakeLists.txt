@@ -6,6 +6,7 @@ add_executable(rt_core_tests
   golden_test.cpp
   identity_test.cpp
   image_io_test.cpp
+  light_sample_lanes_test.cpp
   png_filter_test.cpp
   property_test.cpp
   samples_test.cpp
