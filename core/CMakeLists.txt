@@ -4,16 +4,24 @@ add_library(rt_core STATIC
   bvh.cpp
   channel_table.cpp
   image.cpp
+  flip.cpp
   image_compare.cpp
   image_io.cpp
   flat_integrator.cpp
+  image_thumbnail.cpp
   integrator_registry.cpp
+  light_sampler.cpp
   pass_schedule.cpp
+  path_integrator.cpp
+  pfm_decode.cpp
   png_filter.cpp
   renderer.cpp
   whitted_integrator.cpp
   world.cpp
   world_avx2.cpp
+  world_queries.cpp
+  world_records.cpp
+  world_tree.cpp
 )
 # Only this file may use AVX2 (World calls it after checking the CPU); the
 # rest of the core stays baseline x86-64.
