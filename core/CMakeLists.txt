@@ -2,6 +2,7 @@
 # No HTTP and no JSON here.
 add_library(rt_core STATIC
   bvh.cpp
+  channel_table.cpp
   image.cpp
   flip.cpp
   image_compare.cpp
@@ -13,6 +14,7 @@ add_library(rt_core STATIC
   pass_schedule.cpp
   path_integrator.cpp
   pfm_decode.cpp
+  png_filter.cpp
   renderer.cpp
   whitted_integrator.cpp
   world.cpp

@@ -127,7 +127,8 @@ void RedisJobService::poll_owned(RedisClient& c) {
 }
 
 RedisJobService::TileRead RedisJobService::read_tiles(RedisClient& c, const std::string& key, const TileGeometry& g,
-                                                      std::size_t pixel_bytes, char* dst, std::string& error) {
+                                                      std::size_t pixel_bytes, char* dst, std::string& error,
+                                                      std::vector<std::uint8_t>* rendered) {
   // In chunks, so no reply holds more than a few MB.
   constexpr int kChunk = 64;
   const std::size_t row_bytes = static_cast<std::size_t>(g.width) * pixel_bytes;
@@ -145,6 +146,7 @@ RedisJobService::TileRead RedisJobService::read_tiles(RedisClient& c, const std:
       const int x0 = (t % g.cols) * g.tile_w, y0 = (t / g.cols) * g.tile_h;
       const int w = std::min(x0 + g.tile_w, g.width) - x0, h = std::min(y0 + g.tile_h, g.height) - y0;
       const std::size_t tile_row = static_cast<std::size_t>(w) * pixel_bytes;
+      if (rendered != nullptr && px.is_nil()) continue;  // not done yet
       if (px.type != RedisReply::Type::string || px.str.size() != tile_row * static_cast<std::size_t>(h)) {
         error = "tile " + std::to_string(t) + " is missing or has the wrong size";
         return TileRead::bad;
@@ -152,6 +154,10 @@ RedisJobService::TileRead RedisJobService::read_tiles(RedisClient& c, const std:
       for (int y = 0; y < h; ++y) {
         std::memcpy(dst + static_cast<std::size_t>(y0 + y) * row_bytes + static_cast<std::size_t>(x0) * pixel_bytes,
                     px.str.data() + static_cast<std::size_t>(y) * tile_row, tile_row);
+        if (rendered != nullptr) {
+          std::fill_n(rendered->begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(y0 + y) * g.width + x0), w,
+                      std::uint8_t{1});
+        }
       }
     }
   }
