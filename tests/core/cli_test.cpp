@@ -238,7 +238,7 @@ TEST_F(Cli, other_failures_exit_1) {
   EXPECT_EQ(run(quote(small_) + " " + quote(path("out.png")) + " --threads -3").exit_code, 1);
   EXPECT_EQ(run(quote(small_) + " " + quote(path("out.png")) + " --threads many").exit_code, 1);
   EXPECT_EQ(run(quote(small_) + " " + quote(path("out.png")) + " --depth-limit-color grey").exit_code, 1);
-  EXPECT_EQ(run(quote(small_) + " " + quote(path("out.png")) + " --integrator path").exit_code, 1);
+  EXPECT_EQ(run(quote(small_) + " " + quote(path("out.png")) + " --integrator phong").exit_code, 1);
   EXPECT_EQ(run(quote(small_) + " " + quote(path("no-such-dir/out.png"))).exit_code, 1);
   EXPECT_EQ(run("--help").exit_code, 0);
 }
