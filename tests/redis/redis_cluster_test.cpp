@@ -3,10 +3,13 @@
 // accepting server, and a Redis restart.
 
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <thread>
 
 #include "cluster.h"
+#include "core/image_io.h"
 
 namespace rt::test {
 namespace {
@@ -282,6 +285,87 @@ TEST(RedisCluster, RedisRestartedMidJobServersReconnectAndTheJobEnds) {
   const std::string after = submit(cb, sphere_field(7, 64, 48, 4));
   ASSERT_FALSE(after.empty());
   EXPECT_EQ(poll_terminal(ca, after, std::chrono::seconds(20))["state"], "succeeded");
+}
+
+// SAMPLES 16 with --redis (issue 12): a tile carries the linear radiance of all
+// its samples, so the bytes equal rt-render's for one worker and for two (whose
+// tiles are sized from their own measurements); while the job runs, any server
+// assembles preview.png from the tiles done so far (the rest transparent), and
+// the event stream sends `preview` events before `done`.
+TEST(RedisCluster, SixteenSamplesAreByteIdenticalOnOneAndTwoWorkersWithPreviewsFromTiles) {
+  const std::string scene = sphere_field(11, 240, 180, 8);
+  const std::string query = "/v1/jobs?samples=16&seed=5";
+  std::vector<std::string> pngs, f32s;
+  int partial_previews = 0;
+  std::string events;
+  for (int workers = 1; workers <= 2; ++workers) {
+    RedisServer redis("samples16_" + std::to_string(workers));
+    ServerProcess a({"--redis", redis.url(), "--tile-workers", "1"}, "redis_samples_a" + std::to_string(workers));
+    std::unique_ptr<Child> w;
+    if (workers == 2) w = start_worker(redis, {"--tile-workers", "1"}, "redis_samples_w");
+    auto c = a.client();
+    auto r = c.Post(query.c_str(), scene, "text/plain");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 202) << r->body;
+    const json job = json::parse(r->body);
+    EXPECT_EQ(job["samples"], 16);
+    const std::string id = job["id"];
+    std::thread sse;
+    if (workers == 2) {
+      sse = std::thread([&] {
+        auto s = a.client();
+        s.Get(("/v1/jobs/" + id + "/events").c_str(), [&](const char* d, std::size_t n) {
+          events.append(d, n);
+          return events.find("event: done") == std::string::npos;
+        });
+      });
+    }
+    // Previews while it runs: 409 before the first tile, then partial PNGs.
+    const auto deadline = Clock::now() + std::chrono::seconds(120);
+    for (;;) {
+      auto st = json::parse(c.Get(("/v1/jobs/" + id).c_str())->body);
+      if (st["state"] != "queued" && st["state"] != "running") break;
+      if (Clock::now() > deadline) break;
+      auto pv = c.Get(("/v1/jobs/" + id + "/preview.png").c_str());
+      ASSERT_TRUE(pv);
+      if (pv->status == 200 && pv->get_header_value("X-Preview-Partial") == "true") {
+        EXPECT_NE(pv->body.find("tRNS"), std::string::npos);
+        const DecodeResult d = decode_image(pv->body, 1 << 24);
+        EXPECT_TRUE(d.image) << d.error;
+        ++partial_previews;
+      } else if (pv->status != 200) {
+        EXPECT_EQ(pv->status, 409) << pv->body;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    }
+    const json done = poll_terminal(c, id, std::chrono::seconds(120));
+    if (sse.joinable()) sse.join();
+    ASSERT_EQ(done["state"], "succeeded") << done.dump();
+    EXPECT_EQ(done["samples_done"], 16);
+    EXPECT_EQ(done["pass"], done["passes"]);
+    pngs.push_back(png_of(c, id));
+    auto f = c.Get(("/v1/jobs/" + id + "/image.f32").c_str());
+    ASSERT_TRUE(f);
+    f32s.push_back(f->body);
+    auto final_preview = c.Get(("/v1/jobs/" + id + "/preview.png").c_str());
+    ASSERT_TRUE(final_preview);
+    EXPECT_EQ(final_preview->status, 200);
+    EXPECT_TRUE(final_preview->body == pngs.back()) << "after success the preview is the final image";
+  }
+  EXPECT_TRUE(pngs[0] == pngs[1]) << "PNG bytes differ between 1 and 2 workers";
+  EXPECT_TRUE(f32s[0] == f32s[1]) << "float bytes differ between 1 and 2 workers";
+  EXPECT_EQ(f32s[0].size(), 240u * 180u * 12u);
+  // rt-render, one process, the same samples and seed.
+  const std::filesystem::path dir = std::filesystem::path(RT_TEST_ARTIFACTS) / "redis";
+  std::filesystem::create_directories(dir);
+  const std::string in = (dir / "samples16.txt").string(), out = (dir / "samples16.png").string();
+  std::ofstream(in, std::ios::binary) << scene;
+  ASSERT_EQ(std::system((std::string(RT_RENDER_BIN) + " " + in + " " + out + " --samples 16 --seed 5 2>/dev/null").c_str()), 0);
+  EXPECT_TRUE(read_file(out) == pngs[0]) << "the Redis render differs from rt-render --samples 16 --seed 5";
+  EXPECT_GE(partial_previews, 1) << "no partial preview while the job ran";
+  const auto preview_at = events.find("event: preview");
+  EXPECT_NE(preview_at, std::string::npos) << events.substr(0, 2000);
+  EXPECT_LT(preview_at, events.find("event: done")) << events.substr(0, 2000);
 }
 
 TEST(RedisCluster, WorkerOnlyNeedsRedis) {
