@@ -2,6 +2,7 @@
 # No HTTP and no JSON here.
 add_library(rt_core STATIC
   bvh.cpp
+  channel_table.cpp
   image.cpp
   flip.cpp
   image_compare.cpp
@@ -13,10 +14,14 @@ add_library(rt_core STATIC
   pass_schedule.cpp
   path_integrator.cpp
   pfm_decode.cpp
+  png_filter.cpp
   renderer.cpp
   whitted_integrator.cpp
   world.cpp
   world_avx2.cpp
+  world_queries.cpp
+  world_records.cpp
+  world_tree.cpp
 )
 # Only this file may use AVX2 (World calls it after checking the CPU); the
 # rest of the core stays baseline x86-64.

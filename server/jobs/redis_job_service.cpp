@@ -11,6 +11,7 @@
 
 #include "api/scene_json.h"
 #include "core/image_io.h"
+#include "core/integrator_name.h"
 #include "core/renderer.h"
 #include "core/world.h"
 #include "server/jobs/redis_job_internal.h"
@@ -207,6 +208,17 @@ std::optional<api::JobStatus> RedisJobService::parse_status(const RedisReply& r,
     s.preview_seq = static_cast<std::uint64_t>(done);
     s.preview_partial = true;
   }
+  if (cancelled && !j.at(10).is_nil()) {
+    // Frozen at cancel time (cancel.lua): a render shared with other jobs goes
+    // on, and this job's progress, timings and version must not follow it.
+    s.progress = static_cast<double>(to_int(j.at(8)).value_or(0)) / static_cast<double>(total);
+    s.started_at.reset();
+    if (auto v = to_int(j.at(9))) s.started_at = from_ms(*v);
+    s.finished_at = from_ms(to_int(j.at(7)).value_or(now_ms()));
+    s.render_ms.reset();
+    s.rays = 0;
+    s.version = static_cast<std::uint64_t>(to_int(j.at(10)).value_or(0) + to_int(j.at(6)).value_or(0));
+  }
   if (render_missing && !cancelled) {
     // A record whose render is gone (trimmed, or lost with Redis's data): nothing to serve.
     s.state = JobState::failed;
@@ -329,7 +341,7 @@ api::ResultLookup RedisJobService::result(const std::string& id) {
   }
   const std::string rid = r.at(1).at(0).text();
   const RedisReply& rd = r.at(2);
-  const Integrator integrator = rd.at(15).text() == "flat" ? Integrator::flat : Integrator::whitted;
+  const Integrator integrator = integrator_from_name(rd.at(15).text()).value_or(Integrator::whitted);
   TileGeometry g;
   g.width = out.status->width;
   g.height = out.status->height;
@@ -425,7 +437,7 @@ api::SubmitResult RedisJobService::submit(api::SubmitRequest req) {
   const std::string new_rid = "r" + new_id();
   std::string scene_json = api::encode_json_scene(req.scene).dump();
   const std::string dlc = options_field(req.options, req.scene.samples);
-  const std::string integrator = req.scene.integrator == Integrator::flat ? "flat" : "whitted";
+  const std::string integrator(integrator_name(req.scene.integrator));
   const auto created = now_ms();
   auto c = pool_.acquire();
   const RedisReply r = eval(*c, lua::kSubmit,
