@@ -81,9 +81,12 @@ test('compare practice2 with the official reference', { timeout: 100000 }, async
     await screenshot(page, T, 'diff');
     await page.uncheck('#diff-enlarge');
     const raw = await marked();
-    // unenlarged, the marked pixels are exactly the ones the server counted as not equal
-    assert.equal(raw.n, Math.round((1 - api.exact_share) * 1920 * 1080));
-    assert.ok(enlarged.n > raw.n * 4, `enlarged ${enlarged.n} vs raw ${raw.n}`);
+    // unenlarged, the server's own diff.png: at least the pixels it counted as not equal (it
+    // also marks a square around each, so that isolated ones show at 1080p); enlarged, more
+    const differing = Math.round((1 - api.exact_share) * 1920 * 1080);
+    assert.ok(differing > 0);
+    assert.ok(raw.n >= differing, `diff.png marks ${raw.n} pixels, ${differing} differ`);
+    assert.ok(enlarged.n > raw.n, `enlarged ${enlarged.n} vs raw ${raw.n}`);
 
     // a new threshold compares again
     await page.fill('#threshold', '0');
