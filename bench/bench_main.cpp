@@ -2,9 +2,14 @@
 // one frame's work over several runs after a warm-up, as one machine-readable
 // RESULT line each, then a table. Implementations:
 //   ours           the full renderer (rt::render), 1 thread and all threads
+//                  (the only row of the path-traced practice3_* scenes)
 //   ours-trace     World::intersect/occluded over the frame's recorded rays
 //   embree-trace   the same rays through rtcIntersect1/rtcOccluded1
 //   embree-trace8  the same rays in packets through rtcIntersect8/rtcOccluded8
+//   to-8bit, png-encode (practice2): the frame's tone mapping to 8 bits and
+//                  its PNG encode, one thread
+//   ours-samples16, ours-progressive16 (practice2): 16 samples a pixel in one
+//                  pass and in progressive passes, all threads
 // The embree tracers' answers are checked against ours (same object, |dt| <=
 // 1e-3 t, same shadow verdict) and the agreement share is printed.
 
@@ -94,14 +99,45 @@ void print_result(const Result& r) {
   std::fflush(stdout);
 }
 
+// Samples per pixel (issue 12): 16 samples in one pass against 16 x the
+// 1-sample render (goal <= 1.05 x 16), and the same 16 samples in the passes
+// of pass_schedule() with a pass callback, as a progressive job renders them
+// (goal <= 1.05 x the single pass).
+void bench_samples(const std::string& name, const rt::Scene& base, int runs, int threads, std::vector<Result>& results,
+                   std::vector<std::string>& notes) {
+  rt::RenderOptions options;
+  options.threads = threads;
+  rt::RenderStats stats;
+  const double one_ms = median_ms(runs, [&] { (void)rt::render(base, options, {}, nullptr, &stats); });
+  rt::Scene scene = base;
+  scene.samples = 16;
+  const double single_ms = median_ms(runs, [&] { (void)rt::render(scene, options, {}, nullptr, &stats); });
+  results.push_back(Result{name, "ours-samples16", threads, single_ms, stats.rays});
+  print_result(results.back());
+  int passes = 0;
+  const rt::PassFn on_pass = [&passes](const rt::PassInfo& info, const rt::HdrImage&) { passes = info.passes; };
+  const double progressive_ms = median_ms(runs, [&] { (void)rt::render(scene, options, {}, nullptr, &stats, on_pass); });
+  results.push_back(Result{name, "ours-progressive16", threads, progressive_ms, stats.rays});
+  print_result(results.back());
+  std::printf("SAMPLES scene=%s threads=%d one_ms=%.3f samples16_ms=%.3f cost=%.3f progressive16_ms=%.3f passes=%d "
+              "overhead=%.3f\n",
+              name.c_str(), threads, one_ms, single_ms, single_ms / (16.0 * one_ms), progressive_ms, passes,
+              progressive_ms / single_ms);
+  notes.push_back(name + ": 16 samples cost " + std::to_string(single_ms / (16.0 * one_ms)) +
+                  " x 16 single samples; progressive in " + std::to_string(passes) + " passes " +
+                  std::to_string(progressive_ms / single_ms) + " x the single pass");
+}
+
 void usage() {
   std::fprintf(stderr,
-               "usage: rt-bench [--runs N] [--scene NAME]... [--data DIR]\n"
+               "usage: rt-bench [--runs N] [--scene NAME]... [--data DIR] [--clock cpu] [--no-trace]\n"
                "  --runs N      timed runs per measurement after one warm-up (default 7, at least 5)\n"
-               "  --scene NAME  practice2, anchor, stress-1k, stress-10k (default: all)\n"
+               "  --scene NAME  practice2, anchor, stress-1k, stress-10k, practice3_1, practice3_2,\n"
+               "                practice3_3 (path-traced at 64 samples: 3 runs) (default: all)\n"
                "  --data DIR    the tests/data directory (default: the source tree's)\n"
                "  --clock cpu   report process CPU time instead of wall time (for comparing\n"
-               "                changes on a busy machine; not for the published figures)\n");
+               "                changes on a busy machine; not for the published figures)\n"
+               "  --no-trace    only the renderer rows (and to-8bit, png-encode), no ray-set tracers\n");
 }
 
 }  // namespace
@@ -110,6 +146,7 @@ int main(int argc, char** argv) {
   int runs = 7;
   std::string data = RT_BENCH_DATA;
   std::vector<std::string> only;
+  bool trace = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--runs" && i + 1 < argc) {
@@ -118,6 +155,8 @@ int main(int argc, char** argv) {
       only.emplace_back(argv[++i]);
     } else if (a == "--clock" && i + 1 < argc) {
       g_cpu_clock = std::string(argv[++i]) == "cpu";
+    } else if (a == "--no-trace") {
+      trace = false;
     } else if (a == "--data" && i + 1 < argc) {
       data = argv[++i];
     } else {
@@ -129,7 +168,10 @@ int main(int argc, char** argv) {
   const std::vector<BenchScene> scenes = {{"practice2", "course/practice2.txt"},
                                           {"anchor", "bench/anchor.txt"},
                                           {"stress-1k", "bench/stress-1k.txt"},
-                                          {"stress-10k", "bench/stress-10k.txt"}};
+                                          {"stress-10k", "bench/stress-10k.txt"},
+                                          {"practice3_1", "course/practice3_1.txt"},
+                                          {"practice3_2", "course/practice3_2.txt"},
+                                          {"practice3_3", "course/practice3_3.txt"}};
   const int all_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::vector<Result> results;
   std::vector<std::string> notes;
@@ -148,36 +190,52 @@ int main(int argc, char** argv) {
       return 1;
     }
     const rt::Scene& scene = *decoded.scene;
+    // A path-traced frame (its own SAMPLES) takes seconds: fewer runs, and
+    // no recorded-ray rows (the recorder replays the Whitted integrator).
+    const bool path = scene.integrator == rt::Integrator::path;
+    const int render_runs = path ? std::min(runs, 3) : runs;
 
     // The full renderer.
     rt::HdrImage last;
+    std::uint64_t frame_rays = 0;
     std::vector<int> thread_counts = {1};
     if (all_threads > 1) thread_counts.push_back(all_threads);
     for (const int threads : thread_counts) {
       rt::RenderOptions options;
       options.threads = threads;
       rt::RenderStats stats;
-      const double ms = median_ms(runs, [&] { last = rt::render(scene, options, {}, nullptr, &stats); });
+      const double ms = median_ms(render_runs, [&] { last = rt::render(scene, options, {}, nullptr, &stats); });
       results.push_back(Result{bs.name, "ours", threads, ms, stats.rays});
       print_result(results.back());
+      frame_rays = stats.rays;
     }
+    if (bs.name == "practice2") bench_samples(bs.name, scene, runs, all_threads, results, notes);
     if (bs.name == "practice2") {
-      const rt::Image8 img = rt::to_8bit(last, scene.integrator);
+      // The output path of a finished frame, on one thread: tone mapping to
+      // 8 bits, then the PNG (rays=0: no rays in these rows).
+      rt::Image8 img;
+      const double to8_ms = median_ms(runs, [&] { img = rt::to_8bit(last, scene.integrator); });
+      results.push_back(Result{bs.name, "to-8bit", 1, to8_ms, 0});
+      print_result(results.back());
       std::size_t bytes = 0;
       const double ms = median_ms(runs, [&] { bytes = rt::encode_png(img).size(); });
+      results.push_back(Result{bs.name, "png-encode", 1, ms, 0});
+      print_result(results.back());
       std::printf("PNG scene=%s width=%d height=%d ms=%.3f bytes=%zu\n", bs.name.c_str(), img.width, img.height,
                   ms, bytes);
       notes.push_back("PNG encode of " + bs.name + " " + std::to_string(img.width) + "x" +
                       std::to_string(img.height) + ": " + std::to_string(ms) + " ms");
     }
 
+    if (!trace || path) continue;
+
     // The recorded ray set of one frame, through each tracer on one thread.
     const rt::World world(scene);
     const rt::bench::RaySet rays = rt::bench::record_rays(world, rt::RenderOptions{});
-    if (rays.size() != results.back().rays) {
+    if (rays.size() != frame_rays) {
       std::fprintf(stderr, "rt-bench: %s: recorded %llu rays but the renderer traced %llu\n", bs.name.c_str(),
                    static_cast<unsigned long long>(rays.size()),
-                   static_cast<unsigned long long>(results.back().rays));
+                   static_cast<unsigned long long>(frame_rays));
     }
     rt::bench::TraceAnswers ours;
     ours.resize_for(rays);

@@ -1,7 +1,5 @@
 #include "core/renderer.h"
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <array>
 #include <cassert>
@@ -12,6 +10,7 @@
 #include <vector>
 
 #include "core/camera_rays.h"
+#include "core/huge_pages.h"
 #include "core/pass_schedule.h"
 #include "core/radiance_integrator.h"
 #include "core/sampler.h"
@@ -27,17 +26,11 @@ struct TileGrid {
 
 // Sizes `rgb` to n floats, left unwritten: every pixel is written by its
 // tile (a cancelled render's image is never used), so the pages are first
-// touched by the render threads, in parallel. A 1920x1080 framebuffer is
-// 25 MB: in 4 KiB pages that is ~6000 page faults; asking for transparent
-// huge pages before the first touch turns them into a dozen.
+// touched by the render threads, in parallel, and in huge pages.
 void allocate_framebuffer(FloatBuffer& rgb, std::size_t n) {
   rgb.clear();
   rgb.reserve(n);
-  constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;
-  const auto begin = reinterpret_cast<std::uintptr_t>(rgb.data());
-  const std::uintptr_t first = (begin + kHugePage - 1) & ~(kHugePage - 1);
-  const std::uintptr_t last = (begin + n * sizeof(float)) & ~(kHugePage - 1);
-  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);  // advice only
+  advise_huge_pages(rgb.data(), n * sizeof(float));
   rgb.resize(n);
 }
 
@@ -117,7 +110,7 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
 }
 
 HdrImage render(const Scene& scene, const RenderOptions& options, const ProgressFn& progress,
-                const std::atomic<bool>* cancel, RenderStats* stats, const PassFn& on_pass) {
+                const std::atomic<bool>* cancel, RenderStats* stats, const PassFn& on_pass, const TileFn& on_tile) {
   const auto start = std::chrono::steady_clock::now();
   HdrImage img;
   img.width = scene.width;
@@ -165,6 +158,7 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
           stopped.store(true, std::memory_order_relaxed);
           break;
         }
+        if (on_tile) on_tile(rect, range, img);
         const long long d = work_done.fetch_add(range.count, std::memory_order_acq_rel) + range.count;
         if (progress) progress(static_cast<int>(d / work_scale), static_cast<int>(total_work / work_scale), total_rays);
       }

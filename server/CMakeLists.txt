@@ -1,7 +1,6 @@
 # server/ by concern: jobs/ (the JobService implementations), http/ (the HTTP
 # server, rt-server's settings, its log), cli/ (one file per executable),
 # web/ (the frontend, served from disk), examples/ (scenes the frontend offers).
-include(${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake)
 
 add_executable(rt-render cli/rt_render.cpp)
 target_link_libraries(rt-render PRIVATE rt_scene_codecs rt_core rt_warnings)
@@ -24,9 +23,12 @@ add_library(rt_server_lib STATIC
   http/http_server.cpp
   http/log.cpp
   jobs/local_job_service.cpp
+  jobs/preview_image.cpp
+  jobs/preview_maker.cpp
   jobs/redis_assembler.cpp
   jobs/redis_client.cpp
   jobs/redis_job_service.cpp
+  jobs/redis_preview.cpp
   jobs/redis_recovery.cpp
   jobs/redis_tile_queue.cpp
   jobs/redis_tile_worker.cpp

@@ -8,7 +8,9 @@
 
 #include "core/image_io.h"
 #include "core/integrator_name.h"
+#include "core/pass_schedule.h"
 #include "core/renderer.h"
+#include "server/jobs/preview_maker.h"
 
 namespace rt::server {
 
@@ -17,6 +19,8 @@ using Steady = std::chrono::steady_clock;
 
 namespace {
 constexpr std::size_t kMaxGoneIds = 100000;  // remembered ids of dropped jobs (for 410 rather than 404)
+// A long first pass shows its finished tiles at most this often.
+constexpr std::chrono::milliseconds kPreviewInterval{500};
 
 // The fault a scene asks for under --fault-injection (LocalQueueConfig), 0 = none.
 int injected_fault(const Scene& s) {
@@ -100,6 +104,7 @@ api::SubmitResult LocalJobService::submit(api::SubmitRequest req) {
     render->key = req.key;
     render->scene = std::move(req.scene);
     render->options = req.options;
+    render->passes = static_cast<int>(pass_schedule(render->scene.samples).size());
     by_key_.emplace(render->key, render);
     queue_.push_back(render);
     work_.notify_one();
@@ -137,6 +142,15 @@ api::JobStatus LocalJobService::status_locked(const Job& j) const {
   s.finished_at = r.finished_at;
   s.render_ms = r.render_ms;
   s.rays = r.rays;
+  s.samples = r.scene.samples;
+  s.samples_done = r.samples_done;
+  s.pass = r.pass;
+  s.passes = r.passes;
+  s.preview_seq = r.preview_seq;
+  if (r.preview) {
+    s.preview_samples = r.preview->info().samples;
+    s.preview_partial = r.preview->info().partial;
+  }
   s.integrator = std::string(integrator_name(r.scene.integrator));
   s.warnings = j.warnings;
   s.error = r.error;
@@ -233,6 +247,28 @@ api::ResultLookup LocalJobService::result(const std::string& id) {
   else {
     out.lookup = api::Lookup::found;
     out.result = j.render->result;
+  }
+  return out;
+}
+
+api::PreviewLookup LocalJobService::preview(const std::string& id) {
+  std::shared_ptr<PreviewSnapshot> snap;
+  api::PreviewLookup out;
+  {
+    std::lock_guard lock(mu_);
+    evict_locked();
+    auto it = jobs_.find(id);
+    if (it == jobs_.end()) return {gone_.count(id) ? api::Lookup::gone : api::Lookup::unknown, std::nullopt, nullptr};
+    const Job& j = it->second;
+    out.status = status_locked(j);
+    const JobState st = out.status->state;
+    if (gone_locked(j)) out.lookup = api::Lookup::gone;
+    else if ((st != JobState::running && st != JobState::succeeded) || !j.render->preview) out.lookup = api::Lookup::not_ready;
+    else snap = j.render->preview;
+  }
+  if (snap) {
+    out.lookup = api::Lookup::found;
+    out.preview = snap->encoded();  // outside the lock: the first ask encodes
   }
   return out;
 }
@@ -370,9 +406,29 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
       ++raw->version;
       changed_.notify_all();
     };
+    PreviewMaker previews(r->scene.width, r->scene.height, kPreviewInterval,
+                          [this, raw = r.get()](HdrImage mean, std::vector<std::uint8_t> rendered, int pass,
+                                                int samples, bool partial) {
+                            api::Preview info;
+                            info.pass = pass;
+                            info.samples = samples;
+                            info.partial = partial;
+                            std::lock_guard lock(mu_);
+                            info.seq = raw->preview_seq + 1;
+                            if (!partial) {
+                              raw->pass = pass;
+                              raw->samples_done = samples;
+                            }
+                            publish_preview_locked(*raw, std::make_shared<PreviewSnapshot>(
+                                                             std::move(mean), std::move(rendered), raw->scene.integrator,
+                                                             std::move(info)));
+                          });
     const int fault = config_.fault_injection ? injected_fault(r->scene) : 0;
     if (fault != 0 && fault != 4) throw_injected(fault);
-    HdrImage hdr = rt::render(r->scene, opt, progress, &r->cancel, &stats);
+    HdrImage hdr = rt::render(
+        r->scene, opt, progress, &r->cancel, &stats,
+        [&previews](const PassInfo& info, const HdrImage& mean) { previews.on_pass(info, mean); },
+        [&previews](const PixelRect& rect, SampleRange range, const HdrImage& sum) { previews.on_tile(rect, range, sum); });
     if (!stats.cancelled) {
       if (fault == 4) throw_injected(fault);
       result = std::make_shared<api::RenderResult>();
@@ -409,6 +465,15 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
     r->state = JobState::succeeded;
     r->progress = 1.0;
     r->result = result;
+    r->pass = r->passes;
+    r->samples_done = r->scene.samples;
+    // From now on the preview is the final image (the PNG the result holds).
+    api::Preview fin;
+    fin.png = std::shared_ptr<const std::string>(result, &result->png);
+    fin.pass = r->passes;
+    fin.samples = r->scene.samples;
+    fin.seq = ++r->preview_seq;
+    r->preview = std::make_shared<PreviewSnapshot>(std::move(fin));
     ++renders_total_;
     const double secs = ms / 1000.0;
     std::size_t b = 0;
@@ -419,6 +484,7 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
   if (r->state != JobState::succeeded || r->refs <= 0) {
     if (auto it = by_key_.find(r->key); it != by_key_.end() && it->second == r) by_key_.erase(it);
     r->result.reset();
+    r->preview.reset();
   } else {
     retained_.push_back(r);
     retained_bytes_ += result->bytes();
@@ -429,9 +495,17 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
   changed_.notify_all();
 }
 
+void LocalJobService::publish_preview_locked(Render& r, std::shared_ptr<PreviewSnapshot> p) {
+  r.preview = std::move(p);
+  r.preview_seq = r.preview->info().seq;
+  ++r.version;
+  changed_.notify_all();
+}
+
 void LocalJobService::evict_render_locked(const std::shared_ptr<Render>& r) {
   if (r->result) retained_bytes_ -= r->result->bytes();
   r->result.reset();
+  r->preview.reset();
   r->evicted = true;
   ++r->version;
   retained_.remove(r);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "core/integrator_name.h"
 #include "server/jobs/redis_job_internal.h"
 #include "server/jobs/redis_lua.h"
 
@@ -77,7 +78,7 @@ bool RedisJobService::adopt(RedisClient& c, const std::string& rid) {
   o->key = r.at(1).text();
   o->scene_json = r.at(2).text();
   o->dlc = r.at(3).text();
-  o->integrator = r.at(4).text() == "flat" ? Integrator::flat : Integrator::whitted;
+  o->integrator = integrator_from_name(r.at(4).text()).value_or(Integrator::whitted);
   o->geo.width = static_cast<int>(to_int(r.at(5)).value_or(0));
   o->geo.height = static_cast<int>(to_int(r.at(6)).value_or(0));
   o->geo.tile_w = static_cast<int>(to_int(r.at(7)).value_or(1));
@@ -98,7 +99,7 @@ void RedisJobService::restore(RedisClient& c, Owned& o) {
   for (const auto& [id, fields] : o.jobs) jobs.push_back({{"id", id}, {"fields", fields}});
   const RedisReply r =
       eval(c, lua::kRestore,
-           {o.rid, o.key, std::to_string(now_ms()), o.scene_json, o.dlc, o.integrator == Integrator::flat ? "flat" : "whitted",
+           {o.rid, o.key, std::to_string(now_ms()), o.scene_json, o.dlc, std::string(integrator_name(o.integrator)),
             std::to_string(o.geo.width), std::to_string(o.geo.height), std::to_string(o.geo.tile_w),
             std::to_string(o.geo.tile_h), std::to_string(o.geo.cols), std::to_string(o.geo.rows), process_id_,
             std::to_string(config_.lease.count()), std::to_string(o.version + 1), jobs.dump()});

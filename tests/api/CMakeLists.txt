@@ -1,4 +1,4 @@
-# The OpenAPI document and the scene JSON Schema (api/openapi.cpp): against the
+# The OpenAPI document and the scene JSON Schema (api/openapi.json, api/scene.schema.json): against the
 # route table and the JSON scene decoder (rt_openapi_tests), and through a real
 # JSON Schema validator, python3-jsonschema (validate_openapi.py).
 
@@ -14,7 +14,7 @@ endif()
 add_executable(rt_openapi_tests openapi_test.cpp)
 target_link_libraries(rt_openapi_tests PRIVATE GTest::gtest_main ${RT_OPENAPI_TEST_LIBS} rt_warnings)
 target_compile_definitions(rt_openapi_tests PRIVATE ${RT_OPENAPI_TEST_DEFS})
-gtest_discover_tests(rt_openapi_tests PROPERTIES TIMEOUT 60)
+gtest_discover_tests(rt_openapi_tests PROPERTIES TIMEOUT 60 LABELS api)
 
 # Writes the documents (and decodes scenes) for validate_openapi.py.
 add_executable(rt-dump-openapi dump_openapi.cpp)
@@ -36,7 +36,23 @@ add_test(NAME openapi.jsonschema
     --data ${CMAKE_CURRENT_SOURCE_DIR}/data
     --scenes ${RT_TEST_DATA}/scenes
     --course ${RT_TEST_DATA}/course)
-set_tests_properties(openapi.jsonschema PROPERTIES TIMEOUT 300)
+set_tests_properties(openapi.jsonschema PROPERTIES TIMEOUT 300 LABELS api)
+
+# The served document through the ecosystem's linter: Redocly CLI, the version
+# pinned in package.json (./test.sh runs npm ci here), recommended rules
+# (redocly.yaml); any error or warning fails.
+find_program(RT_NODE node)
+if(RT_NODE)
+  add_test(NAME openapi.redocly_lint
+    COMMAND ${RT_OPENAPI_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/redocly_lint.py
+      --tool $<TARGET_FILE:rt-dump-openapi>
+      --work ${CMAKE_CURRENT_BINARY_DIR}/redocly-lint
+      --redocly ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/.bin/redocly
+      --config ${CMAKE_CURRENT_SOURCE_DIR}/redocly.yaml)
+  set_tests_properties(openapi.redocly_lint PROPERTIES TIMEOUT 300 LABELS api)
+else()
+  message(STATUS "openapi.redocly_lint: node not found, not registered")
+endif()
 
 # docs/API.md names exactly the routes of the OpenAPI document.
 add_executable(rt_api_guide_tests api_guide_test.cpp)
