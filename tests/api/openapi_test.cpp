@@ -33,7 +33,7 @@ using rt::api::scene_json_schema;
 
 const std::set<std::string> kHttpMethods = {"get", "put", "post", "delete", "options", "head", "patch", "trace"};
 // Routes open without the bearer token (API.md: /healthz, /readyz; /metrics and the frontend too).
-const std::set<std::string> kOpenPaths = {"/", "/healthz", "/readyz", "/metrics"};
+const std::set<std::string> kOpenPaths = {"/", "/healthz", "/readyz", "/metrics", "/problems/{type}"};
 
 std::string lower(std::string_view s) {
   std::string o(s);
@@ -293,6 +293,26 @@ TEST(OpenApi, DocumentsTheDetailsTheServerImplements) {
   EXPECT_TRUE(has(codes(render), {"200", "400", "401", "413", "415", "429", "500", "503"}));
   EXPECT_TRUE(render["responses"]["200"]["headers"].contains("X-Job-Id"));
   EXPECT_TRUE(render["responses"]["503"]["headers"].contains("Location"));
+  // Past timeout_ms the job goes on: 202 with its Location and status.
+  EXPECT_TRUE(render["responses"]["202"]["headers"].contains("Location"));
+  EXPECT_EQ(render["responses"]["202"]["content"]["application/json"]["schema"]["$ref"], "#/components/schemas/JobStatus");
+
+  // Image routes: one byte range (206 with Content-Range, 416 past the end).
+  for (const char* p : {"/v1/jobs/{id}/image.png", "/v1/jobs/{id}/image.ppm", "/v1/jobs/{id}/image.pfm",
+                        "/v1/jobs/{id}/image.f32"}) {
+    const json& op = paths[p]["get"];
+    EXPECT_TRUE(has(codes(op), {"206", "416"})) << p;
+    EXPECT_TRUE(param_names(op, paths[p]).count("Range")) << p;
+    EXPECT_TRUE(deref(doc, op["responses"]["206"])["headers"].contains("Content-Range")) << p;
+    EXPECT_TRUE(deref(doc, op["responses"]["200"])["headers"].contains("Accept-Ranges")) << p;
+  }
+  // The gallery's thumbnail: a PNG with an ETag, 409 before the job succeeded.
+  const json& thumb = paths["/v1/jobs/{id}/thumb.png"]["get"];
+  EXPECT_TRUE(has(codes(thumb), {"200", "304", "404", "409", "410"}));
+  EXPECT_TRUE(thumb["responses"]["200"]["content"].contains("image/png"));
+  EXPECT_TRUE(thumb["responses"]["200"]["headers"].contains("ETag"));
+  // Problem types resolve to a page.
+  EXPECT_TRUE(paths["/problems/{type}"]["get"]["responses"]["200"]["content"].contains("text/html"));
   for (const char* ct : {"image/png", "image/x-portable-pixmap", "image/x-portable-floatmap", "application/octet-stream"}) {
     EXPECT_TRUE(render["responses"]["200"]["content"].contains(ct)) << ct;
   }
