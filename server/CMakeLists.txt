@@ -23,9 +23,12 @@ add_library(rt_server_lib STATIC
   http/http_server.cpp
   http/log.cpp
   jobs/local_job_service.cpp
+  jobs/preview_image.cpp
+  jobs/preview_maker.cpp
   jobs/redis_assembler.cpp
   jobs/redis_client.cpp
   jobs/redis_job_service.cpp
+  jobs/redis_preview.cpp
   jobs/redis_recovery.cpp
   jobs/redis_tile_queue.cpp
   jobs/redis_tile_worker.cpp

@@ -19,6 +19,7 @@
 
 #include "api/scene_codec.h"
 #include "core/image_io.h"
+#include "core/integrator_name.h"
 #include "core/renderer.h"
 
 namespace {
@@ -27,7 +28,8 @@ constexpr int kExitOk = 0, kExitFailure = 1, kExitBadScene = 2;
 
 void usage(std::ostream& os) {
   os << "usage: rt-render SCENE OUT [--format png|ppm|pfm|f32] [--threads N]\n"
-        "                 [--depth-limit-color background|black] [--integrator flat|whitted] [--strict]\n"
+        "                 [--depth-limit-color background|black] [--integrator whitted|flat|path] [--strict]\n"
+        "                 [--samples N] [--seed S]\n"
         "  SCENE  a .txt (course format) or .json scene, or - for standard input\n"
         "  OUT    the image to write (format from its extension unless --format), or - for standard output\n";
 }
@@ -40,6 +42,7 @@ struct Args {
   std::string scene_path, out_path;
   std::optional<rt::ImageFormat> format;
   std::optional<rt::Integrator> integrator;
+  std::optional<int> samples;  // --samples: overrides the scene's SAMPLES
   rt::RenderOptions options;
   rt::api::DecodeOptions decode;
 };
@@ -70,13 +73,31 @@ bool parse_option(std::string_view a, std::string_view v, Args& out) {
     }
     return true;
   }
+  if (a == "--samples") {
+    int n = 0;
+    const auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), n);
+    if (ec != std::errc() || p != v.data() + v.size() || n < 1 || n > out.decode.limits.max_samples) {
+      std::cerr << "rt-render: --samples takes a number from 1 to " << out.decode.limits.max_samples << "\n";
+      return false;
+    }
+    out.samples = n;
+    return true;
+  }
+  if (a == "--seed") {
+    const auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), out.options.seed);
+    if (v.empty() || ec != std::errc() || p != v.data() + v.size()) {
+      std::cerr << "rt-render: --seed takes a number from 0 to 18446744073709551615\n";
+      return false;
+    }
+    return true;
+  }
   // --integrator
-  if (v == "whitted") out.integrator = rt::Integrator::whitted;
-  else if (v == "flat") out.integrator = rt::Integrator::flat;
-  else {
-    std::cerr << "rt-render: --integrator is flat or whitted\n";
+  const std::optional<rt::Integrator> integrator = rt::integrator_from_name(v);
+  if (!integrator) {
+    std::cerr << "rt-render: --integrator is whitted, flat or path\n";
     return false;
   }
+  out.integrator = *integrator;
   return true;
 }
 
@@ -88,7 +109,8 @@ std::optional<int> parse_args(int argc, char** argv, Args& out) {
       usage(std::cout);
       return kExitOk;
     }
-    if (a == "--format" || a == "--threads" || a == "--depth-limit-color" || a == "--integrator") {
+    if (a == "--format" || a == "--threads" || a == "--depth-limit-color" || a == "--integrator" ||
+        a == "--samples" || a == "--seed") {
       if (i + 1 >= argc) {
         std::cerr << "rt-render: " << a << " needs a value\n";
         return kExitFailure;
@@ -211,6 +233,7 @@ std::optional<rt::Scene> decode(const Args& a, const std::string& body) {
     return std::nullopt;
   }
   if (a.integrator) decoded.scene->integrator = *a.integrator;
+  if (a.samples) decoded.scene->samples = *a.samples;
   return std::move(*decoded.scene);
 }
 

@@ -35,7 +35,9 @@ std::shared_ptr<RedisJobService::RenderContext> RedisJobService::context(RedisCl
     return nullptr;
   }
   ctx->scene = std::move(*d.scene);
-  ctx->options.depth_limit_color = r.at(1).text() == "black" ? DepthLimitColor::black : DepthLimitColor::background;
+  const OptionsField opt = parse_options_field(r.at(1).text());
+  ctx->options = opt.options;
+  if (opt.samples) ctx->scene.samples = *opt.samples;
   ctx->options.threads = 1;
   ctx->geo.width = static_cast<int>(to_int(r.at(2)).value_or(0));
   ctx->geo.height = static_cast<int>(to_int(r.at(3)).value_or(0));

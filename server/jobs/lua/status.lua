@@ -8,5 +8,5 @@ if not j[1] then
 end
 local r = redis.call('HMGET', rkey(j[1]), 'state', 'done', 'total', 'width', 'height', 'started_ms', 'finished_ms',
                      'render_ms', 'rays', 'err_type', 'err_title', 'err_detail', 'key', 'version', 'evicted',
-                     'integrator', 'tw', 'th', 'cols', 'rows')
+                     'integrator', 'tw', 'th', 'cols', 'rows', 'dlc')
 return {2, j, r}
