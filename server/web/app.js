@@ -77,10 +77,12 @@ function showIssues(errors, warnings, source, encoding) {
       line = encoding === 'json' ? lineOfPointer(source, issue.path, issue.message, index) : 1;
       where = `${issue.path || '(root)'} · line ${line}`;
     } else {
-      line = 1;
+      // A scene-wide issue (a command the scene lacks altogether): no line
+      // of the text is to blame, so none is marked (issue 17.4).
+      line = 0;
       where = 'scene';
     }
-    markers.push({ line, message: issue.message, severity });
+    if (line > 0) markers.push({ line, message: issue.message, severity });
     items.push({ line, where, message: issue.message, severity, path: issue.path });
   };
   for (const e of errors ?? []) add(e, 'error');
@@ -98,7 +100,7 @@ function showIssues(errors, warnings, source, encoding) {
       b.innerHTML = '<span class="where"></span> <span class="msg"></span>';
       b.querySelector('.where').textContent = it.where;
       b.querySelector('.msg').textContent = it.message;
-      b.addEventListener('click', () => editor.goToLine(it.line));
+      if (it.line > 0) b.addEventListener('click', () => editor.goToLine(it.line));
       li.appendChild(b);
       return li;
     }),

@@ -199,3 +199,30 @@ test('error notes never cover the text they describe', { timeout: 60000 }, async
     await screenshot(page, T, 'notes-narrow');
   });
 });
+
+test('a typo of a required command is the error at its own line, a missing one marks no line', { timeout: 60000 }, async () => {
+  await withPage(async ({ page, url, allowConsoleError }) => {
+    await openApp(page, url);
+    await pickExample(page, 'practice1.txt');
+    const lines = (await page.inputValue('#source')).split('\n');
+    const cam = lines.findIndex((l) => l.startsWith('CAMERA_POSITION '));
+    const dims = lines.findIndex((l) => l.startsWith('DIMENSIONS '));
+    assert.ok(cam >= 0 && dims >= 0);
+    lines[cam] = lines[cam].replace('CAMERA_POSITION', 'CAMERA_POSITON');
+    lines[dims] = '';  // DIMENSIONS gone: a scene-wide error, no line to blame
+    await replaceSource(page, lines.join('\n'));
+
+    allowConsoleError(/status of 400/);
+    await page.click('#render');
+    await page.waitForSelector('#problems li.error');
+    await screenshot(page, T, 'typo-and-missing');
+    // only the typo's line is marked red, and its note suggests the command
+    const errorLines = await page.$$eval('#gutter .ln.error', (els) => els.map((e) => Number(e.dataset.line)));
+    assert.deepEqual(errorLines, [cam + 1]);
+    assert.match(await page.locator(`#notes .note.error[data-line="${cam + 1}"]`).textContent(), /did you mean CAMERA_POSITION/);
+    // the problem list: the typo first, then the scene-wide error without a line
+    const items = await page.$$eval('#problems li.error', (els) => els.map((e) => e.textContent));
+    assert.match(items[0], new RegExp(`line ${cam + 1}.*CAMERA_POSITION`));
+    assert.ok(items.some((t) => /^scene\b.*DIMENSIONS/.test(t.trim())), `items ${JSON.stringify(items)}`);
+  });
+});
