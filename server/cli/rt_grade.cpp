@@ -127,9 +127,11 @@ int main(int argc, char** argv) {
     else if (a == "--count" && parse(v, count) && count >= 1 && count <= 1000) {}
     else if (a == "--seed" && parse(v, seed)) have_seed = true;
     else if (a == "--time-limit") {
+      // strtod needs a terminated string that outlives the end pointer.
+      const std::string text(v);
       char* end = nullptr;
-      time_limit = std::strtod(std::string(v).c_str(), &end);
-      if (!(time_limit > 0) || *end != '\0') return usage();
+      time_limit = std::strtod(text.c_str(), &end);
+      if (text.empty() || !(time_limit > 0) || *end != '\0') return usage();
     } else if (a == "--server") server = v;
     else if (a == "--work-dir") work_dir = v;
     else if (a == "--report") report_path = v;
