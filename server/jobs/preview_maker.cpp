@@ -1,13 +1,30 @@
 #include "server/jobs/preview_maker.h"
 
+#include <algorithm>
 #include <cstddef>
+#include <cstdint>
 
 namespace rt::server {
+namespace {
+
+// A partial preview copies the whole image on a render thread (many times
+// slower under a sanitizer), so past 2 megapixels the interval grows with
+// the pixel count: the copies then cost the same share of a render thread
+// whatever the size, and a cancel that comes while a large first pass runs
+// is not held up behind a copy every half second.
+std::chrono::milliseconds scaled_interval(int width, int height, std::chrono::milliseconds interval) {
+  constexpr double kPixelsPerInterval = 2.0e6;
+  const double pixels = static_cast<double>(width) * static_cast<double>(height);
+  const double scale = std::max(1.0, pixels / kPixelsPerInterval);
+  return std::chrono::milliseconds(static_cast<std::int64_t>(static_cast<double>(interval.count()) * scale));
+}
+
+}  // namespace
 
 PreviewMaker::PreviewMaker(int width, int height, std::chrono::milliseconds interval, Publish publish)
     : width_(width),
       height_(height),
-      interval_(interval),
+      interval_(scaled_interval(width, height, interval)),
       publish_(std::move(publish)),
       start_(std::chrono::steady_clock::now()),
       last_(start_) {}

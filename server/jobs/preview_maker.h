@@ -28,7 +28,8 @@ class PreviewMaker {
   // render()'s PassFn: every pass but the last becomes a preview (the last
   // one is the final image, which the job publishes itself).
   void on_pass(const PassInfo& info, const HdrImage& mean);
-  // render()'s TileFn: during the first pass, once `interval` has passed
+  // render()'s TileFn: during the first pass, once `interval` (longer for
+  // images over 2 megapixels: preview_maker.cpp) has passed
   // since the render started and since the last partial preview, the tiles
   // done so far become one.
   void on_tile(const PixelRect& rect, SampleRange range, const HdrImage& sum);
