@@ -9,7 +9,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import path from 'node:path';
-import { withApp, openApp, waitForState, screenshot, examplesDir } from './harness.mjs';
+import { withApp, openApp, waitForState, screenshot, examplesDir, visibleMean } from './harness.mjs';
 
 const T = 'exposure';
 const W = 2400, H = 1800;
@@ -20,18 +20,7 @@ function largeScene() {
   return src.replace(/^DIMENSIONS .*$/m, `DIMENSIONS ${W} ${H}`);
 }
 
-/** Mean of a sparse sample of the visible image's pixels (the 2D canvas or the WebGL one). */
-const visibleSum = (page) => page.evaluate(() => {
-  const gl = document.querySelector('#gl-canvas');
-  const src = gl && !gl.hidden ? gl : document.querySelector('#canvas');
-  const c = new OffscreenCanvas(src.width, src.height);
-  const ctx = c.getContext('2d');
-  ctx.drawImage(src, 0, 0);
-  const d = ctx.getImageData(0, 0, c.width, c.height).data;
-  let sum = 0, n = 0;
-  for (let k = 0; k < d.length; k += 4 * 101, ++n) sum += d[k] + d[k + 1] + d[k + 2];
-  return sum / n;  // a mean: the WebGL canvas is as large as shown, not as the image
-});
+const visibleSum = (page) => visibleMean(page, 101);
 
 test('exposure on a 2400x1800 render: floats fetched on first touch, steps timed', { timeout: 170000 }, async () => {
   await withApp({}, async ({ page, url }) => {

@@ -154,3 +154,22 @@ export async function withApp(options, fn) {
     await server.stop();
   }
 }
+
+/**
+ * Mean channel value of a sparse sample (every `stride`-th pixel) of the
+ * image as shown: the WebGL exposure canvas when it is up, else the 2D one.
+ * A mean, since the WebGL canvas is as large as shown, not as the image.
+ */
+export function visibleMean(page, stride = 97) {
+  return page.evaluate((step) => {
+    const gl = document.querySelector('#gl-canvas');
+    const src = gl && !gl.hidden ? gl : document.querySelector('#canvas');
+    const c = new OffscreenCanvas(src.width, src.height);
+    const ctx = c.getContext('2d');
+    ctx.drawImage(src, 0, 0);
+    const d = ctx.getImageData(0, 0, c.width, c.height).data;
+    let sum = 0, n = 0;
+    for (let k = 0; k < d.length; k += 4 * step, ++n) sum += d[k] + d[k + 1] + d[k + 2];
+    return sum / n;
+  }, stride);
+}

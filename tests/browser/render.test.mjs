@@ -4,7 +4,7 @@
 // fetching image.f32 on the first touch), downloads are there.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { withApp, openApp, pickExample, waitForState, screenshot } from './harness.mjs';
+import { withApp, openApp, pickExample, waitForState, screenshot, visibleMean } from './harness.mjs';
 
 const T = 'render';
 
@@ -81,17 +81,7 @@ test('render practice2 from the example menu', { timeout: 110000 }, async () => 
     assert.equal(await f32Fetched(), 0);
 
     // Exposure: the pixels change, and back at 0 EV they equal the PNG again.
-    const sample = () => page.evaluate(() => {
-      const gl = document.querySelector('#gl-canvas');
-      const src = gl && !gl.hidden ? gl : document.querySelector('#canvas');
-      const c = new OffscreenCanvas(src.width, src.height);
-      const ctx = c.getContext('2d');
-      ctx.drawImage(src, 0, 0);
-      const d = ctx.getImageData(0, 0, c.width, c.height).data;
-      let sum = 0, n = 0;
-      for (let k = 0; k < d.length; k += 4 * 97, ++n) sum += d[k] + d[k + 1] + d[k + 2];
-      return sum / n;  // a mean: the WebGL canvas is as large as shown, not as the image
-    });
+    const sample = () => visibleMean(page, 97);
     const before = await sample();
     await page.locator('#exposure').fill('1.5');
     await page.waitForSelector('#canvas[data-ready="true"][data-exposure="1.5"]', { state: 'attached', timeout: 30000 });
