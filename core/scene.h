@@ -4,17 +4,23 @@
 // Values are kept as written (so encodings round-trip exactly); the renderer
 // normalises directions and quaternions when it prepares a World.
 
+#include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <glm/gtc/quaternion.hpp>
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
+
+#include "core/mesh.h"
 
 namespace rt {
 
 // How radiance is computed (SCENE.md §1, §8). Name <-> value: core/integrator_name.h.
 enum class Integrator : std::uint8_t { whitted, flat, path };
-enum class ShapeType : std::uint8_t { plane, ellipsoid, box };
+// triangle and mesh: SCENE.md §5 (homework 5's TRIANGLE, JSON mesh, glTF meshes).
+enum class ShapeType : std::uint8_t { plane, ellipsoid, box, triangle, mesh };
 enum class Material : std::uint8_t { diffuse, metallic, dielectric };
 enum class LightType : std::uint8_t { directional, point };
 
@@ -44,6 +50,18 @@ struct Object {
   Material material = Material::diffuse;
   float ior = 1.5f;  // dielectric only
   glm::vec3 emission{0.0f};  // path integrator: emitted radiance Le (SCENE.md §8); unbounded
+
+  // triangle: the object-space vertices A, B, C (SCENE.md §5); the outer
+  // normal is normalize((B - A) x (C - A)). Unused by the other shapes.
+  std::array<glm::vec3, 3> vertices{};
+  // mesh: index into Scene::meshes (a mesh is stored once however many
+  // objects place it), and the linear part applied to its positions before
+  // rotation and position: world = position + rotate(rotation, linear * p).
+  // Identity for text and JSON unless given; a glTF node's full matrix
+  // (non-uniform scale, shear) lands here with rotation = identity and
+  // position = its translation. Normals transform by its inverse transpose.
+  std::uint32_t mesh = 0;
+  glm::mat3 linear{1.0f};
 };
 
 struct Scene {
@@ -55,6 +73,9 @@ struct Scene {
   glm::vec3 ambient{0.0f};
   std::vector<Light> lights;
   std::vector<Object> objects;
+  // The meshes that ShapeType::mesh objects place, shared (immutable once
+  // decoded) so copying a Scene never copies a million triangles.
+  std::vector<std::shared_ptr<const Mesh>> meshes;
   Integrator integrator = Integrator::whitted;
   int samples = 1;  // samples per pixel (SCENE.md §7), >= 1; 1 is the pixel-centre ray
 };
