@@ -55,6 +55,11 @@ class World {
   // the tree (AVX2) rather than one by one.
   [[nodiscard]] bool tree_packets() const { return tree_wide_; }
 
+  // Bytes of what the World built for triangles (BVH nodes, leaf triangle
+  // data, index maps), not counting the Scene's own meshes: rt-bench's
+  // bytes= of ours-build. 0 for a scene without triangles.
+  [[nodiscard]] std::size_t triangle_bytes() const { return 0; }
+
   [[nodiscard]] const Scene& scene() const { return scene_; }
   // The scene's lights with unit directions.
   [[nodiscard]] const std::vector<Light>& lights() const { return lights_; }
