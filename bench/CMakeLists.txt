@@ -4,6 +4,7 @@
 add_executable(rt-bench
   bench_main.cpp
   ray_recorder.cpp
+  mesh_scenes.cpp
   trace_ours.cpp
 )
 target_link_libraries(rt-bench PRIVATE rt_scene_codecs rt_core rt_warnings)

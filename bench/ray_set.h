@@ -24,16 +24,19 @@ struct RaySet {
 };
 
 // What a tracer answered: per nearest ray the object index (kMissed for
-// none) and t; per shadow ray whether it is blocked.
+// none), the primitive of it (a mesh's triangle; 0 for the other shapes) and
+// t; per shadow ray whether it is blocked.
 inline constexpr std::uint32_t kMissed = 0xffffffffu;
 
 struct TraceAnswers {
   std::vector<std::uint32_t> object;
+  std::vector<std::uint32_t> primitive;
   std::vector<float> t;
   std::vector<std::uint8_t> blocked;
 
   void resize_for(const RaySet& rays) {
     object.assign(rays.nearest.size(), kMissed);
+    primitive.assign(rays.nearest.size(), 0);
     t.assign(rays.nearest.size(), 0.0f);
     blocked.assign(rays.shadow.size(), 0);
   }

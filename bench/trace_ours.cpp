@@ -33,6 +33,7 @@ void trace_ours(const World& world, const RaySet& rays, TraceAnswers& out) {
     }
     for (std::size_t k = 0; k < n; ++k) {
       out.object[i + k] = hits[k] ? hits[k]->object : kMissed;
+      out.primitive[i + k] = hits[k] ? hits[k]->primitive : 0;
       out.t[i + k] = hits[k] ? hits[k]->t : 0.0f;
     }
   }
