@@ -8,6 +8,7 @@ add_executable(rt_core_tests
   identity_test.cpp
   image_io_test.cpp
   light_sample_lanes_test.cpp
+  mesh_image_test.cpp
   png_filter_test.cpp
   property_test.cpp
   random_scene_test.cpp
@@ -37,6 +38,7 @@ gtest_discover_tests(rt_cli_tests PROPERTIES TIMEOUT 60 LABELS core cli)
 # references render full size at 64 samples: seconds each, hence the longer
 # timeout; their 1024-sample variant runs only with RT_PATH_1024=1.
 add_executable(rt_path_tests
+  mesh_reference_test.cpp
   path_codec_test.cpp
   path_estimator_test.cpp
   path_furnace_test.cpp
