@@ -3,7 +3,10 @@
 
 Deterministic: a fixed-seed LCG, so rerunning reproduces the committed files
 byte for byte. practice2 is not generated: rt-bench reads the official
-tests/data/course/practice2.txt.
+tests/data/course/practice2.txt. Nor are the mesh scenes: mesh-dragon-10k is
+the course's tests/data/course/practice5_dragon_10k.txt, mesh-100k and mesh-1m
+are built in memory by bench/mesh_scenes.cpp (a 1M-triangle scene would be
+~150 MB of text), mesh-engine is Debian's assimp-testmodels 2CylinderEngine.glb.
 """
 import math
 import pathlib

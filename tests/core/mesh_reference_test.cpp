@@ -1,4 +1,5 @@
-// The course's homework-5 reference (issue 11): practice5_1 (a TRIANGLE
+// The course's homework-5 reference (issue 11; the suite name matches the
+// TSan preset's PathReference exclusion, as the homework-3 ones): practice5_1 (a TRIANGLE
 // standing on a plane under a white sky, path traced) against the lecturer's
 // official PNG, judged as the homework-3 references are (path_reference_test):
 // the mean absolute difference of 8x8 block means and the mean signed
@@ -24,7 +25,7 @@ namespace {
 
 constexpr int kSamples = 16;
 
-TEST(MeshReference, practice5_1_matches_the_official_render) {
+TEST(MeshPathReference, practice5_1_matches_the_official_render) {
   if (!world_renders_triangles()) GTEST_SKIP() << "the World does not render triangles yet";
   auto scene = load_course_scene("practice5_1");
   ASSERT_TRUE(scene);
