@@ -212,9 +212,9 @@ void bench_builds(const std::string& name, const rt::Scene& scene, int runs, int
   });
   char extra[160];
   std::snprintf(extra, sizeof extra, " build_ms=%.3f bytes=%zu triangles=%zu", ours_ms, bytes, triangles);
-  // World takes no thread count: it builds on what it decides (all threads
-  // where its build pays for them).
-  results.push_back(Result{name, "ours-build", all_threads, ours_ms, 0, extra});
+  // World takes no thread count; its triangle BVH build runs on the calling
+  // thread (threads=1: change this if World's build starts threads).
+  results.push_back(Result{name, "ours-build", 1, ours_ms, 0, extra});
   print_result(results.back());
   const std::size_t mesh_bytes = scene_mesh_bytes(scene);
   const double per = triangles == 0 ? 0.0 : static_cast<double>(bytes + mesh_bytes) / static_cast<double>(triangles);
