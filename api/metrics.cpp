@@ -1,5 +1,7 @@
 #include "api/metrics.h"
 
+#include "api/metric_text.h"
+
 #include <cstdio>
 #include <iterator>
 
@@ -30,25 +32,19 @@ std::string num(double v) {
 
 std::string HttpMetrics::exposition(const QueueStats& q) const {
   std::string o;
-  o += "# HELP rt_jobs Jobs by state (records currently held).\n# TYPE rt_jobs gauge\n";
+  metric_family(o, "rt_jobs", "gauge", "Jobs by state (records currently held).");
   const std::pair<const char*, std::uint64_t> states[] = {{"queued", q.queued},       {"running", q.running},
                                                           {"succeeded", q.succeeded}, {"failed", q.failed},
                                                           {"cancelled", q.cancelled}};
-  for (const auto& [name, v] : states) o += "rt_jobs{state=\"" + std::string(name) + "\"} " + std::to_string(v) + "\n";
-  o += "# HELP rt_queue_depth Renders waiting for a worker.\n# TYPE rt_queue_depth gauge\n";
-  o += "rt_queue_depth " + std::to_string(q.queue_depth) + "\n";
-  o += "# HELP rt_queue_capacity Renders that may wait before submissions get 429.\n# TYPE rt_queue_capacity gauge\n";
-  o += "rt_queue_capacity " + std::to_string(q.queue_capacity) + "\n";
-  o += "# HELP rt_rays_traced_total Rays traced (camera, secondary, shadow).\n# TYPE rt_rays_traced_total counter\n";
-  o += "rt_rays_traced_total " + std::to_string(q.rays_total) + "\n";
-  o += "# HELP rt_renders_total Renders that succeeded.\n# TYPE rt_renders_total counter\n";
-  o += "rt_renders_total " + std::to_string(q.renders_total) + "\n";
-  o += "# HELP rt_jobs_shared_total Submissions that joined an identical render.\n# TYPE rt_jobs_shared_total counter\n";
-  o += "rt_jobs_shared_total " + std::to_string(q.shared_total) + "\n";
-  o += "# HELP rt_retained_result_bytes Bytes of retained results.\n# TYPE rt_retained_result_bytes gauge\n";
-  o += "rt_retained_result_bytes " + std::to_string(q.retained_bytes) + "\n";
+  for (const auto& [name, v] : states) metric_sample(o, "rt_jobs", v, "state=\"" + std::string(name) + "\"");
+  gauge(o, "rt_queue_depth", "Renders waiting for a worker.", q.queue_depth);
+  gauge(o, "rt_queue_capacity", "Renders that may wait before submissions get 429.", q.queue_capacity);
+  counter(o, "rt_rays_traced_total", "Rays traced (camera, secondary, shadow).", q.rays_total);
+  counter(o, "rt_renders_total", "Renders that succeeded.", q.renders_total);
+  counter(o, "rt_jobs_shared_total", "Submissions that joined an identical render.", q.shared_total);
+  gauge(o, "rt_retained_result_bytes", "Bytes of retained results.", q.retained_bytes);
 
-  o += "# HELP rt_render_seconds Wall time of successful renders.\n# TYPE rt_render_seconds histogram\n";
+  metric_family(o, "rt_render_seconds", "histogram", "Wall time of successful renders.");
   std::uint64_t cumulative = 0;
   for (std::size_t i = 0; i < std::size(kRenderSecondsBuckets); ++i) {
     cumulative += i < q.render_seconds_counts.size() ? q.render_seconds_counts[i] : 0;
@@ -60,19 +56,14 @@ std::string HttpMetrics::exposition(const QueueStats& q) const {
   o += "rt_render_seconds_count " + std::to_string(cumulative) + "\n";
 
   std::lock_guard lock(mu_);
-  o += "# HELP rt_jobs_accepted_total Submissions accepted (202, or 200 for a synchronous render).\n"
-       "# TYPE rt_jobs_accepted_total counter\n";
-  o += "rt_jobs_accepted_total " + std::to_string(accepted_) + "\n";
-  o += "# HELP rt_jobs_rejected_total Submissions refused, by reason.\n# TYPE rt_jobs_rejected_total counter\n";
-  for (const auto& [reason, v] : rejected_) {
-    o += "rt_jobs_rejected_total{reason=\"" + reason + "\"} " + std::to_string(v) + "\n";
-  }
-  o += "# HELP rt_http_requests_total HTTP requests by route, method and status code.\n"
-       "# TYPE rt_http_requests_total counter\n";
+  counter(o, "rt_jobs_accepted_total", "Submissions accepted (202, or 200 for a synchronous render).", accepted_);
+  metric_family(o, "rt_jobs_rejected_total", "counter", "Submissions refused, by reason.");
+  for (const auto& [reason, v] : rejected_) metric_sample(o, "rt_jobs_rejected_total", v, "reason=\"" + reason + "\"");
+  metric_family(o, "rt_http_requests_total", "counter", "HTTP requests by route, method and status code.");
   for (const auto& [k, v] : requests_) {
     const auto& [route, method, status] = k;
-    o += "rt_http_requests_total{route=\"" + route + "\",method=\"" + method + "\",code=\"" + std::to_string(status) +
-         "\"} " + std::to_string(v) + "\n";
+    metric_sample(o, "rt_http_requests_total", v,
+                  "route=\"" + route + "\",method=\"" + method + "\",code=\"" + std::to_string(status) + "\"");
   }
   return o;
 }

@@ -16,6 +16,7 @@
 #include <string_view>
 
 #include "core/flip.h"
+#include "core/integrator_name.h"
 #include "core/image_compare.h"
 #include "core/image_io.h"
 #include "core/pfm_decode.h"
@@ -26,11 +27,11 @@ constexpr int kExitOk = 0, kExitFailure = 1;
 constexpr std::int64_t kMaxPixels = std::int64_t{1} << 28;
 
 void usage(std::ostream& os) {
-  os << "usage: rt-compare ACTUAL EXPECTED [DIFF.png] [--threshold N] [--tonemap whitted|flat] [--flip-map FLIP.png]\n"
+  os << "usage: rt-compare ACTUAL EXPECTED [DIFF.png] [--threshold N] [--tonemap whitted|flat|path] [--flip-map FLIP.png]\n"
         "  ACTUAL, EXPECTED  PNG, PPM or PFM images of the same size\n"
         "  DIFF.png          where they differ (black: equal, blue: within the threshold, red: over it)\n"
         "  --threshold N     a pixel is over when a channel differs by more than N (0..255, default 8)\n"
-        "  --tonemap T       how a PFM becomes 8-bit: whitted (ACES + gamma, default) or flat (clamp)\n"
+        "  --tonemap T       how a PFM becomes 8-bit: whitted or path (ACES + gamma, default) or flat (clamp)\n"
         "  --flip-map PATH   writes the LDR-FLIP error map (magma colours) as PNG\n";
 }
 
@@ -65,13 +66,14 @@ std::optional<int> parse_args(int argc, char** argv, Args& a) {
       }
       a.threshold = t;
     } else if (s == "--tonemap") {
-      const std::string_view v = argv[++i];
-      if (v == "whitted") a.tonemap = rt::Integrator::whitted;
-      else if (v == "flat") a.tonemap = rt::Integrator::flat;
-      else {
-        std::cerr << "rt-compare: --tonemap is whitted or flat\n";
+      // Tone maps are named as integrators are (core/integrator_name.h);
+      // path renders tone-map as whitted ones do.
+      const std::optional<rt::Integrator> t = rt::integrator_from_name(argv[++i]);
+      if (!t) {
+        std::cerr << "rt-compare: --tonemap is whitted, flat or path\n";
         return kExitFailure;
       }
+      a.tonemap = *t;
     } else if (s == "--flip-map") {
       a.flip_path = argv[++i];
     } else if (s.size() > 1 && s[0] == '-') {

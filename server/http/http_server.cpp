@@ -1,6 +1,7 @@
 #include "server/http/http_server.h"
 
 #include "api/http_api.h"
+#include "api/metric_text.h"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -308,18 +309,12 @@ std::size_t raise_open_files_limit() {
 
 std::string connection_metrics(const HttpServerStats& s) {
   std::string o;
-  o += "# HELP rt_http_connections_idle Keep-alive connections waiting for their next request (no thread held).\n"
-       "# TYPE rt_http_connections_idle gauge\n";
-  o += "rt_http_connections_idle " + std::to_string(s.idle) + "\n";
-  o += "# HELP rt_http_threads_busy HTTP pool threads reading or answering a request.\n"
-       "# TYPE rt_http_threads_busy gauge\n";
-  o += "rt_http_threads_busy " + std::to_string(s.busy) + "\n";
-  o += "# HELP rt_http_connections_queued Connections with a request waiting for an HTTP thread.\n"
-       "# TYPE rt_http_connections_queued gauge\n";
-  o += "rt_http_connections_queued " + std::to_string(s.queued) + "\n";
-  o += "# HELP rt_http_idle_closed_total Idle connections closed by the keep-alive timeout or the idle cap.\n"
-       "# TYPE rt_http_idle_closed_total counter\n";
-  o += "rt_http_idle_closed_total " + std::to_string(s.idle_closed) + "\n";
+  api::gauge(o, "rt_http_connections_idle", "Keep-alive connections waiting for their next request (no thread held).",
+             s.idle);
+  api::gauge(o, "rt_http_threads_busy", "HTTP pool threads reading or answering a request.", s.busy);
+  api::gauge(o, "rt_http_connections_queued", "Connections with a request waiting for an HTTP thread.", s.queued);
+  api::counter(o, "rt_http_idle_closed_total", "Idle connections closed by the keep-alive timeout or the idle cap.",
+               s.idle_closed);
   return o;
 }
 
