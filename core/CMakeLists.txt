@@ -22,6 +22,9 @@ add_library(rt_core STATIC
   world_queries.cpp
   world_records.cpp
   world_tree.cpp
+  world_meshes.cpp
+  world_triangles.cpp
+  triangle_bvh.cpp
 )
 # Only this file may use AVX2 (World calls it after checking the CPU); the
 # rest of the core stays baseline x86-64.

@@ -61,10 +61,17 @@ struct F4 {
   friend F4 max(F4 a, F4 b) { return {_mm_max_ps(a.v, b.v)}; }
   friend F4 sqrt(F4 a) { return {_mm_sqrt_ps(a.v)}; }
   friend F4 lt(F4 a, F4 b) { return {_mm_cmplt_ps(a.v, b.v)}; }
+  friend F4 eq(F4 a, F4 b) { return {_mm_cmpeq_ps(a.v, b.v)}; }
   friend F4 le(F4 a, F4 b) { return {_mm_cmple_ps(a.v, b.v)}; }
   friend F4 gt(F4 a, F4 b) { return {_mm_cmpgt_ps(a.v, b.v)}; }
   friend F4 unordered(F4 a, F4 b) { return {_mm_cmpunord_ps(a.v, b.v)}; }
   friend int movemask(F4 a) { return _mm_movemask_ps(a.v); }
+  friend void store(float* p, F4 a) { _mm_storeu_ps(p, a.v); }
+  // Lane l all ones where bit l of m is set.
+  static F4 from_mask(int m) {
+    const __m128i bit = _mm_setr_epi32(1, 2, 4, 8);
+    return {_mm_castsi128_ps(_mm_cmpeq_epi32(_mm_and_si128(_mm_set1_epi32(m), bit), bit))};
+  }
 };
 
 template <class V>
@@ -203,7 +210,9 @@ inline V object_t(const ShapeRef& o, const RayLanes<V>& r, V t_min, V t_max) {
   switch (o.shape) {
     case ShapeType::plane: return plane_t(o, r, t_min, t_max);
     case ShapeType::ellipsoid: return ellipsoid_t(o, r, t_min, t_max);
-    case ShapeType::box: break;
+    case ShapeType::box:
+    case ShapeType::triangle:  // never a PacketObject (core/world_triangles.cpp)
+    case ShapeType::mesh: break;
   }
   return box_t(o, r, t_min, t_max);
 }

@@ -35,7 +35,7 @@ struct LightSample {
     const glm::vec3& c = light.attenuation;
     intensity /= c.x + c.y * r + c.z * r * r;
   }
-  s.cos_theta = glm::dot(s.l, hit.normal);
+  s.cos_theta = glm::dot(s.l, hit.shading);  // lighting by the shading normal (SCENE.md §5)
   s.term = intensity * s.cos_theta;
   return s;
 }

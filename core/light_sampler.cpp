@@ -13,7 +13,12 @@ namespace rt {
 
 LightSampler::LightSampler(const Scene& scene) {
   for (const Object& o : scene.objects) {
-    if (o.shape == ShapeType::plane || o.emission == glm::vec3(0.0f)) continue;
+    // Emitting triangles and meshes are not sampled yet: they are found by
+    // the paths' own bounces only (BSDF sampling), which is unbiased.
+    if (o.shape == ShapeType::plane || o.shape == ShapeType::triangle || o.shape == ShapeType::mesh ||
+        o.emission == glm::vec3(0.0f)) {
+      continue;
+    }
     Emitter e;
     e.to_world = glm::mat3_cast(glm::normalize(o.rotation));
     e.to_local = glm::transpose(e.to_world);

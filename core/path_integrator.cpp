@@ -53,8 +53,8 @@ void PathIntegrator::li_batch(const Ray* rays, const PixelSample* ids, int n, gl
       glm::vec3 beta = throughput_[i];
       Ray ray;
       if (obj.material == Material::diffuse) {
-        const glm::vec3& nrm = hit->normal;
-        const Ray probe = spawn_ray(hit->point, nrm, nrm);  // the origin every direction leaves from
+        const glm::vec3& nrm = hit->shading;  // lighting: the shading normal; offsets: the geometric one
+        const Ray probe = spawn_ray(hit->point, hit->normal, hit->normal);  // the origin every direction leaves from
         const float choice = rng.uniform();
         float u[4];
         for (float& v : u) v = rng.uniform();
@@ -81,7 +81,7 @@ void PathIntegrator::li_batch(const Ray* rays, const PixelSample* ids, int n, gl
         beta *= obj.color * weight;
         ray = Ray{probe.origin, w};
       } else if (obj.material == Material::metallic) {
-        const glm::vec3 r = optics::reflect(d, hit->normal);
+        const glm::vec3 r = optics::reflect(d, hit->shading);
         beta *= obj.color;
         ray = spawn_ray(hit->point, r, r);
       } else {
@@ -89,10 +89,10 @@ void PathIntegrator::li_batch(const Ray* rays, const PixelSample* ids, int n, gl
         // R L_r / R + (1 - R) L_t / (1 - R) keeps the mean of Whitted's sum.
         const float eta1 = hit->inside ? obj.ior : 1.0f;
         const float eta2 = hit->inside ? 1.0f : obj.ior;
-        const optics::Refraction refr = optics::refract(d, hit->normal, eta1 / eta2);
+        const optics::Refraction refr = optics::refract(d, hit->shading, eta1 / eta2);
         const float u = rng.uniform();
         if (refr.total_internal || u < optics::schlick(refr.cos_theta1, eta1, eta2)) {
-          const glm::vec3 r = optics::reflect(d, hit->normal);
+          const glm::vec3 r = optics::reflect(d, hit->shading);
           ray = spawn_ray(hit->point, r, r);
         } else {
           if (!hit->inside) beta *= obj.color;

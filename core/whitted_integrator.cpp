@@ -40,13 +40,13 @@ glm::vec3 WhittedIntegrator::direct(const Hit& hit) {
 
 glm::vec3 WhittedIntegrator::specular(const Ray& ray, const Hit& hit, const Object& obj, int depth) {
   if (obj.material == Material::metallic) {
-    const glm::vec3 r = optics::reflect(ray.direction, hit.normal);
+    const glm::vec3 r = optics::reflect(ray.direction, hit.shading);
     return obj.color * trace(spawn_ray(hit.point, r, r), depth + 1);
   }
   const float eta1 = hit.inside ? obj.ior : 1.0f;
   const float eta2 = hit.inside ? 1.0f : obj.ior;
-  const glm::vec3 r = optics::reflect(ray.direction, hit.normal);
-  const optics::Refraction refr = optics::refract(ray.direction, hit.normal, eta1 / eta2);
+  const glm::vec3 r = optics::reflect(ray.direction, hit.shading);
+  const optics::Refraction refr = optics::refract(ray.direction, hit.shading, eta1 / eta2);
   const glm::vec3 reflected = trace(spawn_ray(hit.point, r, r), depth + 1);
   if (refr.total_internal) return reflected;
   const float k = optics::schlick(refr.cos_theta1, eta1, eta2);
@@ -175,7 +175,7 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
         const glm::vec3 o = spawn_ray(hit->point, hit->normal, hit->normal).origin;
         for (int a = 0; a < 3; ++a) {
           wf.point[a][wf.diffuse] = hit->point[a];
-          wf.normal[a][wf.diffuse] = hit->normal[a];
+          wf.normal[a][wf.diffuse] = hit->shading[a];  // lighting: the shading normal
           wf.shadow_origin[a][wf.diffuse] = o[a];
         }
         wf.slot[wf.diffuse++] = static_cast<std::uint32_t>(j);
@@ -186,7 +186,7 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
         set_leaf(node, specular(wf.rays[begin + j], *hit, obj, static_cast<int>(depth)));
         continue;
       }
-      const glm::vec3 r = optics::reflect(d, hit->normal);
+      const glm::vec3 r = optics::reflect(d, hit->shading);
       node.child = wf.add(spawn_ray(hit->point, r, r).origin, r);
       if (obj.material == Material::metallic) {
         node.kind = kMetal;
@@ -194,7 +194,7 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
       }
       const float eta1 = hit->inside ? obj.ior : 1.0f;
       const float eta2 = hit->inside ? 1.0f : obj.ior;
-      const optics::Refraction refr = optics::refract(d, hit->normal, eta1 / eta2);
+      const optics::Refraction refr = optics::refract(d, hit->shading, eta1 / eta2);
       if (refr.total_internal) {
         node.kind = kTotalInner;
         continue;

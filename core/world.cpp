@@ -16,6 +16,9 @@ World::World(const Scene& scene, Mode mode) : scene_(scene) {
   build_tree(bounded);
   tree_wide_ = !packets && mode == Mode::best && lanes::avx2_available();
   if (tree_wide_) build_tree_view();
+  prepare_triangles();
+  triangle_packets_ = mode != Mode::tree && !instances_.empty();
+  triangle_wide_ = triangle_packets_ && mode == Mode::best && lanes::avx2_available();
   lights_ = scene.lights;
   for (Light& l : lights_) l.direction = glm::normalize(l.direction);
 }

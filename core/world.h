@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -18,6 +19,7 @@
 #include "core/hit.h"
 #include "core/interval.h"
 #include "core/lanes.h"
+#include "core/mesh_instance.h"
 #include "core/ray.h"
 #include "core/scene.h"
 #include "core/shapes.h"
@@ -56,9 +58,12 @@ class World {
   [[nodiscard]] bool tree_packets() const { return tree_wide_; }
 
   // Bytes of what the World built for triangles (BVH nodes, leaf triangle
-  // data, index maps), not counting the Scene's own meshes: rt-bench's
-  // bytes= of ours-build. 0 for a scene without triangles.
-  [[nodiscard]] std::size_t triangle_bytes() const { return 0; }
+  // records, the world-space meshes of triangle objects, the instances and
+  // their tree), not counting the Scene's own meshes: rt-bench's bytes= of
+  // ours-build. 0 for a scene without triangles.
+  [[nodiscard]] std::size_t triangle_bytes() const { return triangle_bytes_; }
+  // Placed meshes (a run of consecutive triangle objects counts as one).
+  [[nodiscard]] std::size_t mesh_instances() const { return instances_.size(); }
 
   [[nodiscard]] const Scene& scene() const { return scene_; }
   // The scene's lights with unit directions.
@@ -123,6 +128,28 @@ class World {
   [[nodiscard]] static lanes::PacketObject packet_object(const Prim& p, const Aabb& box);
   void prefetch(std::uint32_t code) const;
 
+  // The analytic objects' queries (world_queries.cpp); the public ones add
+  // the triangles' (world_triangles.cpp).
+  [[nodiscard]] std::optional<Hit> intersect_objects(const Ray& ray, Interval range) const;
+  [[nodiscard]] bool occluded_objects(const Ray& ray, float t_max) const;
+  void intersect_objects_n(const Ray* rays, int n, std::optional<Hit>* out) const;
+  void occluded_objects_n(const Ray* rays, const float* t_max, int n, bool* blocked) const;
+
+  // Triangles (world_meshes.cpp builds, world_triangles.cpp queries). The
+  // best hit so far of one ray: instance < 0 while it is an analytic
+  // object's (object, primitive 0) or none (object = UINT32_MAX).
+  struct TriangleBest {
+    float t;
+    std::uint32_t object;
+    std::uint32_t primitive;
+    std::int32_t instance;
+    std::uint32_t record;  // the instance's triangle (its mesh index)
+  };
+  void prepare_triangles();
+  void triangles_nearest(const Ray& ray, float t_min, float t_max, TriangleBest& best) const;
+  [[nodiscard]] bool triangles_occluded(const Ray& ray, float t_max) const;
+  void make_triangle_hit(const MeshInstance& mi, std::uint32_t prim, const Ray& ray, float t, Hit& h) const;
+
   const Scene& scene_;
   std::vector<lanes::PacketObject> packet_objects_;  // scene order; empty on the tree path
   bool wide_ = false;                                // packets of 8 (AVX2)
@@ -140,6 +167,15 @@ class World {
   std::vector<Block> blocks_;
   std::vector<Prim> prims_;  // lane l of block b is prims_[b * kLanes + l] (unused lanes are never hit)
   std::vector<Light> lights_;
+
+  std::vector<std::unique_ptr<Mesh>> group_meshes_;          // triangle objects, world space
+  std::vector<std::unique_ptr<TriangleBvh>> triangle_bvhs_;  // one per group and per Scene mesh used
+  std::vector<MeshInstance> instances_;                      // in instance_tree_'s leaf order
+  Bvh4 instance_tree_;                                       // over the instances' padded world boxes
+  TriangleView triangle_view_;
+  bool triangle_packets_ = false;  // *_n trace triangles in packets
+  bool triangle_wide_ = false;     // ... of 8 (AVX2), else 4
+  std::size_t triangle_bytes_ = 0;
 };
 
 }  // namespace rt

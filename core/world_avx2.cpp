@@ -12,6 +12,7 @@
 #include <limits>
 
 #include "core/lanes.h"
+#include "core/triangle_packets.h"
 
 namespace rt::lanes {
 namespace {
@@ -42,6 +43,11 @@ struct F8 {
   friend F8 gt(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OS)}; }
   friend F8 unordered(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_UNORD_Q)}; }
   friend int movemask(F8 a) { return _mm256_movemask_ps(a.v); }
+  friend void store(float* p, F8 a) { _mm256_storeu_ps(p, a.v); }
+  static F8 from_mask(int m) {
+    const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    return {_mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(m), bit), bit))};
+  }
 };
 
 // gather4 for eight rays: two groups of four transposed, then joined.
@@ -261,6 +267,25 @@ int occluded8(const PacketObject* objects, std::size_t count, const Ray* rays, c
   alignas(32) float limit[8];
   for (int l = 0; l < 8; ++l) limit[l] = t_max[l < n ? l : 0];
   return occluded(objects, count, gather8(rays, n), F8{_mm256_load_ps(limit)}, (1 << n) - 1);
+}
+
+void triangles_nearest8(const TriangleView& w, const Ray* rays, int n, float* t, std::int32_t* object,
+                        std::int32_t* primitive, std::int32_t* instance, std::int32_t* record) {
+  auto load = [](const std::int32_t* p) { return F8{_mm256_castsi256_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)))}; };
+  auto save = [](std::int32_t* p, F8 v) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), _mm256_castps_si256(v.v)); };
+  tri::PacketBest<F8> best{F8{_mm256_loadu_ps(t)}, load(object), load(primitive), load(instance), load(record)};
+  tri::nearest_packet(w, gather8(rays, n), lanes_below(n), best);
+  _mm256_storeu_ps(t, best.t.v);
+  save(object, best.object);
+  save(primitive, best.primitive);
+  save(instance, best.instance);
+  save(record, best.record);
+}
+
+int triangles_occluded8(const TriangleView& w, const Ray* rays, const float* t_max, int n, int blocked) {
+  alignas(32) float limit[8];
+  for (int l = 0; l < 8; ++l) limit[l] = t_max[l < n ? l : 0];
+  return tri::occluded_packet(w, gather8(rays, n), F8{_mm256_load_ps(limit)}, (1 << n) - 1, blocked);
 }
 
 }  // namespace rt::lanes

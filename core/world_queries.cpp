@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <type_traits>
 
+#include "core/box_ray.h"
 #include "core/shapes.h"
 
 namespace rt {
@@ -24,54 +25,6 @@ float next_up(float t) {
   }
   return std::nextafter(t, std::numeric_limits<float>::infinity());
 }
-
-// A ray prepared for the 4-wide slab test: origin and reciprocal direction in
-// every lane, and per axis which bounds row is the entry plane. Zero
-// direction components get a huge finite reciprocal so no lane computes
-// 0 * inf; the empty box (lo = +inf, hi = -inf) then misses on every axis.
-struct BoxRay {
-  __m128 o[3];
-  __m128 inv[3];
-  std::uint32_t near_offset[3];  // byte offset of the entry plane's row in Bvh4Node::bounds
-  std::uint32_t far_offset[3];
-
-  explicit BoxRay(const Ray& r) {
-    const __m128 d = _mm_setr_ps(r.direction.x, r.direction.y, r.direction.z, 1.0f);
-    __m128 inv_d = _mm_div_ps(_mm_set1_ps(1.0f), d);
-    // Clamp to +-1e30 keeping the sign (also turns +-inf from a zero component into +-1e30).
-    const __m128 sign = _mm_and_ps(inv_d, _mm_set1_ps(-0.0f));
-    inv_d = _mm_or_ps(_mm_min_ps(_mm_andnot_ps(_mm_set1_ps(-0.0f), inv_d), _mm_set1_ps(1e30f)), sign);
-    const auto negative = static_cast<std::uint32_t>(_mm_movemask_ps(inv_d));
-    alignas(16) float f[4];
-    _mm_store_ps(f, inv_d);
-    constexpr std::uint32_t kRow = sizeof(Bvh4Node::bounds[0]);
-    for (std::uint32_t a = 0; a < 3; ++a) {
-      o[a] = _mm_set1_ps(r.origin[a]);
-      inv[a] = _mm_set1_ps(f[a]);
-      const std::uint32_t neg = (negative >> a) & 1u;
-      near_offset[a] = (a * 2 + neg) * kRow;
-      far_offset[a] = (a * 2 + (neg ^ 1u)) * kRow;
-    }
-  }
-
-  static __m128 row(const Bvh4Node& n, std::uint32_t offset) {
-    return _mm_load_ps(reinterpret_cast<const float*>(reinterpret_cast<const char*>(n.bounds) + offset));
-  }
-
-  // Entry distances of the four children, and the mask of those the ray
-  // meets inside [t_min, t_max].
-  int test(const Bvh4Node& n, __m128 t_min, __m128 t_max, __m128& t_near) const {
-    const __m128 nx = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[0]), o[0]), inv[0]);
-    const __m128 ny = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[1]), o[1]), inv[1]);
-    const __m128 nz = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[2]), o[2]), inv[2]);
-    const __m128 fx = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[0]), o[0]), inv[0]);
-    const __m128 fy = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[1]), o[1]), inv[1]);
-    const __m128 fz = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[2]), o[2]), inv[2]);
-    t_near = _mm_max_ps(_mm_max_ps(nx, ny), _mm_max_ps(nz, t_min));
-    const __m128 t_far = _mm_min_ps(_mm_min_ps(fx, fy), _mm_min_ps(fz, t_max));
-    return _mm_movemask_ps(_mm_cmple_ps(t_near, t_far));
-  }
-};
 
 shapes::Ray4 broadcast(const Ray& r) {
   shapes::Ray4 out;
@@ -140,7 +93,9 @@ void World::make_hit(const Prim& p, const Ray& ray, float t, Hit& h) {
   h.barycentric = glm::vec2(0.0f);
   glm::vec3 n;
   switch (p.shape()) {
-    case ShapeType::plane: n = p.size; break;
+    case ShapeType::plane:
+    case ShapeType::triangle:  // never a Prim (core/world_triangles.cpp)
+    case ShapeType::mesh: n = p.size; break;
     case ShapeType::ellipsoid: {
       const glm::vec3 local = p.to_local * (h.point - p.position);
       n = glm::normalize(to_world * shapes::ellipsoid_normal(local, p.size));
@@ -155,6 +110,7 @@ void World::make_hit(const Prim& p, const Ray& ray, float t, Hit& h) {
   h.inside = glm::dot(ray.direction, n) > 0.0f;
   if (h.inside) n = -n;
   h.normal = n;
+  h.shading = n;
 }
 
 namespace {
@@ -177,7 +133,7 @@ inline void World::prefetch(std::uint32_t code) const {
   }
 }
 
-std::optional<Hit> World::intersect(const Ray& ray, Interval range) const {
+std::optional<Hit> World::intersect_objects(const Ray& ray, Interval range) const {
   if (packets() && range.min == Interval{}.min && range.max == Interval{}.max) {
     std::optional<Hit> hit;
     packet_nearest(&ray, 1, &hit);
@@ -325,7 +281,7 @@ int World::packet_occluded(const Ray* rays, const float* t_max, int n) const {
 // With 8-wide packets, a tail of up to 4 rays goes to the SSE packet (small
 // scenes) or ray by ray (the tree: a packet of fewer rays than that costs
 // more than their single traversals).
-void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
+void World::intersect_objects_n(const Ray* rays, int n, std::optional<Hit>* out) const {
   alignas(32) float t[8];
   alignas(32) std::int32_t k[8];
   int i = 0;
@@ -342,7 +298,7 @@ void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
         write_hits(t, k, rays + i, m, out + i, prim_of);
       }
     }
-    for (; i < n; ++i) out[i] = intersect(rays[i]);
+    for (; i < n; ++i) out[i] = intersect_objects(rays[i], Interval{});
     return;
   }
   if (wide_) {
@@ -356,7 +312,7 @@ void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
   for (; i < n; i += 4) packet_nearest(rays + i, std::min(4, n - i), out + i);
 }
 
-void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const {
+void World::occluded_objects_n(const Ray* rays, const float* t_max, int n, bool* blocked) const {
   int i = 0;
   if (!packets()) {
     if (tree_wide_) {
@@ -365,7 +321,7 @@ void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked
         write_blocked(lanes::tree_occluded8(tree_view_, rays + i, t_max + i, m), m, blocked + i);
       }
     }
-    for (; i < n; ++i) blocked[i] = occluded(rays[i], t_max[i]);
+    for (; i < n; ++i) blocked[i] = occluded_objects(rays[i], t_max[i]);
     return;
   }
   if (wide_) {
@@ -381,7 +337,7 @@ void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked
   }
 }
 
-bool World::occluded(const Ray& ray, float t_max) const {
+bool World::occluded_objects(const Ray& ray, float t_max) const {
   if (packets()) return packet_occluded(&ray, &t_max, 1) != 0;
   const Interval range{0.0f, t_max};
   // Planes first: they are cheap, and the ground blocks many shadow rays.

@@ -59,11 +59,17 @@ lanes::PacketObject World::packet_object(const Prim& p, const Aabb& box) {
 float World::packet_cost(const Scene& scene) {
   // Per primitive tested, relative to an ellipsoid (measured: the box's slab
   // test and the plane's dot product cost about the same in the packet loop).
-  // A mesh will add its triangle count here, not 1.
+  // A mesh adds its triangle count (a packet would test them all), so a
+  // mesh scene takes the tree path for its analytic part.
   float cost = 0.0f;
   for (const Object& o : scene.objects) {
-    (void)o;
-    cost += 1.0f;
+    if (o.shape == ShapeType::mesh) {
+      cost += o.mesh < scene.meshes.size() && scene.meshes[o.mesh]
+                  ? static_cast<float>(scene.meshes[o.mesh]->triangle_count())
+                  : 0.0f;
+    } else {
+      cost += 1.0f;
+    }
   }
   return cost;
 }
@@ -71,8 +77,9 @@ float World::packet_cost(const Scene& scene) {
 World::Bounded World::prepare_records(bool packets) {
   Bounded out;
   Aabb extent;
+  auto analytic = [](const Object& o) { return o.shape != ShapeType::triangle && o.shape != ShapeType::mesh; };
   for (const Object& o : scene_.objects) {
-    if (o.shape != ShapeType::plane) extent.grow(o.position);
+    if (o.shape != ShapeType::plane && analytic(o)) extent.grow(o.position);
   }
   extent.grow(scene_.camera.position);
   const glm::vec3 span = extent.hi - extent.lo;
@@ -80,6 +87,7 @@ World::Bounded World::prepare_records(bool packets) {
 
   for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
     const Object& o = scene_.objects[i];
+    if (!analytic(o)) continue;  // prepare_triangles()
     const glm::mat3 to_world = glm::mat3_cast(glm::normalize(o.rotation));
     Prim p;
     p.to_local = glm::transpose(to_world);
@@ -89,6 +97,8 @@ World::Bounded World::prepare_records(bool packets) {
       case ShapeType::plane: p.size = glm::normalize(to_world * o.size); break;
       case ShapeType::ellipsoid: p.size = 1.0f / o.size; break;
       case ShapeType::box: p.size = o.size; break;
+      case ShapeType::triangle:
+      case ShapeType::mesh: break;
     }
     if (packets) {
       packet_objects_.push_back(

@@ -32,6 +32,7 @@ TEST(LightSampleLanes, every_lane_is_sample_light) {
     for (Hit& h : hits) {
       h.point = {coord(gen), coord(gen), coord(gen)};
       h.normal = glm::normalize(glm::vec3(unit(gen), unit(gen), unit(gen)) + glm::vec3(1e-3f, 0.0f, 0.0f));
+      h.shading = h.normal;  // what sample_light() lights by
     }
     if (round % 97 == 1) hits[2].point = light.position;  // r = 0
     lanes::F4 p[3], n[3];

@@ -1,0 +1,216 @@
+#pragma once
+// The triangle BVHs' traversals of a Bvh4Node tree, written once and used
+// for both levels (the instances' tree, each mesh's tree): a leaf handler
+// decides what a leaf holds. Nearest-hit traversals read the best t through
+// a reference after every leaf, so a handler that finds a nearer hit
+// narrows the rest of the walk. Single-ray ones test a node's four children
+// at once (BoxRay, SSE); packet ones test one child for every ray lane
+// (lane type V of core/lanes.h; F8 is instantiated in world_avx2.cpp only).
+// Every box test scales the exit distance by kBoxSlack, so the walk is
+// conservative and the answer does not depend on the order of visits.
+
+#include <immintrin.h>
+
+#include <bit>
+#include <cassert>
+#include <cstdint>
+
+#include "core/box_ray.h"
+#include "core/bvh.h"
+
+namespace rt::traverse {
+
+// leaf(code) for every leaf code whose box the ray meets within
+// [t_min, best_t], nearest child first.
+template <class Leaf>
+[[gnu::always_inline]] inline void nearest1(const Bvh4Node* nodes, const BoxRay& ray, float t_min, const float& best_t,
+                                            Leaf&& leaf) {
+  struct Entry {
+    std::uint32_t code;
+    float t_near;
+  };
+  Entry stack[kTraversalStack];
+  int sp = 0;
+  const __m128 t_min4 = _mm_set1_ps(t_min);
+  std::uint32_t code = 0;
+  for (;;) {
+    if ((code & kLeafBit) != 0) {
+      leaf(code);
+    } else {
+      const Bvh4Node& node = nodes[code];
+      __m128 t_near4;
+      int mask = ray.test_slack(node, t_min4, _mm_set1_ps(best_t), t_near4);
+      if (mask != 0) {
+        if ((mask & (mask - 1)) == 0) {
+          code = node.child[std::countr_zero(static_cast<unsigned>(mask))];
+          continue;
+        }
+        alignas(16) float t_near[4];
+        _mm_store_ps(t_near, t_near4);
+        Entry hits[4];
+        int n = 0;
+        while (mask != 0) {
+          const int i = std::countr_zero(static_cast<unsigned>(mask));
+          mask &= mask - 1;
+          const Entry e{node.child[i], t_near[i]};
+          if ((e.code & kLeafBit) == 0) _mm_prefetch(reinterpret_cast<const char*>(&nodes[e.code]), _MM_HINT_T0);
+          int j = n++;
+          while (j > 0 && hits[j - 1].t_near < e.t_near) {
+            hits[j] = hits[j - 1];
+            --j;
+          }
+          hits[j] = e;
+        }
+        assert(sp + n - 1 <= kTraversalStack);
+        for (int i = 0; i < n - 1; ++i) stack[sp++] = hits[i];
+        code = hits[n - 1].code;
+        continue;
+      }
+    }
+    bool found = false;
+    while (sp > 0) {
+      const Entry& e = stack[--sp];
+      if (e.t_near <= best_t * kBoxSlack) {
+        code = e.code;
+        found = true;
+        break;
+      }
+    }
+    if (!found) return;
+  }
+}
+
+// Whether leaf(code) returns true for a leaf whose box the ray meets within
+// [0, t_max] (stops at the first).
+template <class Leaf>
+[[gnu::always_inline]] inline bool any1(const Bvh4Node* nodes, const BoxRay& ray, float t_max, Leaf&& leaf) {
+  std::uint32_t stack[kTraversalStack];
+  int sp = 0;
+  stack[sp++] = 0;
+  const __m128 t_min4 = _mm_setzero_ps(), t_max4 = _mm_set1_ps(t_max);
+  while (sp > 0) {
+    const std::uint32_t code = stack[--sp];
+    if ((code & kLeafBit) != 0) {
+      if (leaf(code)) return true;
+      continue;
+    }
+    const Bvh4Node& node = nodes[code];
+    __m128 t_near4;
+    int mask = ray.test_slack(node, t_min4, t_max4, t_near4);
+    while (mask != 0) {
+      const int i = std::countr_zero(static_cast<unsigned>(mask));
+      mask &= mask - 1;
+      assert(sp < kTraversalStack);
+      stack[sp++] = node.child[i];
+    }
+  }
+  return false;
+}
+
+// A packet's rays for the slab tests: origins and clamped reciprocal
+// directions (lanes::clamped_reciprocal, as BoxRay has them).
+template <class V>
+struct BoxLanes {
+  V o[3], inv[3];
+};
+
+// The lanes of `active` that meet child c's box within [t_min, t_max],
+// and their entry distances (BoxRay::test_slack's arithmetic per lane).
+template <class V>
+[[gnu::always_inline]] inline V child_hit(const Bvh4Node& node, int c, const BoxLanes<V>& r, V t_min, V t_max,
+                                          V& t_near) {
+  V n[3], f[3];
+  for (int a = 0; a < 3; ++a) {
+    const V t0 = (V::splat(node.bounds[a * 2][c]) - r.o[a]) * r.inv[a];
+    const V t1 = (V::splat(node.bounds[a * 2 + 1][c]) - r.o[a]) * r.inv[a];
+    n[a] = min(t0, t1);
+    f[a] = max(t0, t1);
+  }
+  t_near = max(max(n[0], n[1]), max(n[2], t_min));
+  const V t_far = min(min(f[0], f[1]), min(f[2], t_max)) * V::splat(kBoxSlack);
+  return le(t_near, t_far);
+}
+
+// leaf(code, lanes) for every leaf, with the lanes of `active` that meet
+// its box within [0, best_t] of each lane.
+template <class V, class Leaf>
+[[gnu::always_inline]] inline void nearest_n(const Bvh4Node* nodes, const BoxLanes<V>& r, V active, const V& best_t,
+                                             Leaf&& leaf) {
+  struct Entry {
+    V t_near, active;
+    std::uint32_t code;
+  };
+  Entry stack[kTraversalStack];
+  int sp = 0;
+  const V zero = V::zero();
+  stack[sp++] = Entry{zero, active, 0};
+  while (sp > 0) {
+    const Entry e = stack[--sp];
+    const V live = e.active & le(e.t_near, best_t * V::splat(kBoxSlack));
+    if (movemask(live) == 0) continue;
+    if ((e.code & kLeafBit) != 0) {
+      leaf(e.code, live);
+      continue;
+    }
+    const Bvh4Node& node = nodes[e.code];
+    Entry kids[4];
+    float key[4];
+    int nk = 0;
+    for (int c = 0; c < 4 && node.child[c] != 0; ++c) {  // unused slots (code 0) come last
+      V t_near;
+      const V hit = child_hit(node, c, r, zero, best_t, t_near) & live;
+      const int m = movemask(hit);
+      if (m == 0) continue;
+      alignas(32) float near[V::kWidth];
+      store(near, t_near);
+      const float d = near[std::countr_zero(static_cast<unsigned>(m))];  // first live lane's entry
+      int j = nk++;
+      while (j > 0 && key[j - 1] < d) {
+        kids[j] = kids[j - 1];
+        key[j] = key[j - 1];
+        --j;
+      }
+      kids[j] = Entry{t_near, hit, node.child[c]};
+      key[j] = d;
+    }
+    assert(sp + nk <= kTraversalStack);
+    for (int i = 0; i < nk; ++i) stack[sp++] = kids[i];
+  }
+}
+
+// leaf(code, lanes) for every leaf with the lanes of `active` not yet in
+// `blocked` that meet its box within [0, t_max]; the handler ORs lanes into
+// `blocked`; stops when every lane of `all` is blocked.
+template <class V, class Leaf>
+[[gnu::always_inline]] inline void any_n(const Bvh4Node* nodes, const BoxLanes<V>& r, V active, V t_max, int all,
+                                         int& blocked, Leaf&& leaf) {
+  struct Entry {
+    V active;
+    std::uint32_t code;
+  };
+  Entry stack[kTraversalStack];
+  int sp = 0;
+  const V zero = V::zero();
+  stack[sp++] = Entry{active, 0};
+  while (sp > 0) {
+    const Entry e = stack[--sp];
+    const V live = andnot(V::from_mask(blocked), e.active);
+    if (movemask(live) == 0) continue;
+    if ((e.code & kLeafBit) != 0) {
+      leaf(e.code, live);
+      if ((blocked & all) == all) return;
+      continue;
+    }
+    const Bvh4Node& node = nodes[e.code];
+    for (int c = 0; c < 4 && node.child[c] != 0; ++c) {
+      V t_near;
+      const V hit = child_hit(node, c, r, zero, t_max, t_near) & live;
+      if (movemask(hit) != 0) {
+        assert(sp < kTraversalStack);
+        stack[sp++] = Entry{hit, node.child[c]};
+      }
+    }
+  }
+}
+
+}  // namespace rt::traverse

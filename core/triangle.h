@@ -1,0 +1,166 @@
+#pragma once
+// The ray-triangle test, written once for any lane type V of core/lanes.h
+// (F4 here, F8 in world_avx2.cpp): the watertight test of Woop, Benthin and
+// Wald (2013). The ray is turned so its direction is the local +z axis (a
+// permutation of the axes that makes the largest direction component z, then
+// a shear), which projects every vertex to 2D with operations on that vertex
+// alone; the three edge functions are then 2x2 determinants of those 2D
+// vertices.
+//
+// Why no ray slips between two triangles sharing an edge (P, Q): both
+// compute the 2D P and Q with the same operations on the same bits, and the
+// edge function of (Q, P) is fl(fl(Px Qy) - fl(Py Qx)) while that of (P, Q)
+// is fl(fl(Qx Py) - fl(Qy Px)): the same two products subtracted the other
+// way round, so exactly its negation (IEEE rounding is symmetric; rt_core is
+// built with -ffp-contract=off, so no FMA changes either product). A point
+// is inside when all three edge functions have one sign, zero counting as
+// either: a ray through the edge gets the value 0 (both accept) or a value
+// of one sign, which is inside on exactly the side the triangles agree on.
+// A ray through a shared vertex gets two zero edge functions on every
+// triangle of its fan. No double-precision fallback is needed for that
+// argument; it only makes the result more accurate for exact zeros, which
+// we do not need.
+//
+// Two ways to hold the ray: RayUniform (one ray broadcast to every lane,
+// the lanes being four triangles: the single-ray path) and RayLanes (one ray
+// a lane, a triangle broadcast: the packets). Both pick the same vertex
+// coordinates and run the same arithmetic, so a (ray, triangle) pair gets
+// the same bits of t either way.
+
+#include <cmath>
+#include <cstdint>
+
+#include "core/lanes.h"
+
+namespace rt::tri {
+
+// Which world axis becomes the ray's local z: the largest |d| component,
+// the lowest axis on a tie; x and y follow cyclically.
+[[gnu::always_inline]] inline int dominant_axis(float dx, float dy, float dz) {
+  const float ax = std::fabs(dx), ay = std::fabs(dy), az = std::fabs(dz);
+  if (ax >= ay && ax >= az) return 0;
+  return ay >= az ? 1 : 2;
+}
+
+// One ray in every lane.
+template <class V>
+struct RayUniform {
+  int kx = 0, ky = 1, kz = 2;
+  V ok[3];      // origin[kx], origin[ky], origin[kz], each broadcast
+  V sx, sy, sz; // shear: d[kx] / d[kz], d[ky] / d[kz], 1 / d[kz]
+
+  static RayUniform make(const float* origin, const float* direction) {
+    RayUniform r;
+    r.kz = dominant_axis(direction[0], direction[1], direction[2]);
+    r.kx = r.kz == 2 ? 0 : r.kz + 1;
+    r.ky = r.kx == 2 ? 0 : r.kx + 1;
+    r.ok[0] = V::splat(origin[r.kx]);
+    r.ok[1] = V::splat(origin[r.ky]);
+    r.ok[2] = V::splat(origin[r.kz]);
+    const float dz = direction[r.kz];
+    r.sx = V::splat(direction[r.kx] / dz);
+    r.sy = V::splat(direction[r.ky] / dz);
+    r.sz = V::splat(1.0f / dz);
+    return r;
+  }
+  // Coordinate k of (x, y, z) for the axis that maps to local x / y / z.
+  [[gnu::always_inline]] V pick_x(V x, V y, V z) const { return kx == 0 ? x : kx == 1 ? y : z; }
+  [[gnu::always_inline]] V pick_y(V x, V y, V z) const { return ky == 0 ? x : ky == 1 ? y : z; }
+  [[gnu::always_inline]] V pick_z(V x, V y, V z) const { return kz == 0 ? x : kz == 1 ? y : z; }
+};
+
+// One ray a lane: the axis choice as lane masks.
+template <class V>
+struct RayPerLane {
+  V z0, z1;      // lanes whose kz is 0, is 1 (else 2)
+  V ok[3];       // origin[kx], origin[ky], origin[kz] per lane
+  V sx, sy, sz;
+
+  [[gnu::always_inline]] static V pick(V m0, V m1, V x, V y, V z) {
+    return lanes::select(m0, x, lanes::select(m1, y, z));
+  }
+  // kx = kz + 1 and ky = kz + 2 (mod 3): kx is 0 where kz is 2, 1 where kz is 0.
+  [[gnu::always_inline]] V pick_x(V x, V y, V z) const { return pick(z2(), z0, x, y, z); }
+  [[gnu::always_inline]] V pick_y(V x, V y, V z) const { return pick(z1, z2(), x, y, z); }
+  [[gnu::always_inline]] V pick_z(V x, V y, V z) const { return pick(z0, z1, x, y, z); }
+  [[gnu::always_inline]] V z2() const { return andnot(z0 | z1, V::all_ones()); }
+
+  // From direction lanes d[3] and origin lanes o[3].
+  static RayPerLane make(const V* origin, const V* d) {
+    RayPerLane r;
+    const V abs_mask = V::splat(-0.0f);
+    const V ax = andnot(abs_mask, d[0]), ay = andnot(abs_mask, d[1]), az = andnot(abs_mask, d[2]);
+    r.z0 = le(ay, ax) & le(az, ax);
+    r.z1 = andnot(r.z0, le(az, ay));
+    r.ok[0] = r.pick_x(origin[0], origin[1], origin[2]);
+    r.ok[1] = r.pick_y(origin[0], origin[1], origin[2]);
+    r.ok[2] = r.pick_z(origin[0], origin[1], origin[2]);
+    const V dz = r.pick_z(d[0], d[1], d[2]);
+    r.sx = r.pick_x(d[0], d[1], d[2]) / dz;
+    r.sy = r.pick_y(d[0], d[1], d[2]) / dz;
+    r.sz = V::splat(1.0f) / dz;
+    return r;
+  }
+};
+
+// A triangle's vertices a, b, c, each as x, y, z lanes.
+template <class V>
+struct Vertices {
+  V a[3], b[3], c[3];
+};
+
+// The 2D edge functions and the scaled z of the three vertices.
+template <class V>
+struct Edges {
+  V u, v, w;     // barycentric weights of a, b, c times det
+  V det;         // u + v + w
+  V t_scaled;    // t times det
+};
+
+template <class V, class R>
+[[gnu::always_inline]] inline Edges<V> edges(const R& r, const Vertices<V>& tri) {
+  auto project = [&](const V* p, V& x, V& y, V& z) {
+    const V px = r.pick_x(p[0], p[1], p[2]) - r.ok[0];
+    const V py = r.pick_y(p[0], p[1], p[2]) - r.ok[1];
+    const V pz = r.pick_z(p[0], p[1], p[2]) - r.ok[2];
+    x = px - r.sx * pz;
+    y = py - r.sy * pz;
+    z = r.sz * pz;
+  };
+  V ax, ay, az, bx, by, bz, cx, cy, cz;
+  project(tri.a, ax, ay, az);
+  project(tri.b, bx, by, bz);
+  project(tri.c, cx, cy, cz);
+  Edges<V> e;
+  // edge(P, Q) = Qx Py - Qy Px for the edges (b, c), (c, a), (a, b).
+  e.u = cx * by - cy * bx;
+  e.v = ax * cy - ay * cx;
+  e.w = bx * ay - by * ax;
+  e.det = (e.u + e.v) + e.w;
+  e.t_scaled = (e.u * az + e.v * bz) + e.w * cz;
+  return e;
+}
+
+// The lanes' t of the ray on the triangle if t_min < t < t_max and the ray
+// meets it (edges included), else +inf. A zero det (zero area as seen along
+// the ray, or the ray in the triangle's plane) never hits.
+template <class V, class R>
+[[gnu::always_inline]] inline V triangle_t(const R& r, const Vertices<V>& tri, V t_min, V t_max) {
+  const Edges<V> e = edges(r, tri);
+  const V zero = V::zero();
+  const V same_sign = (le(zero, e.u) & le(zero, e.v) & le(zero, e.w)) | (le(e.u, zero) & le(e.v, zero) & le(e.w, zero));
+  const V nonzero = lt(zero, e.det) | lt(e.det, zero);
+  const V t = e.t_scaled / e.det;
+  const V hit = same_sign & nonzero & lanes::surrounds(t, t_min, t_max);
+  return lanes::select(hit, t, V::splat(__builtin_inff()));
+}
+
+// Barycentrics (b1, b2) of b and c where triangle_t hit.
+template <class V, class R>
+[[gnu::always_inline]] inline void barycentrics(const R& r, const Vertices<V>& tri, V& b1, V& b2) {
+  const Edges<V> e = edges(r, tri);
+  b1 = e.v / e.det;
+  b2 = e.w / e.det;
+}
+
+}  // namespace rt::tri

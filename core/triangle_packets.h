@@ -1,0 +1,163 @@
+#pragma once
+// The triangle queries for a packet of rays, one ray a lane, written once
+// for any lane type V (F4: world_triangles.cpp; F8: world_avx2.cpp). Each
+// lane gets exactly its single ray's answer (World::triangles_nearest):
+// the same ray transform, the same per-triangle arithmetic
+// (core/triangle.h), the same acceptance rule (nearer t, or equal t and a
+// lower (object, primitive)), and conservative culling, so only the order
+// of visits is shared and the rule makes the answer independent of it.
+
+#include <cstdint>
+#include <cstring>
+
+#include "core/bvh_traverse.h"
+#include "core/lanes.h"
+#include "core/mesh_instance.h"
+#include "core/triangle.h"
+
+namespace rt::tri {
+
+// Per lane: the best t so far and what it is (int32 bits): object,
+// primitive, instance (-1: not a triangle) and the instance's triangle.
+template <class V>
+struct PacketBest {
+  V t, object, primitive, instance, record;
+};
+
+template <class V>
+[[gnu::always_inline]] inline V int_lanes(std::uint32_t x) {
+  return V::index(static_cast<std::int32_t>(x));
+}
+
+// Takes t where it beats the lane's best (lanes of `live` only).
+template <class V>
+[[gnu::always_inline]] inline void accept(PacketBest<V>& b, V t, std::uint32_t object, std::uint32_t primitive,
+                                          std::int32_t instance, std::uint32_t record, V live) {
+  V closer = lt(t, b.t) & live;
+  const int tie = movemask(eq(t, b.t) & lt(t, V::splat(__builtin_inff())) & live);  // a miss is +inf
+  if (tie != 0) [[unlikely]] {
+    alignas(32) float of[V::kWidth], pf[V::kWidth];
+    store(of, b.object);
+    store(pf, b.primitive);
+    int wins = 0;
+    for (int l = 0; l < V::kWidth; ++l) {
+      if (((tie >> l) & 1) == 0) continue;
+      std::uint32_t bo, bp;
+      std::memcpy(&bo, &of[l], 4);
+      std::memcpy(&bp, &pf[l], 4);
+      if (object < bo || (object == bo && primitive < bp)) wins |= 1 << l;
+    }
+    closer = closer | V::from_mask(wins);
+  }
+  b.t = lanes::select(closer, t, b.t);
+  b.object = lanes::select(closer, int_lanes<V>(object), b.object);
+  b.primitive = lanes::select(closer, int_lanes<V>(primitive), b.primitive);
+  b.instance = lanes::select(closer, V::index(instance), b.instance);
+  b.record = lanes::select(closer, int_lanes<V>(record), b.record);
+}
+
+template <class V>
+[[gnu::always_inline]] inline Vertices<V> broadcast(const MeshInstance& mi, const TriangleRecord& rec) {
+  Vertices<V> v;
+  const glm::vec3& a = mi.positions[rec.v[0]];
+  const glm::vec3& b = mi.positions[rec.v[1]];
+  const glm::vec3& c = mi.positions[rec.v[2]];
+  for (int k = 0; k < 3; ++k) {
+    v.a[k] = V::splat(a[k]);
+    v.b[k] = V::splat(b[k]);
+    v.c[k] = V::splat(c[k]);
+  }
+  return v;
+}
+
+// The lanes' rays in the instance's object space.
+template <class V>
+struct InstanceRays {
+  traverse::BoxLanes<V> box;
+  RayPerLane<V> tri;
+};
+
+template <class V>
+[[gnu::always_inline]] inline InstanceRays<V> instance_rays(const MeshInstance& mi, const lanes::RayLanes<V>& r) {
+  InstanceRays<V> out;
+  V o[3], d[3];
+  if (mi.identity) {
+    for (int a = 0; a < 3; ++a) {
+      o[a] = r.o[a];
+      d[a] = r.d[a];
+    }
+  } else {
+    to_object<V>(mi, r.o, r.d, o, d);
+  }
+  for (int a = 0; a < 3; ++a) {
+    out.box.o[a] = o[a];
+    out.box.inv[a] = lanes::clamped_reciprocal(d[a]);
+  }
+  out.tri = RayPerLane<V>::make(o, d);
+  return out;
+}
+
+// Nearest triangle hits of the lanes in `valid`, into `best` (which holds
+// each lane's best so far, e.g. an analytic object's hit).
+template <class V>
+inline void nearest_packet(const TriangleView& w, const lanes::RayLanes<V>& r, V valid, PacketBest<V>& best) {
+  const traverse::BoxLanes<V> top{{r.o[0], r.o[1], r.o[2]}, {r.inv[0], r.inv[1], r.inv[2]}};
+  const V zero = V::zero(), inf = V::splat(__builtin_inff());
+  traverse::nearest_n(w.top, top, valid, best.t, [&](std::uint32_t code, V live) {
+    const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+    for (std::uint32_t k = first; k < first + count; ++k) {
+      const MeshInstance& mi = w.instances[k];
+      const InstanceRays<V> ir = instance_rays(mi, r);
+      traverse::nearest_n(mi.nodes, ir.box, live, best.t, [&](std::uint32_t leaf, V lanes_in) {
+        const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
+        for (std::uint32_t j = f; j < f + n; ++j) {
+          const TriangleRecord& rec = mi.records[j];
+          const V t = triangle_t(ir.tri, broadcast<V>(mi, rec), zero, inf);
+          const std::uint32_t object = mi.group ? mi.object + rec.prim : mi.object;
+          const std::uint32_t primitive = mi.group ? 0u : rec.prim;
+          accept(best, t, object, primitive, static_cast<std::int32_t>(k), rec.prim, lanes_in);
+        }
+      });
+    }
+  });
+}
+
+// The lanes of `all` blocked by a triangle with 0 < t < t_max, given those
+// already blocked.
+template <class V>
+inline int occluded_packet(const TriangleView& w, const lanes::RayLanes<V>& r, V t_max, int all, int blocked) {
+  const traverse::BoxLanes<V> top{{r.o[0], r.o[1], r.o[2]}, {r.inv[0], r.inv[1], r.inv[2]}};
+  const V zero = V::zero();
+  traverse::any_n(w.top, top, V::from_mask(all & ~blocked), t_max, all, blocked, [&](std::uint32_t code, V live) {
+    const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+    for (std::uint32_t k = first; k < first + count; ++k) {
+      const MeshInstance& mi = w.instances[k];
+      const InstanceRays<V> ir = instance_rays(mi, r);
+      traverse::any_n(mi.nodes, ir.box, live, t_max, all, blocked, [&](std::uint32_t leaf, V lanes_in) {
+        const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
+        for (std::uint32_t j = f; j < f + n; ++j) {
+          const V t = triangle_t(ir.tri, broadcast<V>(mi, mi.records[j]), zero, t_max);
+          blocked |= movemask(lt(t, t_max) & lanes_in);
+          if ((blocked & all) == all) return;
+        }
+      });
+      if ((blocked & all) == all) return;
+    }
+  });
+  return blocked & all;
+}
+
+}  // namespace rt::tri
+
+namespace rt::lanes {
+
+// nearest_packet / occluded_packet for n <= 8 rays (core/world_avx2.cpp,
+// built with -mavx2; call only where avx2_available()). The best-so-far
+// arrays (8 entries each, int32 bits as PacketBest) are read and updated;
+// the blocked lanes' mask is returned.
+void triangles_nearest8(const TriangleView& w, const Ray* rays, int n, float* t, std::int32_t* object,
+                        std::int32_t* primitive, std::int32_t* instance, std::int32_t* record);
+[[nodiscard]] int triangles_occluded8(const TriangleView& w, const Ray* rays, const float* t_max, int n,
+                                      int blocked);
+
+}  // namespace rt::lanes

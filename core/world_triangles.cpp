@@ -1,0 +1,268 @@
+// World, part 5: the triangle queries (single rays with four triangles in
+// SSE lanes; packets of four rays when AVX2 is not there) and the public
+// queries that combine them with the analytic objects' (world_queries.cpp):
+// the objects first, then the triangles bounded by the objects' hit.
+#include <immintrin.h>
+
+#include <algorithm>
+#include <bit>
+#include <cstring>
+#include <limits>
+
+#include <glm/geometric.hpp>
+
+#include "core/bvh_traverse.h"
+#include "core/triangle.h"
+#include "core/triangle_packets.h"
+#include "core/world.h"
+
+namespace rt {
+namespace {
+
+using lanes::F4;
+
+constexpr std::uint32_t kNoObject = std::numeric_limits<std::uint32_t>::max();
+
+// A vec3 into an SSE register without reading past it (x, y by one 8-byte
+// load, z by a 4-byte one): the positions array may end right after it.
+[[gnu::always_inline]] inline __m128 load3(const glm::vec3& p) {
+  const __m128 xy = _mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(&p.x)));
+  return _mm_movelh_ps(xy, _mm_load_ss(&p.z));
+}
+
+// The vertices of records rec[0 .. count) in lanes (count <= 4; the rest
+// repeat the last, and their answers are dropped).
+[[gnu::always_inline]] inline tri::Vertices<F4> gather(const MeshInstance& mi, const TriangleRecord* rec, int count) {
+  tri::Vertices<F4> v;
+  for (int k = 0; k < 3; ++k) {
+    __m128 r[4];
+    for (int l = 0; l < 4; ++l) r[l] = load3(mi.positions[rec[std::min(l, count - 1)].v[k]]);
+    _MM_TRANSPOSE4_PS(r[0], r[1], r[2], r[3]);
+    F4* out = k == 0 ? v.a : k == 1 ? v.b : v.c;
+    for (int a = 0; a < 3; ++a) out[a] = F4{r[a]};
+  }
+  return v;
+}
+
+[[gnu::always_inline]] inline Ray local_ray(const MeshInstance& mi, const Ray& ray) {
+  if (mi.identity) return ray;
+  Ray local;
+  to_object<float>(mi, &ray.origin.x, &ray.direction.x, &local.origin.x, &local.direction.x);
+  return local;
+}
+
+// Whether (object, primitive) at t beats `best`.
+[[gnu::always_inline]] inline bool beats(float t, std::uint32_t object, std::uint32_t primitive, float best_t,
+                                         std::uint32_t best_object, std::uint32_t best_primitive) {
+  return t < best_t || (t == best_t && (object < best_object || (object == best_object && primitive < best_primitive)));
+}
+
+}  // namespace
+
+void World::triangles_nearest(const Ray& ray, float t_min, float t_max, TriangleBest& best) const {
+  const BoxRay top(ray);
+  const F4 t_min4 = F4::splat(t_min), t_max4 = F4::splat(t_max);
+  traverse::nearest1(instance_tree_.nodes.data(), top, t_min, best.t, [&](std::uint32_t code) {
+    const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+    for (std::uint32_t k = first; k < first + count; ++k) {
+      const MeshInstance& mi = instances_[k];
+      const Ray local = local_ray(mi, ray);
+      const BoxRay box(local);
+      const auto tr = tri::RayUniform<F4>::make(&local.origin.x, &local.direction.x);
+      traverse::nearest1(mi.nodes, box, t_min, best.t, [&](std::uint32_t leaf) {
+        const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
+        for (std::uint32_t c = 0; c < n; c += 4) {
+          const int m = static_cast<int>(std::min(4u, n - c));
+          const TriangleRecord* rec = mi.records + f + c;
+          const F4 t = tri::triangle_t(tr, gather(mi, rec, m), t_min4, t_max4);
+          int mask = movemask(le(t, F4::splat(best.t)) & lt(t, t_max4)) & ((1 << m) - 1);  // a miss is +inf
+          if (mask == 0) continue;
+          alignas(16) float ts[4];
+          store(ts, t);
+          while (mask != 0) {
+            const int l = std::countr_zero(static_cast<unsigned>(mask));
+            mask &= mask - 1;
+            const std::uint32_t prim = rec[l].prim;
+            const std::uint32_t object = mi.group ? mi.object + prim : mi.object;
+            const std::uint32_t primitive = mi.group ? 0u : prim;
+            if (beats(ts[l], object, primitive, best.t, best.object, best.primitive)) {
+              best = TriangleBest{ts[l], object, primitive, static_cast<std::int32_t>(k), prim};
+            }
+          }
+        }
+      });
+    }
+  });
+}
+
+bool World::triangles_occluded(const Ray& ray, float t_max) const {
+  const BoxRay top(ray);
+  const F4 zero = F4::zero(), t_max4 = F4::splat(t_max);
+  return traverse::any1(instance_tree_.nodes.data(), top, t_max, [&](std::uint32_t code) {
+    const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+    for (std::uint32_t k = first; k < first + count; ++k) {
+      const MeshInstance& mi = instances_[k];
+      const Ray local = local_ray(mi, ray);
+      const BoxRay box(local);
+      const auto tr = tri::RayUniform<F4>::make(&local.origin.x, &local.direction.x);
+      const bool hit = traverse::any1(mi.nodes, box, t_max, [&](std::uint32_t leaf) {
+        const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
+        for (std::uint32_t c = 0; c < n; c += 4) {
+          const int m = static_cast<int>(std::min(4u, n - c));
+          const F4 t = tri::triangle_t(tr, gather(mi, mi.records + f + c, m), zero, t_max4);
+          if ((movemask(lt(t, t_max4)) & ((1 << m) - 1)) != 0) return true;
+        }
+        return false;
+      });
+      if (hit) return true;
+    }
+    return false;
+  });
+}
+
+void World::make_triangle_hit(const MeshInstance& mi, std::uint32_t prim, const Ray& ray, float t, Hit& h) const {
+  h.t = t;
+  h.point = ray_at(ray, t);
+  h.object = mi.group ? mi.object + prim : mi.object;
+  h.primitive = mi.group ? 0u : prim;
+  // The triangle's vertex indices: group meshes are 3 prim, 3 prim + 1, ...
+  const std::uint32_t* idx = nullptr;
+  std::uint32_t group_idx[3] = {3 * prim, 3 * prim + 1, 3 * prim + 2};
+  if (mi.group) {
+    idx = group_idx;
+  } else {
+    idx = &scene_.meshes[scene_.objects[h.object].mesh]->indices[3 * static_cast<std::size_t>(prim)];
+  }
+  const glm::vec3& a = mi.positions[idx[0]];
+  const glm::vec3& b = mi.positions[idx[1]];
+  const glm::vec3& c = mi.positions[idx[2]];
+  // The barycentrics by the traversal's own arithmetic (one lane).
+  const Ray local = local_ray(mi, ray);
+  const auto tr = tri::RayUniform<F4>::make(&local.origin.x, &local.direction.x);
+  tri::Vertices<F4> v;
+  for (int k = 0; k < 3; ++k) {
+    v.a[k] = F4::splat(a[k]);
+    v.b[k] = F4::splat(b[k]);
+    v.c[k] = F4::splat(c[k]);
+  }
+  F4 b1, b2;
+  tri::barycentrics(tr, v, b1, b2);
+  h.barycentric = glm::vec2(_mm_cvtss_f32(b1.v), _mm_cvtss_f32(b2.v));
+  glm::vec3 n = glm::cross(b - a, c - a);
+  if (!mi.identity) n = mi.normal_to_world * n;
+  n = glm::normalize(n);
+  h.inside = glm::dot(ray.direction, n) > 0.0f;
+  if (h.inside) n = -n;
+  h.normal = n;
+  h.shading = n;
+  if (mi.normals != nullptr) {
+    const float w0 = 1.0f - h.barycentric.x - h.barycentric.y;
+    glm::vec3 s = w0 * mi.normals[idx[0]] + h.barycentric.x * mi.normals[idx[1]] + h.barycentric.y * mi.normals[idx[2]];
+    if (!mi.identity) s = mi.normal_to_world * s;
+    const float len2 = glm::dot(s, s);
+    if (len2 > 0.0f && std::isfinite(len2)) {
+      s = s / std::sqrt(len2);
+      if (h.inside) s = -s;  // the side the geometric normal was turned to
+      // A vertex normal may point away from the face it shades (at a
+      // silhouette); lighting would then come from behind: keep the face's.
+      if (glm::dot(s, n) > 0.0f) h.shading = s;
+    }
+  }
+}
+
+std::optional<Hit> World::intersect(const Ray& ray, Interval range) const {
+  std::optional<Hit> hit = intersect_objects(ray, range);
+  if (instances_.empty()) return hit;
+  TriangleBest best{hit ? hit->t : range.max, hit ? hit->object : kNoObject, 0, -1, 0};
+  triangles_nearest(ray, range.min, range.max, best);
+  if (best.instance >= 0) {
+    make_triangle_hit(instances_[static_cast<std::size_t>(best.instance)], best.record, ray, best.t, hit.emplace());
+  }
+  return hit;
+}
+
+bool World::occluded(const Ray& ray, float t_max) const {
+  if (occluded_objects(ray, t_max)) return true;
+  return !instances_.empty() && triangles_occluded(ray, t_max);
+}
+
+void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
+  intersect_objects_n(rays, n, out);
+  if (instances_.empty()) return;
+  int i = 0;
+  if (triangle_packets_) {
+    const int width = triangle_wide_ ? 8 : 4;
+    for (; n - i >= 2; i += width) {
+      const int m = std::min(width, n - i);
+      alignas(32) float t[8];
+      alignas(32) std::int32_t object[8], primitive[8], instance[8], record[8];
+      for (int l = 0; l < 8; ++l) {
+        const std::optional<Hit>& h = out[i + std::min(l, m - 1)];
+        t[l] = h ? h->t : std::numeric_limits<float>::infinity();
+        object[l] = h ? static_cast<std::int32_t>(h->object) : -1;
+        primitive[l] = 0;
+        instance[l] = -1;
+        record[l] = 0;
+      }
+      if (triangle_wide_) {
+        lanes::triangles_nearest8(triangle_view_, rays + i, m, t, object, primitive, instance, record);
+      } else {
+        const lanes::RayLanes<F4> r = lanes::gather4(rays + i, m);
+        tri::PacketBest<F4> best;
+        best.t = F4{_mm_load_ps(t)};
+        best.object = F4{_mm_castsi128_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(object)))};
+        best.primitive = F4::zero();
+        best.instance = F4::index(-1);
+        best.record = F4::zero();
+        tri::nearest_packet(triangle_view_, r, F4::from_mask((1 << m) - 1), best);
+        store(t, best.t);
+        _mm_store_si128(reinterpret_cast<__m128i*>(instance), _mm_castps_si128(best.instance.v));
+        _mm_store_si128(reinterpret_cast<__m128i*>(record), _mm_castps_si128(best.record.v));
+      }
+      for (int l = 0; l < m; ++l) {
+        if (instance[l] < 0) continue;
+        make_triangle_hit(instances_[static_cast<std::size_t>(instance[l])], static_cast<std::uint32_t>(record[l]),
+                          rays[i + l], t[l], out[i + l].emplace());
+      }
+    }
+  }
+  for (; i < n; ++i) {
+    std::optional<Hit>& hit = out[i];
+    TriangleBest best{hit ? hit->t : Interval{}.max, hit ? hit->object : kNoObject, 0, -1, 0};
+    triangles_nearest(rays[i], Interval{}.min, Interval{}.max, best);
+    if (best.instance >= 0) {
+      make_triangle_hit(instances_[static_cast<std::size_t>(best.instance)], best.record, rays[i], best.t,
+                        hit.emplace());
+    }
+  }
+}
+
+void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const {
+  occluded_objects_n(rays, t_max, n, blocked);
+  if (instances_.empty()) return;
+  int i = 0;
+  if (triangle_packets_) {
+    const int width = triangle_wide_ ? 8 : 4;
+    for (; n - i >= 2; i += width) {
+      const int m = std::min(width, n - i);
+      int done = 0;
+      for (int l = 0; l < m; ++l) done |= blocked[i + l] ? 1 << l : 0;
+      const int all = (1 << m) - 1;
+      if (done == all) continue;
+      int mask;
+      if (triangle_wide_) {
+        mask = lanes::triangles_occluded8(triangle_view_, rays + i, t_max + i, m, done);
+      } else {
+        alignas(16) float limit[4];
+        for (int l = 0; l < 4; ++l) limit[l] = t_max[i + std::min(l, m - 1)];
+        mask = tri::occluded_packet(triangle_view_, lanes::gather4(rays + i, m), F4{_mm_load_ps(limit)}, all, done);
+      }
+      for (int l = 0; l < m; ++l) blocked[i + l] = ((mask >> l) & 1) != 0;
+    }
+  }
+  for (; i < n; ++i) {
+    if (!blocked[i]) blocked[i] = triangles_occluded(rays[i], t_max[i]);
+  }
+}
+
+}  // namespace rt
