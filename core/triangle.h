@@ -21,11 +21,12 @@
 // argument; it only makes the result more accurate for exact zeros, which
 // we do not need.
 //
-// Two ways to hold the ray: RayUniform (one ray broadcast to every lane,
-// the lanes being four triangles: the single-ray path) and RayLanes (one ray
-// a lane, a triangle broadcast: the packets). Both pick the same vertex
-// coordinates and run the same arithmetic, so a (ray, triangle) pair gets
-// the same bits of t either way.
+// Two ways to hold the ray: RayFixed (the axis permutation known at compile
+// time: one ray broadcast to every lane, the lanes being four triangles, or
+// a packet whose rays agree on it) and RayPerLane (the permutation per lane
+// as masks: any packet). All pick the same vertex coordinates and run the
+// same arithmetic, so a (ray, triangle) pair gets the same bits of t either
+// way.
 
 #include <cmath>
 #include <cstdint>
@@ -42,31 +43,55 @@ namespace rt::tri {
   return ay >= az ? 1 : 2;
 }
 
-// One ray in every lane.
-template <class V>
-struct RayUniform {
-  int kx = 0, ky = 1, kz = 2;
-  V ok[3];      // origin[kx], origin[ky], origin[kz], each broadcast
-  V sx, sy, sz; // shear: d[kx] / d[kz], d[ky] / d[kz], 1 / d[kz]
+// Rays whose local z axis is world axis KZ in every lane (known at compile
+// time, so picking a coordinate costs nothing): one ray broadcast to all
+// lanes (the single-ray path, four triangles in the lanes) or a packet that
+// agrees on KZ.
+template <class V, int KZ>
+struct RayFixed {
+  static constexpr int kz = KZ;
+  static constexpr int kx = KZ == 2 ? 0 : KZ + 1;
+  static constexpr int ky = kx == 2 ? 0 : kx + 1;
+  V ok[3];       // origin[kx], origin[ky], origin[kz]
+  V sx, sy, sz;  // shear: d[kx] / d[kz], d[ky] / d[kz], 1 / d[kz]
 
-  static RayUniform make(const float* origin, const float* direction) {
-    RayUniform r;
-    r.kz = dominant_axis(direction[0], direction[1], direction[2]);
-    r.kx = r.kz == 2 ? 0 : r.kz + 1;
-    r.ky = r.kx == 2 ? 0 : r.kx + 1;
-    r.ok[0] = V::splat(origin[r.kx]);
-    r.ok[1] = V::splat(origin[r.ky]);
-    r.ok[2] = V::splat(origin[r.kz]);
-    const float dz = direction[r.kz];
-    r.sx = V::splat(direction[r.kx] / dz);
-    r.sy = V::splat(direction[r.ky] / dz);
+  template <int K>
+  [[gnu::always_inline]] static V pick(V x, V y, V z) {
+    if constexpr (K == 0) {
+      return x;
+    } else if constexpr (K == 1) {
+      return y;
+    } else {
+      return z;
+    }
+  }
+  [[gnu::always_inline]] V pick_x(V x, V y, V z) const { return pick<kx>(x, y, z); }
+  [[gnu::always_inline]] V pick_y(V x, V y, V z) const { return pick<ky>(x, y, z); }
+  [[gnu::always_inline]] V pick_z(V x, V y, V z) const { return pick<kz>(x, y, z); }
+
+  // One ray (scalar origin and direction) in every lane.
+  static RayFixed broadcast(const float* origin, const float* direction) {
+    RayFixed r;
+    r.ok[0] = V::splat(origin[kx]);
+    r.ok[1] = V::splat(origin[ky]);
+    r.ok[2] = V::splat(origin[kz]);
+    const float dz = direction[kz];
+    r.sx = V::splat(direction[kx] / dz);
+    r.sy = V::splat(direction[ky] / dz);
     r.sz = V::splat(1.0f / dz);
     return r;
   }
-  // Coordinate k of (x, y, z) for the axis that maps to local x / y / z.
-  [[gnu::always_inline]] V pick_x(V x, V y, V z) const { return kx == 0 ? x : kx == 1 ? y : z; }
-  [[gnu::always_inline]] V pick_y(V x, V y, V z) const { return ky == 0 ? x : ky == 1 ? y : z; }
-  [[gnu::always_inline]] V pick_z(V x, V y, V z) const { return kz == 0 ? x : kz == 1 ? y : z; }
+  // A ray a lane (lanes that agree on KZ).
+  static RayFixed lanes(const V* origin, const V* d) {
+    RayFixed r;
+    r.ok[0] = origin[kx];
+    r.ok[1] = origin[ky];
+    r.ok[2] = origin[kz];
+    r.sx = d[kx] / d[kz];
+    r.sy = d[ky] / d[kz];
+    r.sz = V::splat(1.0f) / d[kz];
+    return r;
+  }
 };
 
 // One ray a lane: the axis choice as lane masks.

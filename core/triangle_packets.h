@@ -74,8 +74,25 @@ template <class V>
 template <class V>
 struct InstanceRays {
   traverse::BoxLanes<V> box;
+  V o[3], d[3];
   RayPerLane<V> tri;
 };
+
+// fn(ray) with the fastest kernel ray the lanes of `live` allow: RayFixed
+// when they agree on the dominant axis, else RayPerLane.
+template <class V, class Fn>
+[[gnu::always_inline]] inline void with_lane_ray(const InstanceRays<V>& ir, V live, Fn&& fn) {
+  const int all = movemask(live), z0 = movemask(ir.tri.z0) & all, z1 = movemask(ir.tri.z1) & all;
+  if (z0 == all) {
+    fn(RayFixed<V, 0>::lanes(ir.o, ir.d));
+  } else if (z1 == all) {
+    fn(RayFixed<V, 1>::lanes(ir.o, ir.d));
+  } else if ((z0 | z1) == 0) {
+    fn(RayFixed<V, 2>::lanes(ir.o, ir.d));
+  } else {
+    fn(ir.tri);
+  }
+}
 
 template <class V>
 [[gnu::always_inline]] inline InstanceRays<V> instance_rays(const MeshInstance& mi, const lanes::RayLanes<V>& r) {
@@ -92,6 +109,8 @@ template <class V>
   for (int a = 0; a < 3; ++a) {
     out.box.o[a] = o[a];
     out.box.inv[a] = lanes::clamped_reciprocal(d[a]);
+    out.o[a] = o[a];
+    out.d[a] = d[a];
   }
   out.tri = RayPerLane<V>::make(o, d);
   return out;
@@ -108,15 +127,17 @@ inline void nearest_packet(const TriangleView& w, const lanes::RayLanes<V>& r, V
     for (std::uint32_t k = first; k < first + count; ++k) {
       const MeshInstance& mi = w.instances[k];
       const InstanceRays<V> ir = instance_rays(mi, r);
-      traverse::nearest_n(mi.nodes, ir.box, live, best.t, [&](std::uint32_t leaf, V lanes_in) {
-        const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
-        for (std::uint32_t j = f; j < f + n; ++j) {
-          const TriangleRecord& rec = mi.records[j];
-          const V t = triangle_t(ir.tri, broadcast<V>(mi, rec), zero, inf);
-          const std::uint32_t object = mi.group ? mi.object + rec.prim : mi.object;
-          const std::uint32_t primitive = mi.group ? 0u : rec.prim;
-          accept(best, t, object, primitive, static_cast<std::int32_t>(k), rec.prim, lanes_in);
-        }
+      with_lane_ray(ir, live, [&](const auto& tr) {
+        traverse::nearest_n(mi.nodes, ir.box, live, best.t, [&](std::uint32_t leaf, V lanes_in) {
+          const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
+          for (std::uint32_t j = f; j < f + n; ++j) {
+            const TriangleRecord& rec = mi.records[j];
+            const V t = triangle_t(tr, broadcast<V>(mi, rec), zero, inf);
+            const std::uint32_t object = mi.group ? mi.object + rec.prim : mi.object;
+            const std::uint32_t primitive = mi.group ? 0u : rec.prim;
+            accept(best, t, object, primitive, static_cast<std::int32_t>(k), rec.prim, lanes_in);
+          }
+        });
       });
     }
   });
@@ -133,13 +154,15 @@ inline int occluded_packet(const TriangleView& w, const lanes::RayLanes<V>& r, V
     for (std::uint32_t k = first; k < first + count; ++k) {
       const MeshInstance& mi = w.instances[k];
       const InstanceRays<V> ir = instance_rays(mi, r);
-      traverse::any_n(mi.nodes, ir.box, live, t_max, all, blocked, [&](std::uint32_t leaf, V lanes_in) {
-        const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
-        for (std::uint32_t j = f; j < f + n; ++j) {
-          const V t = triangle_t(ir.tri, broadcast<V>(mi, mi.records[j]), zero, t_max);
-          blocked |= movemask(lt(t, t_max) & lanes_in);
-          if ((blocked & all) == all) return;
-        }
+      with_lane_ray(ir, live, [&](const auto& tr) {
+        traverse::any_n(mi.nodes, ir.box, live, t_max, all, blocked, [&](std::uint32_t leaf, V lanes_in) {
+          const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
+          for (std::uint32_t j = f; j < f + n; ++j) {
+            const V t = triangle_t(tr, broadcast<V>(mi, mi.records[j]), zero, t_max);
+            blocked |= movemask(lt(t, t_max) & lanes_in);
+            if ((blocked & all) == all) return;
+          }
+        });
       });
       if ((blocked & all) == all) return;
     }

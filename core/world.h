@@ -148,6 +148,8 @@ class World {
   void prepare_triangles();
   void triangles_nearest(const Ray& ray, float t_min, float t_max, TriangleBest& best) const;
   [[nodiscard]] bool triangles_occluded(const Ray& ray, float t_max) const;
+  // `hit` (the analytic objects' answer) replaced by a nearer triangle's.
+  void nearest_single(const Ray& ray, std::optional<Hit>& hit) const;
   void make_triangle_hit(const MeshInstance& mi, std::uint32_t prim, const Ray& ray, float t, Hit& h) const;
 
   const Scene& scene_;

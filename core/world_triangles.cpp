@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <limits>
 
@@ -57,6 +58,32 @@ constexpr std::uint32_t kNoObject = std::numeric_limits<std::uint32_t>::max();
   return t < best_t || (t == best_t && (object < best_object || (object == best_object && primitive < best_primitive)));
 }
 
+// fn(ray) with the ray's RayFixed for its dominant axis (three kernels).
+template <class Fn>
+[[gnu::always_inline]] inline auto with_fixed_ray(const Ray& r, Fn&& fn) {
+  switch (tri::dominant_axis(r.direction.x, r.direction.y, r.direction.z)) {
+    case 0: return fn(tri::RayFixed<F4, 0>::broadcast(&r.origin.x, &r.direction.x));
+    case 1: return fn(tri::RayFixed<F4, 1>::broadcast(&r.origin.x, &r.direction.x));
+    default: return fn(tri::RayFixed<F4, 2>::broadcast(&r.origin.x, &r.direction.x));
+  }
+}
+
+// Whether rays [0, m) share their direction's octant and dominant axis:
+// only then does a packet beat its rays one by one (measured on random rays
+// through a 328k-triangle sphere: 8-ray packets 1.6x slower than single
+// rays; docs/PERFORMANCE.md).
+bool coherent(const Ray* rays, int m) {
+  auto key = [](const Ray& r) {
+    return (std::signbit(r.direction.x) ? 1 : 0) | (std::signbit(r.direction.y) ? 2 : 0) |
+           (std::signbit(r.direction.z) ? 4 : 0) | tri::dominant_axis(r.direction.x, r.direction.y, r.direction.z) << 3;
+  };
+  const int k = key(rays[0]);
+  for (int l = 1; l < m; ++l) {
+    if (key(rays[l]) != k) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 void World::triangles_nearest(const Ray& ray, float t_min, float t_max, TriangleBest& best) const {
@@ -68,7 +95,7 @@ void World::triangles_nearest(const Ray& ray, float t_min, float t_max, Triangle
       const MeshInstance& mi = instances_[k];
       const Ray local = local_ray(mi, ray);
       const BoxRay box(local);
-      const auto tr = tri::RayUniform<F4>::make(&local.origin.x, &local.direction.x);
+      with_fixed_ray(local, [&](const auto& tr) {
       traverse::nearest1(mi.nodes, box, t_min, best.t, [&](std::uint32_t leaf) {
         const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
         for (std::uint32_t c = 0; c < n; c += 4) {
@@ -91,6 +118,7 @@ void World::triangles_nearest(const Ray& ray, float t_min, float t_max, Triangle
           }
         }
       });
+      });
     }
   });
 }
@@ -104,15 +132,16 @@ bool World::triangles_occluded(const Ray& ray, float t_max) const {
       const MeshInstance& mi = instances_[k];
       const Ray local = local_ray(mi, ray);
       const BoxRay box(local);
-      const auto tr = tri::RayUniform<F4>::make(&local.origin.x, &local.direction.x);
-      const bool hit = traverse::any1(mi.nodes, box, t_max, [&](std::uint32_t leaf) {
-        const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
-        for (std::uint32_t c = 0; c < n; c += 4) {
-          const int m = static_cast<int>(std::min(4u, n - c));
-          const F4 t = tri::triangle_t(tr, gather(mi, mi.records + f + c, m), zero, t_max4);
-          if ((movemask(lt(t, t_max4)) & ((1 << m) - 1)) != 0) return true;
-        }
-        return false;
+      const bool hit = with_fixed_ray(local, [&](const auto& tr) {
+        return traverse::any1(mi.nodes, box, t_max, [&](std::uint32_t leaf) {
+          const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
+          for (std::uint32_t c = 0; c < n; c += 4) {
+            const int m = static_cast<int>(std::min(4u, n - c));
+            const F4 t = tri::triangle_t(tr, gather(mi, mi.records + f + c, m), zero, t_max4);
+            if ((movemask(lt(t, t_max4)) & ((1 << m) - 1)) != 0) return true;
+          }
+          return false;
+        });
       });
       if (hit) return true;
     }
@@ -138,7 +167,6 @@ void World::make_triangle_hit(const MeshInstance& mi, std::uint32_t prim, const 
   const glm::vec3& c = mi.positions[idx[2]];
   // The barycentrics by the traversal's own arithmetic (one lane).
   const Ray local = local_ray(mi, ray);
-  const auto tr = tri::RayUniform<F4>::make(&local.origin.x, &local.direction.x);
   tri::Vertices<F4> v;
   for (int k = 0; k < 3; ++k) {
     v.a[k] = F4::splat(a[k]);
@@ -146,7 +174,7 @@ void World::make_triangle_hit(const MeshInstance& mi, std::uint32_t prim, const 
     v.c[k] = F4::splat(c[k]);
   }
   F4 b1, b2;
-  tri::barycentrics(tr, v, b1, b2);
+  with_fixed_ray(local, [&](const auto& tr) { tri::barycentrics(tr, v, b1, b2); });
   h.barycentric = glm::vec2(_mm_cvtss_f32(b1.v), _mm_cvtss_f32(b2.v));
   glm::vec3 n = glm::cross(b - a, c - a);
   if (!mi.identity) n = mi.normal_to_world * n;
@@ -194,6 +222,10 @@ void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
     const int width = triangle_wide_ ? 8 : 4;
     for (; n - i >= 2; i += width) {
       const int m = std::min(width, n - i);
+      if (!coherent(rays + i, m)) {
+        for (int l = 0; l < m; ++l) nearest_single(rays[i + l], out[i + l]);
+        continue;
+      }
       alignas(32) float t[8];
       alignas(32) std::int32_t object[8], primitive[8], instance[8], record[8];
       for (int l = 0; l < 8; ++l) {
@@ -226,14 +258,14 @@ void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
       }
     }
   }
-  for (; i < n; ++i) {
-    std::optional<Hit>& hit = out[i];
-    TriangleBest best{hit ? hit->t : Interval{}.max, hit ? hit->object : kNoObject, 0, -1, 0};
-    triangles_nearest(rays[i], Interval{}.min, Interval{}.max, best);
-    if (best.instance >= 0) {
-      make_triangle_hit(instances_[static_cast<std::size_t>(best.instance)], best.record, rays[i], best.t,
-                        hit.emplace());
-    }
+  for (; i < n; ++i) nearest_single(rays[i], out[i]);
+}
+
+void World::nearest_single(const Ray& ray, std::optional<Hit>& hit) const {
+  TriangleBest best{hit ? hit->t : Interval{}.max, hit ? hit->object : kNoObject, 0, -1, 0};
+  triangles_nearest(ray, Interval{}.min, Interval{}.max, best);
+  if (best.instance >= 0) {
+    make_triangle_hit(instances_[static_cast<std::size_t>(best.instance)], best.record, ray, best.t, hit.emplace());
   }
 }
 
@@ -249,6 +281,12 @@ void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked
       for (int l = 0; l < m; ++l) done |= blocked[i + l] ? 1 << l : 0;
       const int all = (1 << m) - 1;
       if (done == all) continue;
+      if (!coherent(rays + i, m)) {
+        for (int l = 0; l < m; ++l) {
+          if (!blocked[i + l]) blocked[i + l] = triangles_occluded(rays[i + l], t_max[i + l]);
+        }
+        continue;
+      }
       int mask;
       if (triangle_wide_) {
         mask = lanes::triangles_occluded8(triangle_view_, rays + i, t_max + i, m, done);

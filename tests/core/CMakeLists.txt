@@ -48,3 +48,13 @@ target_compile_definitions(rt_path_tests PRIVATE
   RT_TEST_DATA="${RT_TEST_DATA}"
   RT_TEST_ARTIFACTS="${RT_TEST_ARTIFACTS}")
 gtest_discover_tests(rt_path_tests PROPERTIES TIMEOUT 300 LABELS "core;path")
+
+# rt-triangle-bench: the triangle BVH's build and trace against Embree's
+# native triangles (tests/core/triangle_bench.cpp; run by hand, not a test).
+add_executable(rt-triangle-bench triangle_bench.cpp)
+target_link_libraries(rt-triangle-bench PRIVATE rt_core rt_warnings)
+find_package(embree 3 QUIET)
+if(embree_FOUND)
+  target_link_libraries(rt-triangle-bench PRIVATE embree)
+  target_compile_definitions(rt-triangle-bench PRIVATE RT_BENCH_EMBREE=1)
+endif()

@@ -2,6 +2,7 @@
 // Deterministic meshes for the triangle tests and the triangle benchmark:
 // an icosphere (closed, outward winding), a cube of 12 triangles, a grid.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <map>
