@@ -11,14 +11,49 @@
 
 namespace rt {
 
+void LightSampler::add_triangle(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c) {
+  const glm::vec3 n = glm::cross(b - a, c - a);
+  const float twice_area = glm::length(n);
+  if (!(twice_area > 0.0f) || !std::isfinite(twice_area)) return;  // never hit, never sampled
+  Emitter e;
+  e.shape = ShapeType::triangle;
+  e.position = a;  // to_local stays I: pdf_one gets world coordinates relative to a
+  e.size = b - a;
+  e.inv_size = c - a;
+  e.inv_size2 = n / twice_area;  // unit normal
+  e.inv_measure = 2.0f / twice_area;
+  lights_.push_back(e);
+}
+
 LightSampler::LightSampler(const Scene& scene) {
+  std::size_t mesh_triangles = 0;
   for (const Object& o : scene.objects) {
-    // Emitting triangles and meshes are not sampled yet: they are found by
-    // the paths' own bounces only (BSDF sampling), which is unbiased.
-    if (o.shape == ShapeType::plane || o.shape == ShapeType::triangle || o.shape == ShapeType::mesh ||
-        o.emission == glm::vec3(0.0f)) {
+    if (o.emission == glm::vec3(0.0f)) continue;
+    if (o.shape == ShapeType::triangle) {
+      const glm::mat3 r = glm::mat3_cast(glm::normalize(o.rotation));
+      add_triangle(o.position + r * o.vertices[0], o.position + r * o.vertices[1], o.position + r * o.vertices[2]);
       continue;
     }
+    if (o.shape == ShapeType::mesh) {
+      // Each triangle is one light of the uniform choice, and pdf() visits
+      // every light: an emitting mesh past kMaxMeshLights triangles in all
+      // is left to the paths' own bounces (BSDF sampling; still unbiased).
+      if (o.mesh >= scene.meshes.size() || scene.meshes[o.mesh] == nullptr) continue;
+      const Mesh& m = *scene.meshes[o.mesh];
+      mesh_triangles += m.triangle_count();
+      if (mesh_triangles > kMaxMeshLights) continue;
+      const glm::mat3 l = glm::mat3_cast(glm::normalize(o.rotation)) * o.linear;
+      for (std::size_t i = 0; i + 2 < m.indices.size(); i += 3) {
+        if (m.indices[i] >= m.positions.size() || m.indices[i + 1] >= m.positions.size() ||
+            m.indices[i + 2] >= m.positions.size()) {
+          continue;
+        }
+        add_triangle(o.position + l * m.positions[m.indices[i]], o.position + l * m.positions[m.indices[i + 1]],
+                     o.position + l * m.positions[m.indices[i + 2]]);
+      }
+      continue;
+    }
+    if (o.shape == ShapeType::plane) continue;
     Emitter e;
     e.to_world = glm::mat3_cast(glm::normalize(o.rotation));
     e.to_local = glm::transpose(e.to_world);
@@ -47,6 +82,11 @@ glm::vec3 LightSampler::sample(const glm::vec3& x, const float u[4]) const {
   const auto i = std::min(static_cast<std::size_t>(u[0] * static_cast<float>(count)), count - 1);
   const Emitter& e = lights_[i];
   glm::vec3 p;
+  if (e.shape == ShapeType::triangle) {
+    // Uniform by area: a = 1 - sqrt(u2), b = sqrt(u2) (1 - u3), c = sqrt(u2) u3.
+    const float s = std::sqrt(u[2]);
+    return glm::normalize(e.position + (s * (1.0f - u[3])) * e.size + (s * u[3]) * e.inv_size - x);
+  }
   if (e.shape == ShapeType::box) {
     // The face pair by area, then its side from what is left of u[1].
     const int k = u[1] < e.face_cdf[0] ? 0 : u[1] < e.face_cdf[1] ? 1 : 2;
@@ -81,6 +121,25 @@ glm::vec3 LightSampler::sample(const glm::vec3& x, const float u[4]) const {
 // still leaves at a silhouette, core/path_integrator.cpp handles.
 float LightSampler::pdf_one(const Emitter& e, const glm::vec3& o, const glm::vec3& d) {
   float sum = 0.0f;
+  if (e.shape == ShapeType::triangle) {
+    // o is relative to vertex a; Moller-Trumbore against edges e1, e2.
+    const glm::vec3& e1 = e.size;
+    const glm::vec3& e2 = e.inv_size;
+    const glm::vec3 p = glm::cross(d, e2);
+    const float det = glm::dot(e1, p);
+    if (det == 0.0f || !std::isfinite(det)) return 0.0f;
+    const float inv = 1.0f / det;
+    const glm::vec3 s = o;
+    const float b1 = glm::dot(s, p) * inv;
+    if (!(b1 >= 0.0f && b1 <= 1.0f)) return 0.0f;
+    const glm::vec3 q = glm::cross(s, e1);
+    const float b2 = glm::dot(d, q) * inv;
+    if (!(b2 >= 0.0f && b1 + b2 <= 1.0f)) return 0.0f;
+    const float t = glm::dot(e2, q) * inv;
+    const float cos_g = std::fabs(glm::dot(d, e.inv_size2));
+    if (!(t > 0.0f) || !(cos_g > 0.0f)) return 0.0f;
+    return t * t / cos_g * e.inv_measure;
+  }
   if (e.shape == ShapeType::ellipsoid) {
     const glm::vec3 os = o * e.inv_size, ds = d * e.inv_size;
     const float inv_a = 1.0f / glm::dot(ds, ds);

@@ -20,8 +20,12 @@ namespace rt {
 
 class LightSampler {
  public:
-  // The objects with non-zero emission that are boxes or ellipsoids.
+  // The objects with non-zero emission that are boxes, ellipsoids or
+  // triangles, and the triangles of emitting meshes while they number at
+  // most kMaxMeshLights (each triangle is one light; a triangle: a uniform
+  // point by area, density t^2 / (|cos| area)).
   explicit LightSampler(const Scene& scene);
+  static constexpr std::size_t kMaxMeshLights = 256;
 
   [[nodiscard]] bool empty() const { return lights_.empty(); }
   [[nodiscard]] std::size_t size() const { return lights_.size(); }
@@ -34,6 +38,8 @@ class LightSampler {
   [[nodiscard]] float pdf(const glm::vec3& x, const glm::vec3& d) const;
 
  private:
+  // Triangles: position = A, size = B - A, inv_size = C - A, inv_size2 =
+  // the unit normal, inv_measure = 1 / area (world space, to_local = I).
   struct Emitter {
     glm::mat3 to_local{1.0f};  // world -> object rotation
     glm::mat3 to_world{1.0f};
@@ -48,6 +54,7 @@ class LightSampler {
     // Box: 1 / surface area; ellipsoid: 1 / (4 pi rx ry rz).
     float inv_measure = 0.0f;
   };
+  void add_triangle(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c);
   [[nodiscard]] static float pdf_one(const Emitter& e, const glm::vec3& o, const glm::vec3& d);
 
   std::vector<Emitter> lights_;

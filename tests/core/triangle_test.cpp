@@ -16,6 +16,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/light_sampler.h"
 #include "core/renderer.h"
 #include "core/triangle_bvh.h"
 #include "core/world.h"
@@ -387,6 +388,40 @@ TEST(Triangles, bvh_leaves_cover_each_triangle_once_inside_their_boxes) {
   const double per_triangle =
       static_cast<double>(bvh.bytes() + m.positions.size() * 12 + m.indices.size() * 4) / static_cast<double>(m.triangle_count());
   EXPECT_LE(per_triangle, 64.0);
+}
+
+// An emitting triangle's light density is a density: over uniform sphere
+// directions, 4 pi pdf(d) averages to 1. The triangle covers about 1/12 of
+// the sphere, so 4 pi pdf is 0 or about 12: variance ~11, and the mean of
+// 200k samples has sigma ~0.0075; the tolerance is 4 sigma. Every sampled
+// direction has a positive density.
+TEST(Triangles, emitting_triangles_are_sampled_with_their_density) {
+  Scene s;
+  Object t;
+  t.shape = ShapeType::triangle;
+  t.vertices = {glm::vec3(-1.0f, -0.5f, -1.0f), glm::vec3(1.0f, -0.5f, -1.0f), glm::vec3(0.0f, 1.2f, -1.0f)};
+  t.position = {0.1f, 0.0f, 0.0f};
+  t.rotation = glm::angleAxis(0.3f, glm::vec3(1.0f, 0.0f, 0.0f));
+  t.emission = glm::vec3(1.0f);
+  s.objects.push_back(t);
+  const LightSampler lights(s);
+  ASSERT_EQ(lights.size(), 1u);
+  const glm::vec3 x{0.0f, 0.0f, 0.0f};
+  std::mt19937 gen(5);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  double sum = 0.0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const float z = 1.0f - 2.0f * u(gen), phi = 6.2831853f * u(gen), r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+    sum += 4.0 * 3.14159265358979 * lights.pdf(x, glm::vec3(r * std::cos(phi), r * std::sin(phi), z));
+  }
+  EXPECT_NEAR(sum / n, 1.0, 0.03);
+  int zero = 0;
+  for (int i = 0; i < 10000; ++i) {
+    const float v[4] = {u(gen), u(gen), u(gen), u(gen)};
+    if (!(lights.pdf(x, lights.sample(x, v)) > 0.0f)) ++zero;
+  }
+  EXPECT_LE(zero, 5);  // only a rounding at an edge may miss
 }
 
 }  // namespace
