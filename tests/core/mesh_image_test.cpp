@@ -46,7 +46,6 @@ void write_artifacts(const Image8& actual, const Image8& expected) {
 // and the smooth normals make the shading the sphere's, so what differs is
 // the silhouettes' and the glass sphere's refraction edges.
 TEST(MeshImages, practice2_with_tessellated_spheres_matches_the_analytic_one) {
-  if (!world_renders_triangles()) GTEST_SKIP() << "the World does not render triangles yet";
   auto scene = load_course_scene("practice2");
   ASSERT_TRUE(scene);
   scene->width = 960;
@@ -282,7 +281,6 @@ Agreement agree(const Scene& scene, const Scene& reference, Image8* actual_out, 
 }
 
 TEST(MeshImages, random_mixed_scenes_agree_with_the_independent_renderer_except_at_edges) {
-  if (!world_renders_triangles()) GTEST_SKIP() << "the World does not render triangles yet";
   constexpr int kScenes = 12;
   int edges = 0, pixels = 0, triangle_pixels = 0;
   for (std::uint32_t seed = 1; seed <= kScenes; ++seed) {
@@ -306,7 +304,6 @@ TEST(MeshImages, random_mixed_scenes_agree_with_the_independent_renderer_except_
 // The comparison itself catches a wrong triangle: the reference renders a
 // scene whose TRIANGLE objects are nudged by a tenth of a unit.
 TEST(MeshImages, the_comparison_catches_a_moved_triangle) {
-  if (!world_renders_triangles()) GTEST_SKIP() << "the World does not render triangles yet";
   int caught = 0;
   for (std::uint32_t seed = 1; seed <= 4; ++seed) {
     const Scene scene = random_mixed_scene(seed);

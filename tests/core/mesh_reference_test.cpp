@@ -26,7 +26,6 @@ namespace {
 constexpr int kSamples = 16;
 
 TEST(MeshPathReference, practice5_1_matches_the_official_render) {
-  if (!world_renders_triangles()) GTEST_SKIP() << "the World does not render triangles yet";
   auto scene = load_course_scene("practice5_1");
   ASSERT_TRUE(scene);
   ASSERT_EQ(scene->integrator, Integrator::path);

@@ -12,9 +12,7 @@
 #include <glm/mat3x3.hpp>
 
 #include "core/mesh.h"
-#include "core/ray.h"
 #include "core/scene.h"
-#include "core/world.h"
 
 namespace rt::test {
 
@@ -74,21 +72,6 @@ inline Scene tessellate_ellipsoids(Scene s, int n, bool normals) {
     o.size = glm::vec3(1.0f);
   }
   return s;
-}
-
-// Whether the World renders triangles: until the triangle BVH lands on main
-// it does not, and the image tests of triangles skip (TEMPORARY: removed
-// once it has landed, so that a regression fails instead of skipping).
-inline bool world_renders_triangles() {
-  Scene s;
-  s.width = s.height = 1;
-  Object o;
-  o.shape = ShapeType::triangle;
-  o.position = {0.0f, 0.0f, -5.0f};
-  o.vertices = {glm::vec3(10.0f, 0.0f, 0.0f), glm::vec3(11.0f, 0.0f, 0.0f), glm::vec3(10.0f, 1.0f, 0.0f)};
-  s.objects.push_back(o);
-  const World world(s);
-  return world.intersect(Ray{glm::vec3(0.0f), glm::normalize(glm::vec3(10.3f, 0.3f, -5.0f))}).has_value();
 }
 
 }  // namespace rt::test
