@@ -106,6 +106,9 @@ rt::api::SceneDecode decode_model([[maybe_unused]] const std::string& bytes) {
 #endif
 }
 
+// Past this many triangles a scene's renders and builds are timed 3 times.
+constexpr std::size_t kBigMesh = 200'000;
+
 // Triangles the scene asks for: TRIANGLE objects plus each mesh object's.
 std::size_t scene_triangles(const rt::Scene& scene) {
   std::size_t n = 0;
@@ -200,11 +203,11 @@ void bench_samples(const std::string& name, const rt::Scene& base, int runs, int
 
 // The mesh scenes' builds: our World (what rt::render constructs before its
 // first ray) against Embree's rtcCommitScene at 1 and all build threads.
-// Fewer runs past 200k triangles: a 1M-triangle build takes about a second.
+// Fewer runs past kBigMesh triangles: a 1M-triangle build takes seconds.
 void bench_builds(const std::string& name, const rt::Scene& scene, int runs, int all_threads,
                   std::vector<Result>& results, std::vector<std::string>& notes) {
   const std::size_t triangles = scene_triangles(scene);
-  const int build_runs = triangles > 200'000 ? 3 : runs;
+  const int build_runs = triangles > kBigMesh ? 3 : runs;
   std::size_t bytes = 0;
   const double ours_ms = median_ms(build_runs, [&] {
     const rt::World world(scene);
@@ -340,7 +343,10 @@ int main(int argc, char** argv) {
     // A path-traced frame (its own SAMPLES) takes seconds: fewer runs, and
     // no recorded-ray rows (the recorder replays the Whitted integrator).
     const bool path = scene.integrator == rt::Integrator::path;
-    const int render_runs = path ? std::min(runs, 3) : runs;
+    // So does a frame of a mesh past 200k triangles (its World build alone
+    // takes seconds): 3 runs of the renderer and of the builds.
+    const bool big = scene_triangles(scene) > kBigMesh;
+    const int render_runs = path || big ? std::min(runs, 3) : runs;
 
     // The full renderer.
     rt::HdrImage last;
