@@ -5,7 +5,7 @@
 // the mean absolute difference of 8x8 block means and the mean signed
 // difference per channel, 0..255 units. The scene asks for 512 samples; the
 // test renders kSamples (a block mean then averages 64 x kSamples samples)
-// and the bounds are derived from the noise as the comment at kBounds says.
+// and the bounds are derived from the noise as the comment at kBlockMad says.
 // On failure actual.png, expected.png and diff.png go to the artifacts directory.
 
 #include <cmath>
@@ -42,8 +42,13 @@ TEST(MeshPathReference, practice5_1_matches_the_official_render) {
   const BlockCompare r = block_compare(actual, *expected.image);
   std::printf("practice5_1 at %d samples: block-MAD %.3f, bias %+.3f %+.3f %+.3f\n", kSamples, r.block_mad,
               r.bias[0], r.bias[1], r.bias[2]);
-  // Bounds: see the report of the run that set them (kBlockMad, kBias).
-  constexpr double kBlockMad = 2.5, kBias = 1.5;
+  // Bounds from the noise: a block mean averages 64 x 16 = 1024 samples, and
+  // this scene (a sky and two diffuse surfaces) is quiet: seeds 0 and 7 gave
+  // block-MAD 0.178 / 0.18 and |bias| <= 0.1 (noise, the reference's own
+  // noise and any real difference together). Three times that: a wrong
+  // triangle (placement, normal, inside side) moves far more (the scene
+  // without it: 4.5).
+  constexpr double kBlockMad = 0.6, kBias = 0.3;
   bool ok = r.block_mad <= kBlockMad;
   EXPECT_LE(r.block_mad, kBlockMad);
   for (int c = 0; c < 3; ++c) {
@@ -54,7 +59,8 @@ TEST(MeshPathReference, practice5_1_matches_the_official_render) {
   Scene bare = *scene;
   std::erase_if(bare.objects, [](const Object& o) { return o.shape == ShapeType::triangle; });
   const BlockCompare without = block_compare(to_8bit(render_path(bare, 0, 4), bare.integrator), *expected.image);
-  EXPECT_GT(without.block_mad, 2.0 * kBlockMad);
+  std::printf("without its triangle at 4 samples: block-MAD %.3f\n", without.block_mad);
+  EXPECT_GT(without.block_mad, 5.0 * kBlockMad);
   if (!ok) {
     const auto dir = artifact_dir();
     write_file(dir / "actual.png", encode_png(actual));
