@@ -5,6 +5,7 @@ add_library(rt_scene_codecs STATIC
   random_scene.cpp
   scene_codec.cpp
   scene_json.cpp
+  scene_json_stream.cpp
   scene_text.cpp
 )
 target_link_libraries(rt_scene_codecs

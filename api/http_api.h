@@ -24,7 +24,8 @@ namespace rt::api {
 struct ApiConfig {
   std::string token;                              // bearer token for /v1/; empty = open
   SceneLimits limits;                             // scene sizes and counts
-  std::size_t max_body_bytes = 16u << 20;         // request bodies (scenes, reference images)
+  // Request bodies (scenes, reference images): a 200k-TRIANGLE course scene is ~30 MB.
+  std::size_t max_body_bytes = 64u << 20;
   std::int64_t max_compare_pixels = 4096LL * 4096;  // reference image pixels
   int max_streams = 8;                            // concurrent event streams
   std::chrono::milliseconds heartbeat{10000};     // SSE comment interval

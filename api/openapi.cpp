@@ -65,8 +65,16 @@ json build_scene_schema() {
                                        std::to_string(limits.max_samples) + " by default.");
   append_description(p["lights"], "Server limit (413 over it, configurable): " + std::to_string(limits.max_lights) +
                                       " lights by default.");
-  append_description(p["objects"], "Server limit (413 over it, configurable): " +
-                                       std::to_string(limits.max_objects) + " objects by default.");
+  append_description(p["objects"], "Server limits (413 over them, configurable): " +
+                                       std::to_string(limits.max_objects) +
+                                       " objects by default (planes, ellipsoids, boxes and mesh objects), and " +
+                                       std::to_string(limits.max_triangles) +
+                                       " triangles in all (triangle objects, plus every mesh's triangles once for "
+                                       "each object placing it).");
+  append_description(p["meshes"], "Server limits (413 over them, configurable): at most as many meshes as objects (" +
+                                      std::to_string(limits.max_objects) + " by default); their triangles count "
+                                      "against the triangle limit (" + std::to_string(limits.max_triangles) +
+                                      " by default) once for each object placing them.");
   return s;
 }
 

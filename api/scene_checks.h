@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include "core/limits.h"
@@ -28,6 +29,16 @@ inline constexpr double kFloatMax = 3.4028234663852886e38;
 
 [[nodiscard]] inline bool nonzero(const glm::vec3& v) {
   return v.x != 0.0f || v.y != 0.0f || v.z != 0.0f;
+}
+
+// A triangle no ray can hit and no normal can be had of (SCENE.md §5): its
+// normal (B - A) x (C - A), computed in float as the renderer does, is zero
+// or not finite, or its squared length (what normalising divides by) is 0
+// or overflows a float.
+[[nodiscard]] inline bool zero_area(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c) {
+  const glm::vec3 n = glm::cross(b - a, c - a);
+  const float len2 = glm::dot(n, n);
+  return !(std::isfinite(len2) && len2 > 0.0f);
 }
 
 // An integer in [lo, hi] (limit values come from SceneLimits).

@@ -28,9 +28,10 @@ std::string describe(const SceneIssue& issue) {
 
 namespace {
 
-constexpr std::size_t kMaxArgs = 8;  // more than any command takes; the rest only counts
+constexpr std::size_t kMaxArgs = 12;  // more than any command takes (TRIANGLE: 9); the rest only counts
 constexpr std::size_t kMaxErrors = 50;
 constexpr std::size_t kMaxTypos = 64;  // unknown commands kept to explain a missing one
+constexpr int kMaxDegenerateWarnings = 20;  // zero-area triangles named one by one; the rest summed up
 
 struct Line {
   int number = 0;
@@ -160,23 +161,25 @@ class TextDecoder {
   }
 
   // ------------------------------------------------------------- arguments
+  // The hot path of a 200k-TRIANGLE scene: no allocation unless the number is bad.
   std::optional<double> number(const Line& l, std::size_t i) {
     std::string_view s = l.args[i];
     if (!s.empty() && s[0] == '+') s.remove_prefix(1);
     double v = 0.0;
     const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    const std::string what = std::string(l.command) + " argument " + std::to_string(i + 1) + " '" +
-                             std::string(l.args[i]) + "'";
+    const auto what = [&] {
+      return std::string(l.command) + " argument " + std::to_string(i + 1) + " '" + std::string(l.args[i]) + "'";
+    };
     if (ec == std::errc::result_out_of_range) {
-      error(l.number, what + " is out of range");
+      error(l.number, what() + " is out of range");
       return std::nullopt;
     }
     if (ec != std::errc() || ptr != s.data() + s.size() || s.empty()) {
-      error(l.number, what + " is not a number");
+      error(l.number, what() + " is not a number");
       return std::nullopt;
     }
-    if (std::string why = checks::finite_float(v); !why.empty()) {
-      error(l.number, what + " " + why);
+    if (!(std::fabs(v) <= checks::kFloatMax)) {
+      error(l.number, what() + " " + checks::finite_float(v));
       return std::nullopt;
     }
     return v;
@@ -331,17 +334,50 @@ class TextDecoder {
   }
 
   // ------------------------------------------------------ object commands
+  // TRIANGLE primitives count against max_triangles, every other shape
+  // against max_objects (SceneLimits). A NEW_PRIMITIVE does not say which it
+  // is, so past max_objects it is kept pending until its shape command
+  // decides; the error is still at its NEW_PRIMITIVE line. The objects held
+  // never exceed the two limits together (the cap below).
   void new_primitive(const Line& l) {
     no_arguments(l);
     close_object();
-    if (static_cast<std::int64_t>(scene_.objects.size()) >= opt_.limits.max_objects) {
-      return error(l.number, "more than " + std::to_string(opt_.limits.max_objects) + " primitives (the limit)",
+    if (stop_) return;
+    // Every primitive held is counted against one limit when its shape
+    // arrives, so at most one more than both together is ever held.
+    if (static_cast<std::int64_t>(scene_.objects.size()) > opt_.limits.max_objects + opt_.limits.max_triangles) {
+      return error(l.number,
+                   "more than " + std::to_string(opt_.limits.max_objects) + " primitives and " +
+                       std::to_string(opt_.limits.max_triangles) + " triangles (the limits)",
                    true);
     }
     scene_.objects.emplace_back();
     object_line_.push_back(l.number);
     object_shape_line_.push_back(0);
     object_color_.push_back(false);
+    degenerate_line_ = 0;
+    counted_ = 0;
+  }
+
+  // Counts the primitive's shape (the first shape command that succeeds;
+  // a second one replaces it) against its limit.
+  bool count_shape(ShapeType type) {
+    const int kind = type == ShapeType::triangle ? 2 : 1;
+    if (counted_ == 2) --triangles_;  // a replaced shape: its count moves to the new kind
+    if (counted_ == 1) --analytic_;
+    counted_ = 0;
+    if (kind == 2 && ++triangles_ > opt_.limits.max_triangles) {
+      error(object_line_.back(), "more than " + std::to_string(opt_.limits.max_triangles) + " triangles (the limit)",
+            true);
+      return false;
+    }
+    if (kind == 1 && ++analytic_ > opt_.limits.max_objects) {
+      error(object_line_.back(), "more than " + std::to_string(opt_.limits.max_objects) + " primitives (the limit)",
+            true);
+      return false;
+    }
+    counted_ = kind;
+    return true;
   }
 
   void shape(const Line& l, ShapeType type) {
@@ -353,14 +389,51 @@ class TextDecoder {
       if (object_shape_line_.back() == 0) object_shape_line_.back() = l.number;  // reported here already
       return;
     }
+    if (!set_shape(l, type)) return;
+    o->shape = type;
+    o->size = v;  // a plane's normal is normalised when the render is prepared
+  }
+
+  // Common to every shape command that parsed: the limit, the replaced-shape
+  // warning, and the shape line. False when over the limit.
+  bool set_shape(const Line& l, ShapeType type) {
+    if (!count_shape(type)) return false;
     if (object_shape_line_.back() != 0) {
       warn(l.number, "a second shape for the primitive of line " + std::to_string(object_line_.back()) +
                          " replaces the first");
     }
-    o->shape = type;
-    o->size = v;  // a plane's normal is normalised when the render is prepared
     object_shape_line_.back() = l.number;
+    degenerate_line_ = 0;
+    return true;
   }
+
+  // TRIANGLE x1 y1 z1 x2 y2 z2 x3 y3 z3 (SCENE.md §5): object-space A, B, C.
+  // Zero area (the cross product that is its normal is 0 or overflows, as
+  // floats) would never be hit: lenient reading drops the primitive with a
+  // warning, strict refuses it.
+  void triangle(const Line& l) {
+    Object* o = object(l);
+    if (o == nullptr) return;
+    std::array<double, 9> a{};
+    if (!numbers(l, a)) {
+      if (object_shape_line_.back() == 0) object_shape_line_.back() = l.number;  // reported here already
+      return;
+    }
+    std::array<glm::vec3, 3> v;
+    for (std::size_t k = 0; k < 3; ++k) {
+      v[k] = glm::vec3(static_cast<float>(a[3 * k]), static_cast<float>(a[3 * k + 1]), static_cast<float>(a[3 * k + 2]));
+    }
+    const bool degenerate = checks::zero_area(v[0], v[1], v[2]);
+    if (degenerate && opt_.strict) {
+      if (object_shape_line_.back() == 0) object_shape_line_.back() = l.number;
+      return error(l.number, "TRIANGLE has zero area (its vertices are on one line)");
+    }
+    if (!set_shape(l, ShapeType::triangle)) return;
+    o->shape = ShapeType::triangle;
+    o->vertices = v;
+    if (degenerate) degenerate_line_ = l.number;  // dropped when the primitive closes
+  }
+
   void plane(const Line& l) { shape(l, ShapeType::plane); }
   void ellipsoid(const Line& l) { shape(l, ShapeType::ellipsoid); }
   void box(const Line& l) { shape(l, ShapeType::box); }
@@ -466,10 +539,34 @@ class TextDecoder {
   // ------------------------------------------------- what must be present
   // A primitive or light lacking a command is an error at its NEW_ line.
   void close_object() {
-    if (!scene_.objects.empty() && object_shape_line_.back() == 0) {
-      missing({"PLANE", "ELLIPSOID", "BOX"}, object_line_.back(), object_line_.back(),
-              "NEW_PRIMITIVE has no shape (PLANE, ELLIPSOID or BOX)");
+    if (!scene_.objects.empty() && object_shape_line_.back() == 0 && counted_ == 0 &&
+        analytic_ >= opt_.limits.max_objects) {
+      // Shapeless past the object limit: the limit is what it breaks first.
+      return error(object_line_.back(), "more than " + std::to_string(opt_.limits.max_objects) + " primitives (the limit)",
+                   true);
     }
+    if (!scene_.objects.empty() && object_shape_line_.back() == 0) {
+      missing({"PLANE", "ELLIPSOID", "BOX", "TRIANGLE"}, object_line_.back(), object_line_.back(),
+              "NEW_PRIMITIVE has no shape (PLANE, ELLIPSOID, BOX or TRIANGLE)");
+    }
+    if (degenerate_line_ != 0) drop_degenerate();
+  }
+
+  // Lenient: the zero-area triangle of the last primitive leaves the scene.
+  void drop_degenerate() {
+    if (++degenerate_ <= kMaxDegenerateWarnings) {
+      warn(degenerate_line_, "TRIANGLE has zero area (its vertices are on one line): the primitive of line " +
+                                 std::to_string(object_line_.back()) + " is dropped");
+    } else {
+      if (degenerate_first_ == 0) degenerate_first_ = degenerate_line_;
+      degenerate_last_ = degenerate_line_;
+    }
+    --triangles_;
+    scene_.objects.pop_back();
+    object_line_.pop_back();
+    object_shape_line_.pop_back();
+    object_color_.pop_back();
+    degenerate_line_ = 0;
   }
 
   void close_light() {
@@ -486,6 +583,11 @@ class TextDecoder {
   void finish() {
     close_object();
     close_light();
+    if (degenerate_ > kMaxDegenerateWarnings) {
+      warn(degenerate_first_, std::to_string(degenerate_ - kMaxDegenerateWarnings) +
+                                  " more zero-area TRIANGLE primitives dropped, from this line to line " +
+                                  std::to_string(degenerate_last_));
+    }
     if (!have_dimensions_) missing({"DIMENSIONS"}, 0, 0, "the scene has no DIMENSIONS");
     static constexpr std::string_view kCam[] = {"CAMERA_POSITION", "CAMERA_RIGHT", "CAMERA_UP", "CAMERA_FORWARD",
                                                 "CAMERA_FOV_X"};
@@ -526,6 +628,13 @@ class TextDecoder {
   std::vector<int> object_line_;        // NEW_PRIMITIVE line of each object
   std::vector<int> object_shape_line_;  // its shape command's line, 0 = none yet
   std::vector<bool> object_color_;      // whether it has a COLOR
+  std::int64_t analytic_ = 0;   // primitives with a shape other than TRIANGLE (max_objects)
+  std::int64_t triangles_ = 0;  // TRIANGLE primitives (max_triangles)
+  int counted_ = 0;              // the last primitive's shape counted as: 0 nothing yet, 1 analytic, 2 triangle
+  int degenerate_line_ = 0;      // the last primitive is a zero-area TRIANGLE of this line (lenient)
+  int degenerate_ = 0;           // zero-area triangles dropped
+  int degenerate_first_ = 0;     // lines of the first and last of those past kMaxDegenerateWarnings
+  int degenerate_last_ = 0;
   int light_line_ = 0;
   bool light_kind_ = false;
   bool light_intensity_ = false;
@@ -549,6 +658,7 @@ std::span<const TextDecoder::Command> TextDecoder::commands() {
       {"PLANE", &TextDecoder::plane},
       {"ELLIPSOID", &TextDecoder::ellipsoid},
       {"BOX", &TextDecoder::box},
+      {"TRIANGLE", &TextDecoder::triangle},
       {"POSITION", &TextDecoder::position},
       {"ROTATION", &TextDecoder::rotation},
       {"COLOR", &TextDecoder::color},
@@ -584,6 +694,43 @@ namespace {
 std::string v3(const glm::vec3& v) {
   return format_float(v.x) + " " + format_float(v.y) + " " + format_float(v.z);
 }
+
+// POSITION .. IOR of a primitive, as the decoder reads them back.
+void properties(std::string& o, const Object& ob, Integrator integrator) {
+  o += "POSITION " + v3(ob.position) + "\n";
+  const glm::quat& q = ob.rotation;
+  o += "ROTATION " + format_float(q.x) + " " + format_float(q.y) + " " + format_float(q.z) + " " +
+       format_float(q.w) + "\n";
+  o += "COLOR " + v3(ob.color) + "\n";
+  if (integrator != Integrator::flat && ob.emission != glm::vec3(0.0f)) o += "EMISSION " + v3(ob.emission) + "\n";
+  if (ob.material == Material::metallic) o += "METALLIC\n";
+  if (ob.material == Material::dielectric) o += "DIELECTRIC\n";
+  // IOR is kept on any material (the decoder reads it anywhere), so the
+  // round trip gives the same Scene; the default is left out for non-dielectrics.
+  if (ob.material == Material::dielectric || ob.ior != Object{}.ior) o += "IOR " + format_float(ob.ior) + "\n";
+}
+
+// The text format has no mesh: each of its triangles becomes a TRIANGLE
+// primitive with the object's placement, the mesh's linear part applied to
+// its vertices (in float: so a mesh with a linear part other than the
+// identity does not round-trip exactly) and its smooth normals dropped. A
+// zero-area triangle is left out (the decoder would drop it).
+void mesh_as_triangles(std::string& o, const Object& ob, const Mesh& m, Integrator integrator) {
+  const bool identity = ob.linear == glm::mat3(1.0f);
+  for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) {
+    std::array<glm::vec3, 3> v;
+    bool in_range = true;
+    for (std::size_t k = 0; k < 3; ++k) {
+      const std::uint32_t i = m.indices[t + k];
+      in_range = in_range && i < m.positions.size();
+      if (in_range) v[k] = identity ? m.positions[i] : ob.linear * m.positions[i];
+    }
+    if (!in_range || checks::zero_area(v[0], v[1], v[2])) continue;
+    o += "\nNEW_PRIMITIVE\nTRIANGLE " + v3(v[0]) + " " + v3(v[1]) + " " + v3(v[2]) + "\n";
+    properties(o, ob, integrator);
+  }
+}
+
 }  // namespace
 
 std::string encode_text_scene(const Scene& s) {
@@ -617,20 +764,18 @@ std::string encode_text_scene(const Scene& s) {
     }
   }
   for (const Object& ob : s.objects) {
+    if (ob.shape == ShapeType::mesh) {
+      if (ob.mesh < s.meshes.size() && s.meshes[ob.mesh]) mesh_as_triangles(o, ob, *s.meshes[ob.mesh], s.integrator);
+      continue;
+    }
     o += "\nNEW_PRIMITIVE\n";
-    o += (ob.shape == ShapeType::plane ? "PLANE " : ob.shape == ShapeType::ellipsoid ? "ELLIPSOID " : "BOX ") +
-         v3(ob.size) + "\n";
-    o += "POSITION " + v3(ob.position) + "\n";
-    const glm::quat& q = ob.rotation;
-    o += "ROTATION " + format_float(q.x) + " " + format_float(q.y) + " " + format_float(q.z) + " " +
-         format_float(q.w) + "\n";
-    o += "COLOR " + v3(ob.color) + "\n";
-    if (s.integrator != Integrator::flat && ob.emission != glm::vec3(0.0f)) o += "EMISSION " + v3(ob.emission) + "\n";
-    if (ob.material == Material::metallic) o += "METALLIC\n";
-    if (ob.material == Material::dielectric) o += "DIELECTRIC\n";
-    // IOR is kept on any material (the decoder reads it anywhere), so the
-    // round trip gives the same Scene; the default is left out for non-dielectrics.
-    if (ob.material == Material::dielectric || ob.ior != Object{}.ior) o += "IOR " + format_float(ob.ior) + "\n";
+    if (ob.shape == ShapeType::triangle) {
+      o += "TRIANGLE " + v3(ob.vertices[0]) + " " + v3(ob.vertices[1]) + " " + v3(ob.vertices[2]) + "\n";
+    } else {
+      o += (ob.shape == ShapeType::plane ? "PLANE " : ob.shape == ShapeType::ellipsoid ? "ELLIPSOID " : "BOX ") +
+           v3(ob.size) + "\n";
+    }
+    properties(o, ob, s.integrator);
   }
   return o;
 }

@@ -128,6 +128,7 @@ inline api::DecodeOptions trusted_decode() {
   o.limits.max_ray_depth = 1 << 20;
   o.limits.max_samples = 2147483647;  // Scene::samples is an int
   o.limits.max_objects = o.limits.max_lights = std::int64_t{1} << 40;
+  o.limits.max_triangles = std::int64_t{1} << 40;
   return o;
 }
 

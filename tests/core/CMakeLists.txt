@@ -13,6 +13,7 @@ add_executable(rt_core_tests
   random_scene_test.cpp
   samples_test.cpp
   scene_json_test.cpp
+  scene_mesh_test.cpp
   scene_roundtrip_test.cpp
   scene_text_test.cpp
 )
