@@ -71,6 +71,7 @@ class TextDecoder {
   TextDecoder(std::string_view text, const DecodeOptions& o) : text_(text), opt_(o) {}
 
   SceneDecode run() {
+    reserve_objects();
     int number = 0;
     std::size_t pos = 0;
     while ((pos < text_.size() || number == 0) && !stop_) {
@@ -88,6 +89,22 @@ class TextDecoder {
   }
 
  private:
+  // A 200k-TRIANGLE scene would otherwise copy its objects some 18 times
+  // as the vector grows: room for every NEW_PRIMITIVE (a cheap search),
+  // never more than the limits allow.
+  void reserve_objects() {
+    const auto cap = static_cast<std::size_t>(
+        std::min<std::int64_t>(opt_.limits.max_objects + opt_.limits.max_triangles + 1, std::int64_t{1} << 24));
+    std::size_t n = 0;
+    for (std::size_t at = text_.find("NEW_PRIMITIVE"); at != std::string_view::npos && n < cap;
+         at = text_.find("NEW_PRIMITIVE", at + 13)) {
+      ++n;
+    }
+    scene_.objects.reserve(n);
+    object_line_.reserve(n);
+    object_shape_line_.reserve(n);
+  }
+
   using Handler = void (TextDecoder::*)(const Line&);
   struct Command {
     std::string_view name;

@@ -3,7 +3,10 @@
 // pointers down to the index, the max_triangles limit, and round trips
 // (text -> JSON -> scene, JSON mesh -> canonical JSON -> the same scene).
 
+#include <charconv>
+#include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
@@ -202,6 +205,42 @@ TEST(SceneTriangleText, course_practice5_scenes_decode) {
   EXPECT_EQ(s->objects[1].vertices[1], glm::vec3(2, 3.464f, 0));
   EXPECT_EQ(s->objects[1].emission, glm::vec3(1, 0.5f, 0.25f));
   EXPECT_EQ(s->objects[1].color, glm::vec3(0));
+}
+
+// A course-style scene of `n` TRIANGLE primitives, as the course's 100k
+// dragons are written (NEW_PRIMITIVE, TRIANGLE, POSITION, COLOR): about 133
+// bytes a triangle. Deterministic (an LCG), numbers with 6 digits.
+std::string many_triangles(int n) {
+  std::string t = kTextHead;
+  t.reserve(t.size() + static_cast<std::size_t>(n) * 140);
+  std::uint32_t state = 1;
+  char buf[32];
+  for (int i = 0; i < n; ++i) {
+    t += "NEW_PRIMITIVE\nTRIANGLE";
+    for (int k = 0; k < 9; ++k) {
+      state = state * 1664525u + 1013904223u;
+      const double v = (state >> 8) * (8.0 / 16777216.0) - 4.0;
+      const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 6);
+      t += ' ';
+      t.append(buf, r.ptr);
+    }
+    t += " \nPOSITION 0 0 0\nCOLOR 0.5 0.5 1\n";
+  }
+  return t;
+}
+
+TEST(SceneTriangleText, two_hundred_thousand_triangles_load_within_the_default_limits) {
+  const std::string text = many_triangles(200000);
+  EXPECT_GT(text.size(), 25u << 20);
+  EXPECT_LT(text.size(), 64u << 20);  // the server's default body limit (api/http_api.h)
+  const auto t0 = std::chrono::steady_clock::now();
+  const SceneDecode d = decode_text_scene(text);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(d.ok()) << issues(d.errors);
+  EXPECT_EQ(d.scene->objects.size(), 200000u);
+  std::printf("200k TRIANGLE primitives, %zu bytes: decoded in %.0f ms (wall)\n", text.size(), ms);
+  // Generous (sanitizer builds, a busy machine): about 0.2 s of CPU in a release build.
+  EXPECT_LT(ms, 20000.0);
 }
 
 // -------------------------------------------------------------------- JSON

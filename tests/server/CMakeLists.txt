@@ -7,6 +7,7 @@ add_executable(rt_server_tests
   load_test.cpp
   progressive_test.cpp
   rt_grade_test.cpp
+  triangle_limits_test.cpp
 )
 target_link_libraries(rt_server_tests PRIVATE
   GTest::gtest_main rt_core nlohmann_json::nlohmann_json PkgConfig::HTTPLIB rt_warnings)
