@@ -1,5 +1,6 @@
 // Random course scenes: same seed -> same bytes; every generated homework 1
-// and 2 scene decodes and renders; the bot's format noise is present.
+// and 2 scene decodes and renders, homework 5's decode with their triangles;
+// the bot's format noise is present.
 
 #include <cstdint>
 #include <set>
@@ -83,6 +84,28 @@ TEST(RandomScene, HomeworkThreeAndFiveCarryTheirCommands) {
     if (api::random_scene(5, seed)->find("\nTRIANGLE ") != std::string::npos) ++triangles;
   }
   EXPECT_GT(triangles, 10);
+}
+
+TEST(RandomScene, HomeworkFiveDecodesWithItsTriangles) {
+  // Every TRIANGLE the generator writes has an area (it nudges degenerate
+  // ones), so none is dropped: the decoded triangles are the written ones.
+  int decoded_triangles = 0;
+  for (std::uint64_t seed = 0; seed < 100; ++seed) {
+    const std::string text = *api::random_scene(5, seed);
+    const api::SceneDecode d = api::decode_text_scene(text);
+    ASSERT_TRUE(d.ok()) << seed << ": " << describe_errors(d) << "\n" << text;
+    EXPECT_EQ(d.scene->integrator, Integrator::path) << seed;
+    std::size_t written = 0;
+    for (std::size_t at = text.find("\nTRIANGLE "); at != std::string::npos; at = text.find("\nTRIANGLE ", at + 1)) {
+      ++written;
+    }
+    std::size_t triangles = 0;
+    for (const Object& o : d.scene->objects) triangles += o.shape == ShapeType::triangle;
+    EXPECT_EQ(triangles, written) << seed;
+    for (const auto& w : d.warnings) EXPECT_EQ(w.message.find("zero area"), std::string::npos) << seed;
+    decoded_triangles += static_cast<int>(triangles);
+  }
+  EXPECT_GT(decoded_triangles, 100);
 }
 
 }  // namespace

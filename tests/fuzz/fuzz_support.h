@@ -19,6 +19,7 @@ inline SceneLimits small_limits() {
   l.max_pixels = 64 * 64;
   l.max_ray_depth = 8;  // the JSON default, which the canonical form writes
   l.max_objects = 64;
+  l.max_triangles = 256;  // TRIANGLE primitives and mesh triangles: past the objects, still under 1 s
   l.max_lights = 8;
   return l;
 }
