@@ -12,6 +12,7 @@
 #include "core/camera_rays.h"
 #include "core/huge_pages.h"
 #include "core/pass_schedule.h"
+#include "core/pixel_variance.h"
 #include "core/radiance_integrator.h"
 #include "core/sampler.h"
 #include "core/world.h"
@@ -49,7 +50,7 @@ void divide(const FloatBuffer& sum, int n, FloatBuffer& mean) {
 }  // namespace
 
 RectStats render_rect(const World& world, const RenderOptions& options, const PixelRect& rect, SampleRange range,
-                      float* sum, std::size_t stride, const std::atomic<bool>* cancel) {
+                      float* sum, std::size_t stride, const std::atomic<bool>* cancel, float* sum_sq) {
   assert(range.first >= 0 && range.count >= 0);
   constexpr int kBatch = RadianceIntegrator::kBatch;
   const Scene& scene = world.scene();
@@ -81,6 +82,23 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
         d[2] += c.b;
       }
     }
+    if (sum_sq != nullptr) {
+      // The same pixel slot in the squares' buffer: sum_sq sits at the same
+      // offset from its origin as dest from `sum`.
+      for (int i = 0; i < n; ++i) {
+        float* q = sum_sq + (dest[static_cast<std::size_t>(i)] - sum);
+        const glm::vec3& c = colors[static_cast<std::size_t>(i)];
+        if (ids[static_cast<std::size_t>(i)].sample == 0) {
+          q[0] = c.r * c.r;
+          q[1] = c.g * c.g;
+          q[2] = c.b * c.b;
+        } else {
+          q[0] += c.r * c.r;
+          q[1] += c.g * c.g;
+          q[2] += c.b * c.b;
+        }
+      }
+    }
     n = 0;
   };
   const auto first = static_cast<std::uint32_t>(range.first);
@@ -110,7 +128,8 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
 }
 
 HdrImage render(const Scene& scene, const RenderOptions& options, const ProgressFn& progress,
-                const std::atomic<bool>* cancel, RenderStats* stats, const PassFn& on_pass, const TileFn& on_tile) {
+                const std::atomic<bool>* cancel, RenderStats* stats, const PassFn& on_pass, const TileFn& on_tile,
+                HdrImage* variance) {
   const auto start = std::chrono::steady_clock::now();
   HdrImage img;
   img.width = scene.width;
@@ -126,6 +145,10 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
   threads = std::clamp(threads, 1, std::max(1, grid.count()));
 
   const int samples = std::max(1, scene.samples);
+  // The squares beside the sums, only when asked for and meaningful.
+  FloatBuffer sum_sq;
+  const bool want_variance = variance != nullptr && samples > 1;
+  if (want_variance) allocate_framebuffer(sum_sq, img.rgb.size());
   // Without a listener there is nothing to show between passes: one pass.
   const std::vector<int> schedule = on_pass ? pass_schedule(samples) : std::vector<int>{samples};
   // Progress in tile-samples, scaled so that the total fits an int.
@@ -136,6 +159,15 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
   std::atomic<std::uint64_t> rays{0};
   std::atomic<bool> stopped{false};
   bool divided = false;
+  if (variance != nullptr) *variance = HdrImage{};
+  // From the sums of all the samples: before the in-place division by their count.
+  auto finish_variance = [&] {
+    if (!want_variance) return;
+    variance->width = img.width;
+    variance->height = img.height;
+    variance->rgb.resize(sum_sq.size());
+    variance_of_mean(img.rgb.data(), sum_sq.data(), sum_sq.size(), samples, variance->rgb.data());
+  };
 
   int samples_done = 0;
   for (std::size_t pass = 0; pass < schedule.size(); ++pass) {
@@ -150,9 +182,10 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
         rect.y0 = (t / grid.cols) * tile;
         rect.x1 = std::min(rect.x0 + tile, scene.width);
         rect.y1 = std::min(rect.y0 + tile, scene.height);
-        float* origin = &img.rgb[(static_cast<std::size_t>(rect.y0) * scene.width + rect.x0) * 3];
-        const RectStats rs =
-            render_rect(world, options, rect, range, origin, static_cast<std::size_t>(scene.width) * 3, cancel);
+        const std::size_t offset = (static_cast<std::size_t>(rect.y0) * scene.width + rect.x0) * 3;
+        const RectStats rs = render_rect(world, options, rect, range, &img.rgb[offset],
+                                         static_cast<std::size_t>(scene.width) * 3, cancel,
+                                         want_variance ? &sum_sq[offset] : nullptr);
         const std::uint64_t total_rays = rays.fetch_add(rs.rays, std::memory_order_relaxed) + rs.rays;
         if (rs.cancelled) {
           stopped.store(true, std::memory_order_relaxed);
@@ -173,6 +206,7 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
     if (!on_pass) continue;
     const PassInfo info{static_cast<int>(pass) + 1, static_cast<int>(schedule.size()), samples_done, samples};
     if (samples_done == samples) {
+      finish_variance();
       divide(img.rgb, samples, img.rgb);
       divided = true;
       on_pass(info, img);
@@ -184,7 +218,10 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
       on_pass(info, mean);
     }
   }
-  if (!divided) divide(img.rgb, samples, img.rgb);
+  if (!divided) {
+    if (!stopped.load()) finish_variance();
+    divide(img.rgb, samples, img.rgb);
+  }
 
   if (stats != nullptr) {
     stats->rays = rays.load();

@@ -54,9 +54,12 @@ struct RectStats {
 // passes summed in order give the same floats as one pass, and the same
 // floats as render() before its division by the sample count: this is what
 // render() runs per tile and pass, and what a distributed worker runs per tile.
-// `cancel` (optional) is polled per pixel.
+// `cancel` (optional) is polled per pixel. `sum_sq` (optional, laid out as
+// `sum`) gets the squares of the same radiances, summed the same way: with
+// the sums, what core/pixel_variance.h turns into the variance of the mean.
 RectStats render_rect(const World& world, const RenderOptions& options, const PixelRect& rect, SampleRange range,
-                      float* sum, std::size_t stride, const std::atomic<bool>* cancel = nullptr);
+                      float* sum, std::size_t stride, const std::atomic<bool>* cancel = nullptr,
+                      float* sum_sq = nullptr);
 
 // After each pass of a progressive render: pass is 1-based, of `passes`;
 // samples_done of samples_total per pixel are in.
@@ -83,11 +86,15 @@ using TileFn = std::function<void(const PixelRect& rect, SampleRange range, cons
 // sees each pass's mean; the final image is bit-identical either way.
 // `cancel` (optional) is polled per pixel, so a set token stops the render
 // within one pixel's time on every thread.
+// `variance` (optional): with more than one sample a pixel, it receives the
+// per-pixel variance of the image's mean (core/pixel_variance.h), from sums
+// of squares kept beside the sums; with one sample it is left empty (0 x 0).
 [[nodiscard]] HdrImage render(const Scene& scene, const RenderOptions& options,
                               const ProgressFn& progress = {},
                               const std::atomic<bool>* cancel = nullptr,
                               RenderStats* stats = nullptr,
                               const PassFn& on_pass = {},
-                              const TileFn& on_tile = {});
+                              const TileFn& on_tile = {},
+                              HdrImage* variance = nullptr);
 
 }  // namespace rt

@@ -29,9 +29,11 @@ constexpr int kExitOk = 0, kExitFailure = 1, kExitBadScene = 2;
 void usage(std::ostream& os) {
   os << "usage: rt-render SCENE OUT [--format png|ppm|pfm|f32] [--threads N]\n"
         "                 [--depth-limit-color background|black] [--integrator whitted|flat|path] [--strict]\n"
-        "                 [--samples N] [--seed S]\n"
+        "                 [--samples N] [--seed S] [--variance FILE.pfm]\n"
         "  SCENE  a .txt (course format) or .json scene, or - for standard input\n"
-        "  OUT    the image to write (format from its extension unless --format), or - for standard output\n";
+        "  OUT    the image to write (format from its extension unless --format), or - for standard output\n"
+        "  --variance FILE.pfm  also the per-pixel variance of the mean (linear radiance squared, 3-channel\n"
+        "         PFM); needs 2 or more samples a pixel\n";
 }
 
 bool ends_with(std::string_view s, std::string_view suffix) {
@@ -43,6 +45,7 @@ struct Args {
   std::optional<rt::ImageFormat> format;
   std::optional<rt::Integrator> integrator;
   std::optional<int> samples;  // --samples: overrides the scene's SAMPLES
+  std::string variance_path;   // --variance: where the variance of the mean goes
   rt::RenderOptions options;
   rt::api::DecodeOptions decode;
 };
@@ -83,6 +86,14 @@ bool parse_option(std::string_view a, std::string_view v, Args& out) {
     out.samples = n;
     return true;
   }
+  if (a == "--variance") {
+    if (v.empty()) {
+      std::cerr << "rt-render: --variance takes a file name\n";
+      return false;
+    }
+    out.variance_path = v;
+    return true;
+  }
   if (a == "--seed") {
     const auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), out.options.seed);
     if (v.empty() || ec != std::errc() || p != v.data() + v.size()) {
@@ -110,7 +121,7 @@ std::optional<int> parse_args(int argc, char** argv, Args& out) {
       return kExitOk;
     }
     if (a == "--format" || a == "--threads" || a == "--depth-limit-color" || a == "--integrator" ||
-        a == "--samples" || a == "--seed") {
+        a == "--samples" || a == "--seed" || a == "--variance") {
       if (i + 1 >= argc) {
         std::cerr << "rt-render: " << a << " needs a value\n";
         return kExitFailure;
@@ -274,11 +285,23 @@ int main(int argc, char** argv) {
   if (!body) return kExitFailure;
   const auto scene = decode(args, *body);
   if (!scene) return kExitBadScene;
+  std::optional<OutputFile> variance_out;
+  if (!args.variance_path.empty()) {
+    if (scene->samples <= 1) {
+      std::cerr << "rt-render: --variance needs 2 or more samples a pixel (SAMPLES or --samples); the scene has 1\n";
+      return kExitFailure;
+    }
+    variance_out.emplace(args.variance_path);
+    if (!variance_out->open()) return kExitFailure;
+  }
 
   std::mutex progress_mutex;
   rt::RenderStats stats;
-  const rt::HdrImage hdr = rt::render(*scene, args.options, progress_bar(progress_mutex), nullptr, &stats);
+  rt::HdrImage variance;
+  const rt::HdrImage hdr = rt::render(*scene, args.options, progress_bar(progress_mutex), nullptr, &stats, {}, {},
+                                      variance_out ? &variance : nullptr);
   const std::string bytes = encode(hdr, scene->integrator, *args.format);
+  if (variance_out && !variance_out->write(rt::encode_pfm(variance))) return kExitFailure;
 
   if (!out) {
     std::cout.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));

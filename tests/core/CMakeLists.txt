@@ -41,6 +41,7 @@ add_executable(rt_path_tests
   path_estimator_test.cpp
   path_furnace_test.cpp
   path_reference_test.cpp
+  path_variance_test.cpp
 )
 target_link_libraries(rt_path_tests PRIVATE GTest::gtest_main rt_core rt_scene_codecs rt_warnings)
 target_compile_definitions(rt_path_tests PRIVATE

@@ -3,6 +3,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <cstring>
@@ -15,6 +16,7 @@
 #include "api/scene_json.h"
 #include "api/scene_text.h"
 #include "core/image_io.h"
+#include "core/renderer.h"
 #include "test_support.h"
 
 namespace rt::test {
@@ -317,6 +319,31 @@ TEST_F(Cli, rendering_options_reach_the_renderer) {
   flat.integrator = Integrator::flat;
   const Image8 flat_img = decode_png_or_fail(read_file(path("flat.png")).value_or(""));
   EXPECT_TRUE(flat_img.rgb == render_8bit(flat).rgb);
+}
+
+// --variance FILE.pfm: the variance of the mean beside the image, the bytes
+// of the library's render(..., &variance); refused for one sample a pixel.
+TEST_F(Cli, variance_pfm_is_the_library_variance) {
+  const CliRun r = run(quote(small_) + " " + quote(path("aa.png")) + " --samples 4 --seed 9 --variance " +
+                       quote(path("aa.var.pfm")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto pfm = read_file(path("aa.var.pfm"));
+  ASSERT_TRUE(pfm);
+  Scene s = small_scene_;
+  s.samples = 4;
+  RenderOptions o;
+  o.seed = 9;
+  HdrImage var;
+  (void)render(s, o, {}, nullptr, nullptr, {}, {}, &var);
+  ASSERT_EQ(var.width, 96);
+  EXPECT_EQ(*pfm, encode_pfm(var));
+  // Anti-aliased edges are where 4 samples of a Whitted pixel differ.
+  EXPECT_TRUE(std::any_of(var.rgb.begin(), var.rgb.end(), [](float v) { return v > 1e-4f; }));
+
+  const CliRun one = run(quote(small_) + " " + quote(path("one.png")) + " --variance " + quote(path("one.var.pfm")));
+  EXPECT_EQ(one.exit_code, 1);
+  EXPECT_NE(one.err.find("2 or more samples"), std::string::npos) << one.err;
+  EXPECT_FALSE(std::filesystem::exists(path("one.var.pfm")));
 }
 
 }  // namespace
