@@ -22,14 +22,29 @@ PolicyParse parse_policy(const nlohmann::json& j, const std::string& pointer) {
         return out;
       }
       out.policy.threshold = v.get<int>();
-    } else if (key == "max_share_over" || key == "max_flip") {
+    } else if (key == "max_share_over" || key == "max_flip" || key == "max_share_blocks_over") {
       if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0 || v.get<double>() > 1) {
         out.error = at + ": must be a number from 0 to 1";
         return out;
       }
-      (key == "max_flip" ? out.policy.max_flip : out.policy.max_share_over) = v.get<double>();
+      (key == "max_flip"         ? out.policy.max_flip
+       : key == "max_share_over" ? out.policy.max_share_over
+                                 : out.policy.max_share_blocks_over) = v.get<double>();
+    } else if (key == "noise_k") {
+      if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() <= 0 || v.get<double>() > 100) {
+        out.error = at + ": must be a number above 0, at most 100";
+        return out;
+      }
+      out.policy.noise_k = v.get<double>();
+    } else if (key == "max_bias") {
+      if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0 || v.get<double>() > 255) {
+        out.error = at + ": must be a number from 0 to 255";
+        return out;
+      }
+      out.policy.max_bias = v.get<double>();
     } else {
-      out.error = at + ": unknown policy key (threshold, max_share_over, max_flip)";
+      out.error = at + ": unknown policy key (threshold, max_share_over, max_flip, noise_k, max_share_blocks_over, "
+                       "max_bias)";
       return out;
     }
   }
@@ -37,7 +52,9 @@ PolicyParse parse_policy(const nlohmann::json& j, const std::string& pointer) {
 }
 
 nlohmann::json policy_to_json(const GradingPolicy& p) {
-  return {{"threshold", p.threshold}, {"max_share_over", p.max_share_over}, {"max_flip", p.max_flip}};
+  return {{"threshold", p.threshold},   {"max_share_over", p.max_share_over},
+          {"max_flip", p.max_flip},     {"noise_k", p.noise_k},
+          {"max_share_blocks_over", p.max_share_blocks_over}, {"max_bias", p.max_bias}};
 }
 
 namespace {
@@ -75,6 +92,42 @@ CaseVerdict grade_images(const Image8& reference, const Image8& candidate, const
   return v;
 }
 
+CaseVerdict grade_noisy(const Image8& reference, const HdrImage& mean, const HdrImage& variance,
+                        Integrator integrator, const Image8& candidate, const GradingPolicy& policy) {
+  CaseVerdict v;
+  if (reference.width != candidate.width || reference.height != candidate.height) {
+    v.reason = "the candidate is " + std::to_string(candidate.width) + "x" + std::to_string(candidate.height) +
+               " but the reference is " + std::to_string(reference.width) + "x" + std::to_string(reference.height);
+    return v;
+  }
+  v.compare = compare_images(candidate, reference, policy.threshold);
+  const FlipResult f = flip(reference, candidate);
+  v.flip_mean = f.mean;
+  v.flip_weighted_median = f.weighted_median;
+  v.flip_max = f.max;
+  v.diff_png = encode_png(diff_image(candidate, reference, policy.threshold));
+  v.flip_png = encode_png(flip_magma(f));
+  v.noise = compare_with_noise(candidate, reference, mean, variance, integrator, policy.noise_k);
+  const NoiseCompareResult& n = *v.noise;
+  static constexpr const char* kChannel[] = {"red", "green", "blue"};
+  int worst = 0;
+  for (int c = 1; c < 3; ++c) {
+    if (std::fabs(n.bias[c]) > std::fabs(n.bias[worst])) worst = c;
+  }
+  if (n.share_over() > policy.max_share_blocks_over) {
+    v.reason = fixed(100 * n.share_over(), 2) + " % of the 8x8 block channels differ from the reference by more than " +
+               fixed(policy.noise_k, 1) + " standard deviations of the noise (at most " +
+               fixed(100 * policy.max_share_blocks_over, 2) + " % allowed)";
+  } else if (std::fabs(n.bias[worst]) > policy.max_bias) {
+    v.reason = std::string("the ") + kChannel[worst] + " channel is biased by " + fixed(n.bias[worst], 2) +
+               " levels on average (at most " + fixed(policy.max_bias, 2) + " allowed)";
+  } else {
+    v.passed = true;
+    v.reason = "within the noise of the reference";
+  }
+  return v;
+}
+
 nlohmann::json verdict_to_json(const CaseVerdict& v, const GradingPolicy& policy) {
   nlohmann::json j = {{"passed", v.passed}, {"reason", v.reason}};
   if (v.compare) {
@@ -88,6 +141,16 @@ nlohmann::json verdict_to_json(const CaseVerdict& v, const GradingPolicy& policy
     j["flip"] = v.flip_mean;
     j["flip_weighted_median"] = v.flip_weighted_median;
     j["flip_max"] = v.flip_max;
+  }
+  if (v.noise) {
+    const NoiseCompareResult& n = *v.noise;
+    j["graded_by"] = "noise";
+    j["noise"] = {{"block_mad", n.block_mad},
+                  {"noise_block_mad", n.noise_block_mad},
+                  {"bias", {n.bias[0], n.bias[1], n.bias[2]}},
+                  {"blocks_over", {{"k", n.k}, {"count", n.blocks_over}, {"share", n.share_over()}}}};
+  } else if (v.compare) {
+    j["graded_by"] = "pixels";
   }
   return j;
 }

@@ -44,6 +44,7 @@ struct GradingService::Grading {
     std::string reason;                      // failed / not graded: why
     nlohmann::json errors;                   // a bad scene's issues
     std::optional<CaseVerdict> verdict;
+    bool noisy = false;                      // path-traced: judged by the reference's noise
   };
   std::mutex mutex;
   std::string id;
@@ -148,10 +149,11 @@ std::variant<std::string, Problem> GradingService::create(const nlohmann::json& 
       k.reason = "scene: " + (d.errors.empty() ? std::string("does not decode") : describe(d.errors.front()));
       k.errors = nlohmann::json::array();
       for (const auto& e : d.errors) k.errors.push_back(issue_to_json(e));
-    } else if (d.scene->integrator == Integrator::path) {
+    } else if (d.scene->integrator == Integrator::path && d.scene->samples <= 1) {
       k.state = CaseState::not_graded;
-      k.reason = "path-traced scenes are not graded yet (a noise-aware comparison is to come)";
+      k.reason = "a path-traced scene of one sample a pixel has no noise estimate to grade by (SAMPLES 2 or more)";
     } else if (k.state == CaseState::pending) {
+      k.noisy = d.scene->integrator == Integrator::path;
       SubmitRequest req;
       req.key = scene_key(*d.scene, req.options);
       req.scene = std::move(*d.scene);
@@ -232,7 +234,17 @@ void GradingService::advance(Grading& g) {
       c.reason = "the reference image of job " + c.job_id + " is gone";
       continue;
     }
-    c.verdict = grade_images(res.result->ldr, *c.candidate, g.policy);
+    const RenderResult& ref = *res.result;
+    if (c.noisy) {
+      if (ref.variance.rgb.size() != ref.hdr.rgb.size()) {
+        c.state = CaseState::failed;
+        c.reason = "the reference of job " + c.job_id + " has no variance image to grade by";
+        continue;
+      }
+      c.verdict = grade_noisy(ref.ldr, ref.hdr, ref.variance, Integrator::path, *c.candidate, g.policy);
+    } else {
+      c.verdict = grade_images(ref.ldr, *c.candidate, g.policy);
+    }
     c.state = CaseState::graded;
     c.reason = c.verdict->reason;
     c.candidate.reset();  // judged: the PNG copy stays for the views

@@ -358,6 +358,7 @@ struct HttpApi::Impl {
         {"/v1/jobs/{id}/image.ppm", "GET", &Impl::get_ppm},
         {"/v1/jobs/{id}/image.pfm", "GET", &Impl::get_pfm},
         {"/v1/jobs/{id}/image.f32", "GET", &Impl::get_f32},
+        {"/v1/jobs/{id}/image.var.pfm", "GET", &Impl::get_variance},
         {"/v1/jobs/{id}/thumb.png", "GET", &Impl::get_thumb},
         {"/v1/jobs/{id}/events", "GET", &Impl::events},
         {"/v1/jobs/{id}/compare", "POST", &Impl::compare},
@@ -711,6 +712,40 @@ struct HttpApi::Impl {
     auto r = result_or_problem(id, res, &st);
     if (!r) return;
     send_image(req, res, st, std::move(r), f);
+  }
+
+  // The per-pixel variance of the mean (issue 13 item 4) as a 3-channel PFM:
+  // 404 for a job of one sample a pixel, which has none (whatever its
+  // state: it never will), else as the image routes (409 until it succeeded).
+  void get_variance(const Request& req, Response& res) {
+    const std::string id = req.matches[1];
+    const StatusLookup l = jobs.status(id);
+    if (missing(res, l.lookup, id)) return;
+    if (l.status->samples <= 1) {
+      Problem p = problem(ErrorKind::not_found, "job " + id + " renders one sample a pixel, which has no variance "
+                                                "estimate: ask for samples of 2 or more");
+      p.extra["samples"] = l.status->samples;
+      return write_problem(res, p);
+    }
+    JobStatus st;
+    auto r = result_or_problem(id, res, &st);
+    if (!r) return;
+    if (r->variance.rgb.empty()) {
+      return write_problem(res, problem(ErrorKind::not_found, "job " + id + " has no variance image"));
+    }
+    const std::string etag = "\"" + st.key.substr(0, 32) + ".var.pfm\"";
+    res.set_header("ETag", etag);
+    res.set_header("Cache-Control", "no-cache");
+    res.set_header("X-Image-Width", std::to_string(r->variance.width));
+    res.set_header("X-Image-Height", std::to_string(r->variance.height));
+    res.set_header("X-Image-Channels", "3");
+    res.set_header("Content-Disposition", "inline; filename=\"" + st.id + ".var.pfm\"");
+    if (etag_matches(req, etag)) {
+      res.status = 304;
+      return;
+    }
+    send_bytes(req, res, etag, std::make_shared<const std::string>(encode_pfm(r->variance)),
+               image_format_mime(ImageFormat::pfm));
   }
 
   void events(const Request& req, Response& res) {

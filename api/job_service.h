@@ -71,8 +71,11 @@ struct RenderResult {
   HdrImage hdr;       // linear radiance
   Image8 ldr;         // tone-mapped 8-bit
   std::string png;    // encoded once, the format most asked for
+  // Per-pixel variance of hdr's mean, linear radiance squared
+  // (core/pixel_variance.h); empty (0 x 0) for one sample a pixel.
+  HdrImage variance;
   [[nodiscard]] std::size_t bytes() const {
-    return hdr.rgb.size() * sizeof(float) + ldr.rgb.size() + png.size();
+    return (hdr.rgb.size() + variance.rgb.size()) * sizeof(float) + ldr.rgb.size() + png.size();
   }
 };
 

@@ -17,7 +17,7 @@ struct RouteSpec {
 // Job ids: letters, digits, '_' and '-', at most 64.
 #define RT_JOB_ID "([A-Za-z0-9_-]{1,64})"
 
-inline constexpr std::array<RouteSpec, 28> kRoutes{{
+inline constexpr std::array<RouteSpec, 29> kRoutes{{
     {"/healthz", "/healthz", "GET"},
     {"/readyz", "/readyz", "GET"},
     {"/metrics", "/metrics", "GET"},
@@ -31,6 +31,7 @@ inline constexpr std::array<RouteSpec, 28> kRoutes{{
     {"/v1/jobs/{id}/image.ppm", "/v1/jobs/" RT_JOB_ID "/image\\.ppm", "GET"},
     {"/v1/jobs/{id}/image.pfm", "/v1/jobs/" RT_JOB_ID "/image\\.pfm", "GET"},
     {"/v1/jobs/{id}/image.f32", "/v1/jobs/" RT_JOB_ID "/image\\.f32", "GET"},
+    {"/v1/jobs/{id}/image.var.pfm", "/v1/jobs/" RT_JOB_ID "/image\\.var\\.pfm", "GET"},
     {"/v1/jobs/{id}/thumb.png", "/v1/jobs/" RT_JOB_ID "/thumb\\.png", "GET"},
     {"/v1/jobs/{id}/events", "/v1/jobs/" RT_JOB_ID "/events", "GET"},
     {"/v1/jobs/{id}/compare", "/v1/jobs/" RT_JOB_ID "/compare", "POST"},

@@ -12,6 +12,7 @@ add_library(rt_core STATIC
   integrator_registry.cpp
   light_sampler.cpp
   pass_schedule.cpp
+  noise_compare.cpp
   pixel_variance.cpp
   path_integrator.cpp
   pfm_decode.cpp

@@ -425,16 +425,19 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
                           });
     const int fault = config_.fault_injection ? injected_fault(r->scene) : 0;
     if (fault != 0 && fault != 4) throw_injected(fault);
+    HdrImage variance;
     HdrImage hdr = rt::render(
         r->scene, opt, progress, &r->cancel, &stats,
         [&previews](const PassInfo& info, const HdrImage& mean) { previews.on_pass(info, mean); },
-        [&previews](const PixelRect& rect, SampleRange range, const HdrImage& sum) { previews.on_tile(rect, range, sum); });
+        [&previews](const PixelRect& rect, SampleRange range, const HdrImage& sum) { previews.on_tile(rect, range, sum); },
+        &variance);
     if (!stats.cancelled) {
       if (fault == 4) throw_injected(fault);
       result = std::make_shared<api::RenderResult>();
       result->ldr = to_8bit(hdr, r->scene.integrator);
       result->png = encode_png(result->ldr);
       result->hdr = std::move(hdr);
+      result->variance = std::move(variance);
     }
   } catch (const std::exception& e) {
     error = api::JobError{"/problems/internal", "Render failed", e.what()};

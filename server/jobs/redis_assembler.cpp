@@ -181,7 +181,9 @@ void RedisJobService::assemble(RedisClient& c, Owned& o) {
     return;
   }
   const std::string png = encode_png(ldr);
-  const std::size_t bytes = ldr.rgb.size() * (1 + sizeof(float)) + png.size();  // as RenderResult::bytes()
+  // As RenderResult::bytes(); above one sample a pixel the variance doubles the floats.
+  const bool has_variance = parse_options_field(o.dlc).samples.value_or(1) > 1;
+  const std::size_t bytes = ldr.rgb.size() * (1 + (has_variance ? 2 : 1) * sizeof(float)) + png.size();
   const auto age_ms = std::chrono::duration_cast<std::chrono::milliseconds>(queue_.max_result_age).count();
   // Keys outlive the retention age a little: eviction by age is the maintenance pass's job.
   const long long ttl = queue_.max_results == 0 || age_ms == 0 ? 0 : age_ms + 60000;

@@ -291,7 +291,8 @@ api::StatusLookup RedisJobService::cancel(const std::string& id) {
 }
 
 std::shared_ptr<const api::RenderResult> RedisJobService::fetch_result(RedisClient& c, const std::string& rid,
-                                                                        Integrator integrator, const TileGeometry& g) {
+                                                                        Integrator integrator, const TileGeometry& g,
+                                                                        int samples) {
   {
     std::lock_guard lock(results_mu_);
     for (auto it = results_.begin(); it != results_.end(); ++it) {
@@ -308,10 +309,28 @@ std::shared_ptr<const api::RenderResult> RedisJobService::fetch_result(RedisClie
   auto res = std::make_shared<api::RenderResult>();
   res->hdr.width = g.width;
   res->hdr.height = g.height;
-  res->hdr.rgb.resize(static_cast<std::size_t>(g.width) * g.height * 3, 0.0f);
+  const std::size_t n = static_cast<std::size_t>(g.width) * g.height * 3;
   std::string error;
-  const TileRead read =
-      read_tiles(c, k("result:" + rid + ":hdr"), g, 3 * sizeof(float), reinterpret_cast<char*>(res->hdr.rgb.data()), error);
+  TileRead read = TileRead::ok;
+  if (samples > 1) {
+    // The workers' tiles interleave the mean and the variance of the mean,
+    // 6 floats a pixel (redis_tile_worker.cpp).
+    FloatBuffer both(2 * n);
+    read = read_tiles(c, k("result:" + rid + ":hdr"), g, 6 * sizeof(float), reinterpret_cast<char*>(both.data()), error);
+    res->hdr.rgb.resize(n);
+    res->variance.width = g.width;
+    res->variance.height = g.height;
+    res->variance.rgb.resize(n);
+    for (std::size_t p = 0; p < n / 3; ++p) {
+      for (std::size_t ch = 0; ch < 3; ++ch) {
+        res->hdr.rgb[p * 3 + ch] = both[p * 6 + ch];
+        res->variance.rgb[p * 3 + ch] = both[p * 6 + 3 + ch];
+      }
+    }
+  } else {
+    res->hdr.rgb.resize(n, 0.0f);
+    read = read_tiles(c, k("result:" + rid + ":hdr"), g, 3 * sizeof(float), reinterpret_cast<char*>(res->hdr.rgb.data()), error);
+  }
   if (read == TileRead::io_error) unavailable(RedisReply{RedisReply::Type::io_error, error, 0, {}});
   if (read == TileRead::bad) return nullptr;  // evicted between the two reads
   res->ldr = to_8bit(res->hdr, integrator);
@@ -349,7 +368,7 @@ api::ResultLookup RedisJobService::result(const std::string& id) {
   g.tile_h = static_cast<int>(to_int(rd.at(17)).value_or(1));
   g.cols = static_cast<int>(to_int(rd.at(18)).value_or(0));
   g.rows = static_cast<int>(to_int(rd.at(19)).value_or(0));
-  out.result = fetch_result(*c, rid, integrator, g);
+  out.result = fetch_result(*c, rid, integrator, g, out.status->samples);
   out.lookup = out.result ? api::Lookup::found : api::Lookup::gone;
   return out;
 }

@@ -21,7 +21,9 @@
 //                           stream holds only work not yet finished
 //   P tileids:{rid}  list   the render's stream entry ids: cancel XDELs them
 //   P tiles:{rid}    hash   tile index -> its float32 RGB pixels (HSETNX: a
-//                           tile rendered twice after a reclaim counts once)
+//                           tile rendered twice after a reclaim counts once);
+//                           above 1 sample a pixel, 6 floats a pixel: the
+//                           mean's RGB, then the variance of the mean's RGB
 //   P ldr:{rid}      hash   tile index -> the same pixels as 8-bit RGB (to_8bit
 //                           is per channel): all the assembler downloads
 //   P lease:{rid}    string the process assembling the render, PX lease_ms,
@@ -171,8 +173,9 @@ class RedisJobService final : public api::JobService {
   [[noreturn]] void unavailable(const RedisReply& r) const;
   api::StatusLookup fetch_status(RedisClient& c, const std::string& id);
   std::optional<api::JobStatus> parse_status(const RedisReply& r, api::Lookup& lookup) const;
+  // `samples` per pixel: above 1 the float32 tiles carry the variance of the mean too.
   std::shared_ptr<const api::RenderResult> fetch_result(RedisClient& c, const std::string& rid, Integrator integrator,
-                                                         const TileGeometry& geometry);
+                                                         const TileGeometry& geometry, int samples);
   enum class TileRead : std::uint8_t { ok, io_error, bad };
   // Reads the tiles of hash `key` into an image of `pixel_bytes` a pixel, rows top to bottom.
   // With `rendered` (one flag a pixel, zeroed by the caller) a missing tile is

@@ -8,6 +8,7 @@
 
 #include "api/scene_json.h"
 #include "core/image_io.h"
+#include "core/pixel_variance.h"
 #include "server/jobs/redis_job_internal.h"
 #include "server/jobs/redis_lua.h"
 
@@ -108,8 +109,16 @@ bool RedisJobService::handle_tile(RedisClient& c, const std::string& consumer, c
   rect.y1 = std::min(rect.y0 + g.tile_h, g.height);
   const int w = rect.x1 - rect.x0;
   const int h = rect.y1 - rect.y0;
-  std::string pixels(static_cast<std::size_t>(w) * h * 3 * sizeof(float), '\0');
-  std::string ldr(static_cast<std::size_t>(w) * h * 3, '\0');
+  const std::size_t n = static_cast<std::size_t>(w) * h * 3;
+  const int samples = std::max(1, ctx->scene.samples);
+  // A tile is all of its pixels' samples in one render_rect, so its sums and
+  // sums of squares are whole: the worker forms the mean and the variance of
+  // the mean itself (the same floats as render(), core/pixel_variance.h), and
+  // with more than one sample a pixel the float32 tile carries 6 floats a
+  // pixel: the mean's RGB, then the variance's RGB (fetch_result splits them).
+  const std::size_t floats_per_pixel = samples > 1 ? 6 : 3;
+  std::string pixels(static_cast<std::size_t>(w) * h * floats_per_pixel * sizeof(float), '\0');
+  std::string ldr(n, '\0');
   // At shutdown a tile still running after a grace period is cut short: it
   // stays pending and is reclaimed elsewhere.
   std::optional<InFlight> busy;
@@ -118,22 +127,32 @@ bool RedisJobService::handle_tile(RedisClient& c, const std::string& consumer, c
   double sample = 0.0;  // ns per cost unit of this tile, for tile sizing
   Steady::duration render_wall{};
   try {
-    std::vector<float> buf(static_cast<std::size_t>(w) * h * 3);
+    std::vector<float> buf(n);
+    std::vector<float> sq(samples > 1 ? n : 0);
     // CPU time, not wall time: a worker sharing its core with others must
     // not make the cluster cut every tile smaller.
     const double cpu0 = thread_cpu_ns();
     const auto t0 = Steady::now();
     // All of the tile's samples, then their mean (core/renderer.h: the same
     // floats as render()).
-    const int samples = std::max(1, ctx->scene.samples);
     rs = render_rect(*ctx->world, ctx->options, rect, SampleRange{0, samples}, buf.data(),
-                     static_cast<std::size_t>(w) * 3, &cut_tiles_);
-    if (samples > 1) {
-      for (float& v : buf) v /= static_cast<float>(samples);
+                     static_cast<std::size_t>(w) * 3, &cut_tiles_, samples > 1 ? sq.data() : nullptr);
+    std::vector<float> out(n * floats_per_pixel / 3);
+    for (std::size_t p = 0; p < n / 3; ++p) {
+      for (std::size_t ch = 0; ch < 3; ++ch) {
+        const std::size_t i = p * 3 + ch;
+        if (samples > 1) {
+          out[p * 6 + 3 + ch] = variance_of_mean(buf[i], sq[i], samples);
+          buf[i] /= static_cast<float>(samples);
+          out[p * 6 + ch] = buf[i];
+        } else {
+          out[i] = buf[i];
+        }
+      }
     }
     render_wall = Steady::now() - t0;
     sample = std::clamp((thread_cpu_ns() - cpu0) / (static_cast<double>(w) * h * ctx->units), 0.1, 1e6);
-    std::memcpy(pixels.data(), buf.data(), pixels.size());
+    std::memcpy(pixels.data(), out.data(), pixels.size());
     for (std::size_t i = 0; i < buf.size(); ++i) ldr[i] = static_cast<char>(encode_channel(buf[i], ctx->scene.integrator));
   } catch (const std::exception& e) {
     fail_render(c, rid, std::string("rendering a tile failed: ") + e.what(), entry_id);

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <thread>
 #include <vector>
@@ -158,6 +159,64 @@ TEST_F(Grading, FiveRandomHomeworkTwoScenesPassOurRendersAndFailThemDarkenedByFi
   EXPECT_EQ(json::parse(job->body)["state"], "succeeded");
   expect_problem(c.Get(("/v1/gradings/" + d["id"].get<std::string>() + "/cases/9/diff.png").c_str()), 404);
   expect_problem(c.Get("/v1/gradings/gnope"), 404);
+}
+
+// Issue 14 item 6: a path-traced case is judged by the reference's noise.
+// The candidate is the same scene rendered with another seed (as a correct
+// program's render is: the same mean, other noise), which passes; the same
+// render darkened by 5 % fails by its bias; SAMPLES 1 is not graded.
+std::string path_scene(int samples) {
+  return "DIMENSIONS 48 48\nSAMPLES " + std::to_string(samples) +
+         "\nRAY_DEPTH 4\nBG_COLOR 0.1 0.1 0.1\nCAMERA_POSITION 0 1 4\nCAMERA_RIGHT 1 0 0\n"
+         "CAMERA_UP 0 1 0\nCAMERA_FORWARD 0 0 -1\nCAMERA_FOV_X 1.2\n"
+         "NEW_PRIMITIVE\nPLANE 0 1 0\nCOLOR 0.8 0.8 0.8\n"
+         "NEW_PRIMITIVE\nELLIPSOID 0.5 0.5 0.5\nPOSITION 0 0.5 0\nCOLOR 0.9 0.3 0.3\n"
+         "NEW_PRIMITIVE\nBOX 0.6 0.05 0.6\nPOSITION 0 2.5 0\nCOLOR 0 0 0\nEMISSION 4 4 4\n";
+}
+
+TEST_F(Grading, PathTracedCasesAreJudgedByTheReferenceNoise) {
+  const std::string scene = path_scene(32);
+  auto c = cli();
+  auto other_seed = c.Post("/v1/render?seed=77", scene, "text/plain");
+  ASSERT_TRUE(other_seed && other_seed->status == 200) << (other_seed ? other_seed->body : "no response");
+  const std::string png = other_seed->body;
+  const json doc = {{"cases",
+                     {{{"scene", scene}, {"image", b64(png)}},
+                      {{"scene", scene}, {"image", b64(darken(png, 0.95))}},
+                      {{"scene", path_scene(1)}, {"image", b64(png)}}}}};
+  const json g = wait_grading(post_grading(doc)["id"]);
+  ASSERT_EQ(g["state"], "succeeded") << g.dump();
+  const json& good = g["cases"][0];
+  const json& dark = g["cases"][1];
+  std::printf("[ info ] another seed: %s\n[ info ] darkened 5 %%: %s\n", good["noise"].dump().c_str(),
+              dark["noise"].dump().c_str());
+  EXPECT_EQ(good["passed"], true) << good.dump();
+  EXPECT_EQ(good["graded_by"], "noise") << good.dump();
+  EXPECT_EQ(good["reason"], "within the noise of the reference");
+  // Another seed is not the same image: the per-pixel metrics see the noise.
+  EXPECT_GT(good["mean_abs_diff"].get<double>(), 0.0);
+  EXPECT_GT(good["noise"]["noise_block_mad"].get<double>(), 0.0);
+  EXPECT_LE(good["noise"]["blocks_over"]["share"].get<double>(), 0.01);
+  EXPECT_EQ(dark["passed"], false) << dark.dump();
+  EXPECT_EQ(dark["graded_by"], "noise");
+  EXPECT_LT(dark["noise"]["bias"][0].get<double>(), -1.5) << dark.dump();
+  EXPECT_EQ(g["cases"][2]["state"], "not_graded");
+  EXPECT_EQ(g["cases"][2]["passed"], nullptr);
+  EXPECT_NE(g["cases"][2]["reason"].get<std::string>().find("one sample"), std::string::npos);
+  EXPECT_EQ(g["policy"]["noise_k"], 4.0);
+  EXPECT_EQ(g["policy"]["max_bias"], 1.5);
+  EXPECT_EQ(g["score"], 0.5);
+  EXPECT_EQ(g["worst"], 1);
+
+  // A tighter policy (k = 0.1: the noise itself is "over") fails the good one.
+  const json strict = wait_grading(post_grading({{"cases", {{{"scene", scene}, {"image", b64(png)}}}},
+                                                 {"policy", {{"noise_k", 0.1}}}})["id"]);
+  ASSERT_EQ(strict["state"], "succeeded") << strict.dump();
+  EXPECT_EQ(strict["cases"][0]["passed"], false);
+  EXPECT_NE(strict["cases"][0]["reason"].get<std::string>().find("standard deviations of the noise"), std::string::npos)
+      << strict["cases"][0];
+  post_grading({{"cases", {{{"scene", scene}, {"image", b64(png)}}}}, {"policy", {{"noise_k", 0}}}}, 400);
+  post_grading({{"cases", {{{"scene", scene}, {"image", b64(png)}}}}, {"policy", {{"max_bias", 300}}}}, 400);
 }
 
 TEST_F(Grading, WrongSizeAndBadSceneFailTheirCasesNotTheGrading) {

@@ -190,6 +190,44 @@ TEST(Progressive, PreviewIs404UnknownAnd409QueuedAndTheFinalImageAfterSuccess) {
   expect_problem(c.Get(("/v1/jobs/" + qid + "/preview.png").c_str()), 410);
 }
 
+// GET /v1/jobs/{id}/image.var.pfm (issue 13 item 4): the variance of the
+// pixel mean, the same bytes as rt-render --variance (one library call,
+// whichever front end); 404 naming the sample count for one sample a pixel.
+TEST(Progressive, VarianceOfTheMeanIsThePfmRtRenderWrites) {
+  ServerProcess server({}, "progressive_variance");
+  auto c = server.client();
+  const std::string scene = small_scene(32, 24, 306);
+  const json one = submit(c, scene);
+  auto r1 = c.Get(("/v1/jobs/" + one["id"].get<std::string>() + "/image.var.pfm").c_str());
+  expect_problem(r1, 404);
+  EXPECT_EQ(json::parse(r1->body, nullptr, false)["samples"], 1) << r1->body;
+  expect_problem(c.Get("/v1/jobs/nosuchjob/image.var.pfm"), 404);
+
+  const json job = submit(c, scene, "?samples=8&seed=3");
+  const json done = wait_terminal(c, job["id"]);
+  ASSERT_EQ(done["state"], "succeeded") << done.dump();
+  auto r = c.Get(("/v1/jobs/" + job["id"].get<std::string>() + "/image.var.pfm").c_str());
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(r->get_header_value("Content-Type"), "image/x-portable-floatmap");
+  EXPECT_EQ(r->get_header_value("X-Image-Channels"), "3");
+  EXPECT_EQ(r->body.rfind("PF\n32 24\n", 0), 0u);
+  const std::string var_file = (std::filesystem::path(RT_TEST_ARTIFACTS) / "progressive" / "variance.var.pfm").string();
+  std::filesystem::remove(var_file);
+  ASSERT_FALSE(render_cli(scene, "--samples 8 --seed 3 --variance " + var_file, "variance").empty());
+  const std::string cli = read_file(var_file);
+  ASSERT_FALSE(cli.empty());
+  EXPECT_TRUE(r->body == cli) << "the server's variance differs from rt-render's";
+  // Anti-aliased edges vary within a pixel: not all zero.
+  bool nonzero = false;
+  for (std::size_t i = r->body.size() - 32u * 24u * 12u; i < r->body.size(); ++i) nonzero = nonzero || r->body[i] != 0;
+  EXPECT_TRUE(nonzero);
+  auto again = c.Get(("/v1/jobs/" + job["id"].get<std::string>() + "/image.var.pfm").c_str(),
+                     {{"If-None-Match", r->get_header_value("ETag")}});
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status, 304);
+}
+
 TEST(Progressive, CliSamplesAndSeedAreCheckedAndChangeThePixels) {
   const std::string scene = small_scene(48, 32, 305);
   const std::string one = render_cli(scene, "", "cli_one");
