@@ -323,7 +323,7 @@ TEST(RedisCluster, RedisRestartedMidJobServersReconnectAndTheJobEnds) {
 TEST(RedisCluster, SixteenSamplesAreByteIdenticalOnOneAndTwoWorkersWithPreviewsFromTiles) {
   const std::string scene = sphere_field(11, 240, 180, 8);
   const std::string query = "/v1/jobs?samples=16&seed=5";
-  std::vector<std::string> pngs, f32s;
+  std::vector<std::string> pngs, f32s, vars;
   int partial_previews = 0;
   std::string events;
   for (int workers = 1; workers <= 2; ++workers) {
@@ -375,6 +375,10 @@ TEST(RedisCluster, SixteenSamplesAreByteIdenticalOnOneAndTwoWorkersWithPreviewsF
     auto f = c.Get(("/v1/jobs/" + id + "/image.f32").c_str());
     ASSERT_TRUE(f);
     f32s.push_back(f->body);
+    auto v = c.Get(("/v1/jobs/" + id + "/image.var.pfm").c_str());
+    ASSERT_TRUE(v);
+    EXPECT_EQ(v->status, 200) << v->body;
+    vars.push_back(v->body);
     auto final_preview = c.Get(("/v1/jobs/" + id + "/preview.png").c_str());
     ASSERT_TRUE(final_preview);
     EXPECT_EQ(final_preview->status, 200);
@@ -383,13 +387,19 @@ TEST(RedisCluster, SixteenSamplesAreByteIdenticalOnOneAndTwoWorkersWithPreviewsF
   EXPECT_TRUE(pngs[0] == pngs[1]) << "PNG bytes differ between 1 and 2 workers";
   EXPECT_TRUE(f32s[0] == f32s[1]) << "float bytes differ between 1 and 2 workers";
   EXPECT_EQ(f32s[0].size(), 240u * 180u * 12u);
+  EXPECT_TRUE(vars[0] == vars[1]) << "variance bytes differ between 1 and 2 workers";
   // rt-render, one process, the same samples and seed.
   const std::filesystem::path dir = std::filesystem::path(RT_TEST_ARTIFACTS) / "redis";
   std::filesystem::create_directories(dir);
   const std::string in = (dir / "samples16.txt").string(), out = (dir / "samples16.png").string();
   std::ofstream(in, std::ios::binary) << scene;
-  ASSERT_EQ(std::system((std::string(RT_RENDER_BIN) + " " + in + " " + out + " --samples 16 --seed 5 2>/dev/null").c_str()), 0);
+  const std::string var = (dir / "samples16.var.pfm").string();
+  std::filesystem::remove(var);
+  ASSERT_EQ(std::system((std::string(RT_RENDER_BIN) + " " + in + " " + out + " --samples 16 --seed 5 --variance " + var +
+                         " 2>/dev/null").c_str()), 0);
   EXPECT_TRUE(read_file(out) == pngs[0]) << "the Redis render differs from rt-render --samples 16 --seed 5";
+  // The workers' tiles carry whole sums: the variance is rt-render's too.
+  EXPECT_TRUE(read_file(var) == vars[0]) << "the Redis variance differs from rt-render --variance";
   EXPECT_GE(partial_previews, 1) << "no partial preview while the job ran";
   const auto preview_at = events.find("event: preview");
   EXPECT_NE(preview_at, std::string::npos) << events.substr(0, 2000);
