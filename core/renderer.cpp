@@ -47,6 +47,22 @@ void divide(const FloatBuffer& sum, int n, FloatBuffer& mean) {
   for (std::size_t i = 0; i < sum.size(); ++i) mean[i] = sum[i] / d;
 }
 
+// The pixels of rect of `sum` (an image `width` pixels wide) divided by n
+// into the same pixels of `mean`: the floats divide() gives them.
+void divide_rect(const FloatBuffer& sum, FloatBuffer& mean, const PixelRect& rect, int width, int n) {
+  const float d = static_cast<float>(n);
+  for (int y = rect.y0; y < rect.y1; ++y) {
+    const std::size_t first = (static_cast<std::size_t>(y) * width + rect.x0) * 3;
+    const std::size_t last = first + static_cast<std::size_t>(rect.x1 - rect.x0) * 3;
+    if (n == 1) {
+      std::copy(sum.begin() + static_cast<std::ptrdiff_t>(first), sum.begin() + static_cast<std::ptrdiff_t>(last),
+                mean.begin() + static_cast<std::ptrdiff_t>(first));
+    } else {
+      for (std::size_t i = first; i < last; ++i) mean[i] = sum[i] / d;
+    }
+  }
+}
+
 }  // namespace
 
 RectStats render_rect(const World& world, const RenderOptions& options, const PixelRect& rect, SampleRange range,
@@ -159,6 +175,7 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
   std::atomic<std::uint64_t> rays{0};
   std::atomic<bool> stopped{false};
   bool divided = false;
+  HdrImage mean;  // the mean so far of a pass before the last (with on_pass)
   if (variance != nullptr) *variance = HdrImage{};
   // From the sums of all the samples: before the in-place division by their count.
   auto finish_variance = [&] {
@@ -172,6 +189,13 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
   int samples_done = 0;
   for (std::size_t pass = 0; pass < schedule.size(); ++pass) {
     const SampleRange range{samples_done, schedule[pass] - samples_done};
+    const bool show_mean = on_pass && schedule[pass] != samples;
+    if (show_mean && mean.rgb.empty()) {
+      // One buffer for every pass's mean, first touched by the tiles.
+      mean.width = img.width;
+      mean.height = img.height;
+      allocate_framebuffer(mean.rgb, img.rgb.size());
+    }
     std::atomic<int> next{0};
     auto worker = [&] {
       for (;;) {
@@ -191,6 +215,10 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
           stopped.store(true, std::memory_order_relaxed);
           break;
         }
+        // A pass before the last one shows its mean: each tile divides its own
+        // pixels while they are in cache, on its own thread (no serial pass
+        // over the whole image between passes).
+        if (show_mean) divide_rect(img.rgb, mean.rgb, rect, scene.width, range.first + range.count);
         if (on_tile) on_tile(rect, range, img);
         const long long d = work_done.fetch_add(range.count, std::memory_order_acq_rel) + range.count;
         if (progress) progress(static_cast<int>(d / work_scale), static_cast<int>(total_work / work_scale), total_rays);
@@ -211,11 +239,7 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
       divided = true;
       on_pass(info, img);
     } else {
-      HdrImage mean;
-      mean.width = img.width;
-      mean.height = img.height;
-      divide(img.rgb, samples_done, mean.rgb);
-      on_pass(info, mean);
+      on_pass(info, mean);  // every tile divided its pixels into it
     }
   }
   if (!divided) {

@@ -407,8 +407,7 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
       changed_.notify_all();
     };
     PreviewMaker previews(r->scene.width, r->scene.height, kPreviewInterval,
-                          [this, raw = r.get()](HdrImage mean, std::vector<std::uint8_t> rendered, int pass,
-                                                int samples, bool partial) {
+                          [this, raw = r.get()](PreviewPixels pixels, int pass, int samples, bool partial) {
                             api::Preview info;
                             info.pass = pass;
                             info.samples = samples;
@@ -420,8 +419,7 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
                               raw->samples_done = samples;
                             }
                             publish_preview_locked(*raw, std::make_shared<PreviewSnapshot>(
-                                                             std::move(mean), std::move(rendered), raw->scene.integrator,
-                                                             std::move(info)));
+                                                             std::move(pixels), raw->scene.integrator, std::move(info)));
                           });
     const int fault = config_.fault_injection ? injected_fault(r->scene) : 0;
     if (fault != 0 && fault != 4) throw_injected(fault);

@@ -1,8 +1,10 @@
 #include "server/jobs/preview_image.h"
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 
+#include "core/channel_table.h"
 #include "core/image_io.h"
 
 namespace rt::server {
@@ -62,14 +64,40 @@ std::string encode_preview_png(Image8 img, const std::vector<std::uint8_t>& rend
   return png;
 }
 
+namespace {
+
+// The listed tiles of a partial buffer as 8-bit pixels and their flags.
+std::string encode_partial(const PartialBuffer& buf, const std::vector<PixelRect>& tiles, Integrator integrator) {
+  const HdrImage& m = buf.mean;
+  Image8 img;
+  img.width = m.width;
+  img.height = m.height;
+  const std::size_t pixels = static_cast<std::size_t>(m.width) * static_cast<std::size_t>(m.height);
+  img.rgb.assign(pixels * 3, 0);
+  std::vector<std::uint8_t> rendered(pixels, 0);
+  const ChannelTable& table = ChannelTable::of(integrator);
+  for (const PixelRect& t : tiles) {
+    for (int y = t.y0; y < t.y1; ++y) {
+      const std::size_t first = static_cast<std::size_t>(y) * static_cast<std::size_t>(m.width) + t.x0;
+      const std::size_t n = static_cast<std::size_t>(t.x1 - t.x0);
+      table.encode(&m.rgb[first * 3], n * 3, &img.rgb[first * 3]);
+      std::fill_n(rendered.begin() + static_cast<std::ptrdiff_t>(first), n, std::uint8_t{1});
+    }
+  }
+  return encode_preview_png(std::move(img), rendered);
+}
+
+}  // namespace
+
 std::shared_ptr<const api::Preview> PreviewSnapshot::encoded() {
   std::lock_guard lock(mu_);
   if (!encoded_) {
     api::Preview p = info_;
-    p.png = std::make_shared<const std::string>(encode_preview_png(mean_, integrator_, rendered_));
+    p.png = std::make_shared<const std::string>(
+        pixels_.partial ? encode_partial(*pixels_.partial, pixels_.tiles, integrator_)
+                        : encode_preview_png(pixels_.mean, integrator_, {}));
     encoded_ = std::make_shared<const api::Preview>(std::move(p));
-    mean_ = HdrImage{};  // the PNG is all that is asked for from now on
-    rendered_ = {};
+    pixels_ = PreviewPixels{};  // the PNG is all that is asked for from now on
   }
   return encoded_;
 }

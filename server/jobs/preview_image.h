@@ -11,6 +11,7 @@
 
 #include "api/job_service.h"
 #include "core/image.h"
+#include "core/renderer.h"
 #include "core/scene.h"
 
 namespace rt::server {
@@ -27,13 +28,31 @@ namespace rt::server {
 // The same from the 8-bit image (e.g. the 8-bit tiles of the Redis queue).
 [[nodiscard]] std::string encode_preview_png(Image8 img, const std::vector<std::uint8_t>& rendered);
 
-// One preview as the render left it: the mean so far, copied out of the
-// render, and encoded to PNG only when a client first asks for it (a pass
-// nobody looks at costs a copy, not a tone map and a PNG encode).
+// A job's persistent buffer of partial previews (server/jobs/preview_maker.h):
+// the mean radiance of every tile the first pass has finished, written once
+// per tile by the render thread that finished it, never again. A partial
+// preview names the tiles done when it was made and reads only those, so
+// it shares the buffer with the tiles still being written.
+struct PartialBuffer {
+  HdrImage mean;
+};
+
+// What a preview's PNG is made from: a mean image of its own (a finished
+// pass), or the listed tiles of the job's partial buffer (the rest
+// transparent).
+struct PreviewPixels {
+  HdrImage mean;
+  std::shared_ptr<const PartialBuffer> partial;
+  std::vector<PixelRect> tiles;
+};
+
+// One preview as the render left it, encoded to PNG only when a client
+// first asks for it (a preview nobody looks at costs no tone map and no PNG
+// encode; a partial one not even a copy).
 class PreviewSnapshot {
  public:
-  PreviewSnapshot(HdrImage mean, std::vector<std::uint8_t> rendered, Integrator integrator, api::Preview info)
-      : mean_(std::move(mean)), rendered_(std::move(rendered)), integrator_(integrator), info_(std::move(info)) {}
+  PreviewSnapshot(PreviewPixels pixels, Integrator integrator, api::Preview info)
+      : pixels_(std::move(pixels)), integrator_(integrator), info_(std::move(info)) {}
   // A preview that is already a PNG (the final image once the job succeeded).
   explicit PreviewSnapshot(api::Preview encoded) : info_(std::move(encoded)) {
     encoded_ = std::make_shared<const api::Preview>(info_);
@@ -44,8 +63,7 @@ class PreviewSnapshot {
   [[nodiscard]] std::shared_ptr<const api::Preview> encoded();
 
  private:
-  HdrImage mean_;
-  std::vector<std::uint8_t> rendered_;
+  PreviewPixels pixels_;
   Integrator integrator_ = Integrator::whitted;
   api::Preview info_;
   std::mutex mu_;

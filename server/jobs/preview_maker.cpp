@@ -35,13 +35,14 @@ void PreviewMaker::on_pass(const PassInfo& info, const HdrImage& mean) {
     first_pass_over_ = true;
     done_.clear();
     done_.shrink_to_fit();
+    buffer_.reset();  // the partial previews made from it keep it while they live
   }
   if (info.pass >= info.passes) return;
-  HdrImage copy;  // mean is render()'s buffer, valid during this call only
-  copy.width = mean.width;
-  copy.height = mean.height;
-  copy.rgb.assign(mean.rgb.begin(), mean.rgb.end());
-  publish_(std::move(copy), {}, info.pass, info.samples_done, false);
+  PreviewPixels pixels;  // mean is render()'s buffer, valid during this call only
+  pixels.mean.width = mean.width;
+  pixels.mean.height = mean.height;
+  pixels.mean.rgb.assign(mean.rgb.begin(), mean.rgb.end());
+  publish_(std::move(pixels), info.pass, info.samples_done, false);
 }
 
 void PreviewMaker::on_tile(const PixelRect& rect, SampleRange range, const HdrImage& sum) {
@@ -50,34 +51,39 @@ void PreviewMaker::on_tile(const PixelRect& rect, SampleRange range, const HdrIm
   std::lock_guard lock(mu_);
   if (first_pass_over_) return;
   done_.push_back(rect);
+  if (buffer_) write_tile_locked(rect, sum, range.count);
   if (now - start_ < interval_ || now - last_ < interval_) return;
   last_ = now;
-  publish_partial_locked(sum, range.count);
+  if (!buffer_) {
+    // The first partial preview: the buffer, and the tiles done before it.
+    buffer_ = std::make_shared<PartialBuffer>();
+    buffer_->mean.width = width_;
+    buffer_->mean.height = height_;
+    buffer_->mean.rgb.resize(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_) * 3);
+    for (const PixelRect& t : done_) write_tile_locked(t, sum, range.count);
+  }
+  PreviewPixels pixels;
+  pixels.partial = buffer_;
+  pixels.tiles = done_;
+  publish_(std::move(pixels), 1, range.count, true);
 }
 
 // The tiles in done_ are finished for this pass: no render thread writes
-// their pixels again before the pass ends, and this runs inside the pass
-// (on a render thread, in its tile callback), so reading them is safe. Their
-// writers registered them under mu_, which orders those writes before this.
-void PreviewMaker::publish_partial_locked(const HdrImage& sum, int samples) {
-  HdrImage mean;
-  mean.width = width_;
-  mean.height = height_;
-  const std::size_t pixels = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
-  mean.rgb.assign(pixels * 3, 0.0f);
-  std::vector<std::uint8_t> rendered(pixels, 0);
+// their pixels of `sum` again before the pass ends, and this runs inside the
+// pass (on a render thread, in its tile callback), so reading them is safe.
+// Their writers registered them under mu_, which orders those writes before
+// this. The buffer's pixels of the tile are written here once and never
+// again, and a preview reads only the tiles listed when it was made (after
+// they were written, under mu_): the encoder and the tiles still being
+// written share the buffer without touching the same floats.
+void PreviewMaker::write_tile_locked(const PixelRect& t, const HdrImage& sum, int samples) {
+  FloatBuffer& mean = buffer_->mean.rgb;
   const float d = static_cast<float>(samples);
-  for (const PixelRect& t : done_) {
-    for (int y = t.y0; y < t.y1; ++y) {
-      const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_);
-      for (int x = t.x0; x < t.x1; ++x) {
-        const std::size_t i = row + static_cast<std::size_t>(x);
-        for (int c = 0; c < 3; ++c) mean.rgb[i * 3 + c] = samples == 1 ? sum.rgb[i * 3 + c] : sum.rgb[i * 3 + c] / d;
-        rendered[i] = 1;
-      }
-    }
+  for (int y = t.y0; y < t.y1; ++y) {
+    const std::size_t first = (static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + t.x0) * 3;
+    const std::size_t last = first + static_cast<std::size_t>(t.x1 - t.x0) * 3;
+    for (std::size_t i = first; i < last; ++i) mean[i] = samples == 1 ? sum.rgb[i] : sum.rgb[i] / d;
   }
-  publish_(std::move(mean), std::move(rendered), 1, samples, true);
 }
 
 }  // namespace rt::server

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <set>
@@ -350,6 +351,64 @@ TEST(Progressive, LongSinglePassRendersSendPartialPreviews) {
   const std::string image = get_bytes(c, "/v1/jobs/" + id + "/image.png");
   EXPECT_FALSE(has_trns(image));
   EXPECT_TRUE(get_bytes(c, "/v1/jobs/" + id + "/preview.png") == image);
+}
+
+// The partial previews of a long first pass come from one persistent buffer
+// per job (server/jobs/preview_maker.h): each stays decodable, keeps every
+// pixel an earlier one showed (a tile of the first pass is final for that
+// pass), and shows at least as much of the image as the one before it.
+TEST(Progressive, PartialPreviewsStayDecodableAndRefine) {
+  ServerProcess server({"--render-threads", "1"}, "progressive_refine");
+  auto c = server.client();
+  auto fetch = server.client();
+  const json job = submit(c, glass_scene());
+  const std::string id = job["id"];
+  std::vector<Image8> shown;
+  const auto events = read_events(c, id, [&](const json& e) {
+    if (!e.value("partial", false) || shown.size() >= 3) return;
+    auto r = fetch.Get(e["url"].get<std::string>().c_str());
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << e.dump();
+    if (r->get_header_value("X-Preview-Partial") != "true") return;  // the render ended meanwhile
+    const DecodeResult d = decode_image(r->body, 1 << 24);
+    ASSERT_TRUE(d.image) << d.error;
+    ASSERT_EQ(d.image->width, 480);
+    shown.push_back(*d.image);
+  });
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().name, "done");
+  ASSERT_GE(shown.size(), 1u) << "no partial preview before done";
+  // The key colour (255, 0, 255) is a pixel not rendered yet.
+  auto rendered = [](const Image8& img, std::size_t p) {
+    return !(img.rgb[p * 3] == 255 && img.rgb[p * 3 + 1] == 0 && img.rgb[p * 3 + 2] == 255);
+  };
+  const std::size_t pixels = 480u * 360u;
+  std::size_t before = 0;
+  for (std::size_t k = 0; k < shown.size(); ++k) {
+    std::size_t count = 0;
+    for (std::size_t p = 0; p < pixels; ++p) {
+      if (!rendered(shown[k], p)) continue;
+      ++count;
+      if (k > 0 && rendered(shown[k - 1], p)) {
+        ASSERT_EQ(std::memcmp(&shown[k].rgb[p * 3], &shown[k - 1].rgb[p * 3], 3), 0) << "pixel " << p << " changed";
+      }
+    }
+    EXPECT_GT(count, 0u) << "preview " << k << " shows nothing";
+    EXPECT_LT(count, pixels) << "preview " << k << " is partial but shows every pixel";
+    // (Two fetches may both find the newest preview when events come close.)
+    EXPECT_GE(count, before) << "preview " << k << " shows less than the one before";
+    before = count;
+  }
+  // Every pixel a partial preview showed is the final image's.
+  const DecodeResult fin = decode_image(get_bytes(c, "/v1/jobs/" + id + "/image.png"), 1 << 24);
+  ASSERT_TRUE(fin.image);
+  const Image8& last = shown.back();
+  for (std::size_t p = 0; p < pixels; ++p) {
+    if (!rendered(last, p)) continue;
+    const bool nudged = fin.image->rgb[p * 3] == 255 && fin.image->rgb[p * 3 + 1] == 0 && fin.image->rgb[p * 3 + 2] == 255;
+    if (nudged) continue;  // a rendered key colour is shown one step of blue off
+    ASSERT_EQ(std::memcmp(&last.rgb[p * 3], &fin.image->rgb[p * 3], 3), 0) << "pixel " << p;
+  }
 }
 
 }  // namespace
