@@ -81,6 +81,42 @@ double median_ms(int runs, const std::function<void()>& fn) {
   return ms.size() % 2 == 1 ? ms[ms.size() / 2] : 0.5 * (ms[ms.size() / 2 - 1] + ms[ms.size() / 2]);
 }
 
+// `runs` interleaved pairs (a, then b) after one untimed warm-up of each: the
+// median time of each and the median of the pairs' ratios b / a. On a busy
+// machine the load drifts between measurements taken one after the other;
+// the two runs of a pair share it, so the ratio is steadier than the ratio
+// of two medians taken minutes apart.
+struct PairedTimes {
+  double a_ms = 0.0, b_ms = 0.0, ratio = 0.0;
+};
+
+double median_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 == 1 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+PairedTimes paired_ms(int runs, const std::function<void()>& a, const std::function<void()>& b) {
+  a();
+  b();
+  auto time = [](const std::function<void()>& fn) {
+    if (g_cpu_clock) {
+      const double c0 = cpu_ms();
+      fn();
+      return cpu_ms() - c0;
+    }
+    const auto t0 = Clock::now();
+    fn();
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  };
+  std::vector<double> ta, tb, ratio;
+  for (int i = 0; i < runs; ++i) {
+    ta.push_back(time(a));
+    tb.push_back(time(b));
+    ratio.push_back(tb.back() / ta.back());
+  }
+  return {median_of(ta), median_of(tb), median_of(ratio)};
+}
+
 // Share of rays on which `other` answers as ours does.
 [[maybe_unused]] double agreement(const rt::bench::TraceAnswers& ours, const rt::bench::TraceAnswers& other) {
   std::uint64_t same = 0;
@@ -102,7 +138,7 @@ void print_result(const Result& r) {
 // Samples per pixel (issue 12): 16 samples in one pass against 16 x the
 // 1-sample render (goal <= 1.05 x 16), and the same 16 samples in the passes
 // of pass_schedule() with a pass callback, as a progressive job renders them
-// (goal <= 1.05 x the single pass).
+// (goal <= 1.05 x the single pass), the two alternating run by run.
 void bench_samples(const std::string& name, const rt::Scene& base, int runs, int threads, std::vector<Result>& results,
                    std::vector<std::string>& notes) {
   rt::RenderOptions options;
@@ -111,21 +147,26 @@ void bench_samples(const std::string& name, const rt::Scene& base, int runs, int
   const double one_ms = median_ms(runs, [&] { (void)rt::render(base, options, {}, nullptr, &stats); });
   rt::Scene scene = base;
   scene.samples = 16;
-  const double single_ms = median_ms(runs, [&] { (void)rt::render(scene, options, {}, nullptr, &stats); });
-  results.push_back(Result{name, "ours-samples16", threads, single_ms, stats.rays});
-  print_result(results.back());
   int passes = 0;
   const rt::PassFn on_pass = [&passes](const rt::PassInfo& info, const rt::HdrImage&) { passes = info.passes; };
-  const double progressive_ms = median_ms(runs, [&] { (void)rt::render(scene, options, {}, nullptr, &stats, on_pass); });
-  results.push_back(Result{name, "ours-progressive16", threads, progressive_ms, stats.rays});
+  // Single pass and progressive alternate, so the overhead is the median
+  // ratio of runs that shared the machine's load (paired_ms).
+  rt::RenderStats progressive_stats;
+  const PairedTimes pair = paired_ms(
+      runs, [&] { (void)rt::render(scene, options, {}, nullptr, &stats); },
+      [&] { (void)rt::render(scene, options, {}, nullptr, &progressive_stats, on_pass); });
+  const double single_ms = pair.a_ms, progressive_ms = pair.b_ms;
+  results.push_back(Result{name, "ours-samples16", threads, single_ms, stats.rays});
+  print_result(results.back());
+  results.push_back(Result{name, "ours-progressive16", threads, progressive_ms, progressive_stats.rays});
   print_result(results.back());
   std::printf("SAMPLES scene=%s threads=%d one_ms=%.3f samples16_ms=%.3f cost=%.3f progressive16_ms=%.3f passes=%d "
               "overhead=%.3f\n",
               name.c_str(), threads, one_ms, single_ms, single_ms / (16.0 * one_ms), progressive_ms, passes,
-              progressive_ms / single_ms);
+              pair.ratio);
   notes.push_back(name + ": 16 samples cost " + std::to_string(single_ms / (16.0 * one_ms)) +
                   " x 16 single samples; progressive in " + std::to_string(passes) + " passes " +
-                  std::to_string(progressive_ms / single_ms) + " x the single pass");
+                  std::to_string(pair.ratio) + " x the single pass (median of paired runs)");
 }
 
 void usage() {
@@ -137,7 +178,9 @@ void usage() {
                "  --data DIR    the tests/data directory (default: the source tree's)\n"
                "  --clock cpu   report process CPU time instead of wall time (for comparing\n"
                "                changes on a busy machine; not for the published figures)\n"
-               "  --no-trace    only the renderer rows (and to-8bit, png-encode), no ray-set tracers\n");
+               "  --no-trace    only the renderer rows (and to-8bit, png-encode), no ray-set tracers\n"
+               "  --samples-only  only the SAMPLES line (practice2's samples and progressive rows, at\n"
+               "                1 and all threads): the A/B of a pass-schedule change\n");
 }
 
 }  // namespace
@@ -147,6 +190,7 @@ int main(int argc, char** argv) {
   std::string data = RT_BENCH_DATA;
   std::vector<std::string> only;
   bool trace = true;
+  bool samples_only = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--runs" && i + 1 < argc) {
@@ -157,6 +201,8 @@ int main(int argc, char** argv) {
       g_cpu_clock = std::string(argv[++i]) == "cpu";
     } else if (a == "--no-trace") {
       trace = false;
+    } else if (a == "--samples-only") {
+      samples_only = true;
     } else if (a == "--data" && i + 1 < argc) {
       data = argv[++i];
     } else {
@@ -194,6 +240,12 @@ int main(int argc, char** argv) {
     // no recorded-ray rows (the recorder replays the Whitted integrator).
     const bool path = scene.integrator == rt::Integrator::path;
     const int render_runs = path ? std::min(runs, 3) : runs;
+    if (samples_only) {
+      if (bs.name != "practice2") continue;
+      bench_samples(bs.name, scene, runs, 1, results, notes);
+      if (all_threads > 1) bench_samples(bs.name, scene, runs, all_threads, results, notes);
+      continue;
+    }
 
     // The full renderer.
     rt::HdrImage last;
