@@ -14,12 +14,14 @@
 // estimate. A variance of one sample rather than of the mean would make R
 // ~ 1/64, a missing 1/n in the other direction ~ 64.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "core/noise_compare.h"
 #include "core/pixel_variance.h"
 #include "path_test_support.h"
 
@@ -173,6 +175,42 @@ TEST(PixelVariance, SameBytesForThreadsTilesAndPasses) {
   // And the image is that of a render that did not ask for the variance.
   const HdrImage plain = render_path(s, 5, 16, 2, 32);
   EXPECT_TRUE(plain.rgb == ia.rgb);
+}
+
+// core/noise_compare.h on images made by hand: identical images differ in
+// no block; a uniform shift of 1 level is a bias of 1 and, with a reference
+// free of noise, every block channel over (a block mean's rounding noise is
+// sqrt(2 * 64 / 12) / 64 ~ 0.05 levels, k = 4 allows 0.2); the same shift
+// hides in a reference whose noise is a few levels a pixel.
+TEST(NoiseCompare, BiasAndBlocksOverFollowTheNoise) {
+  constexpr int kW = 16, kH = 16;
+  HdrImage mean, quiet, noisy;
+  for (HdrImage* m : {&mean, &quiet, &noisy}) {
+    m->width = kW;
+    m->height = kH;
+    m->rgb.assign(kW * kH * 3, 0.0f);
+  }
+  std::fill(mean.rgb.begin(), mean.rgb.end(), 0.18f);   // mid grey: ~100 levels after the tone map
+  std::fill(noisy.rgb.begin(), noisy.rgb.end(), 0.0004f);  // sd 0.02: ~3 levels a pixel there
+  const Image8 ref = to_8bit(mean, Integrator::path);
+  Image8 up = ref;
+  for (auto& v : up.rgb) v = static_cast<std::uint8_t>(v + 1);
+
+  const NoiseCompareResult same = compare_with_noise(ref, ref, mean, quiet, Integrator::path, 4.0);
+  EXPECT_EQ(same.blocks, 4 * 3);
+  EXPECT_EQ(same.blocks_over, 0);
+  EXPECT_EQ(same.block_mad, 0.0);
+  EXPECT_EQ(same.bias[0], 0.0);
+
+  const NoiseCompareResult shifted = compare_with_noise(up, ref, mean, quiet, Integrator::path, 4.0);
+  EXPECT_DOUBLE_EQ(shifted.bias[1], 1.0);
+  EXPECT_DOUBLE_EQ(shifted.block_mad, 1.0);
+  EXPECT_EQ(shifted.blocks_over, shifted.blocks);
+  EXPECT_NEAR(shifted.noise_block_mad, std::sqrt(2.0 / 3.14159265358979) * std::sqrt(2.0 * 64 / 12) / 64, 1e-6);
+
+  const NoiseCompareResult hidden = compare_with_noise(up, ref, mean, noisy, Integrator::path, 4.0);
+  EXPECT_EQ(hidden.blocks_over, 0);
+  EXPECT_GT(hidden.noise_block_mad, 0.3);
 }
 
 }  // namespace
