@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <set>
@@ -190,6 +191,44 @@ TEST(Progressive, PreviewIs404UnknownAnd409QueuedAndTheFinalImageAfterSuccess) {
   expect_problem(c.Get(("/v1/jobs/" + qid + "/preview.png").c_str()), 410);
 }
 
+// GET /v1/jobs/{id}/image.var.pfm (issue 13 item 4): the variance of the
+// pixel mean, the same bytes as rt-render --variance (one library call,
+// whichever front end); 404 naming the sample count for one sample a pixel.
+TEST(Progressive, VarianceOfTheMeanIsThePfmRtRenderWrites) {
+  ServerProcess server({}, "progressive_variance");
+  auto c = server.client();
+  const std::string scene = small_scene(32, 24, 306);
+  const json one = submit(c, scene);
+  auto r1 = c.Get(("/v1/jobs/" + one["id"].get<std::string>() + "/image.var.pfm").c_str());
+  expect_problem(r1, 404);
+  EXPECT_EQ(json::parse(r1->body, nullptr, false)["samples"], 1) << r1->body;
+  expect_problem(c.Get("/v1/jobs/nosuchjob/image.var.pfm"), 404);
+
+  const json job = submit(c, scene, "?samples=8&seed=3");
+  const json done = wait_terminal(c, job["id"]);
+  ASSERT_EQ(done["state"], "succeeded") << done.dump();
+  auto r = c.Get(("/v1/jobs/" + job["id"].get<std::string>() + "/image.var.pfm").c_str());
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(r->get_header_value("Content-Type"), "image/x-portable-floatmap");
+  EXPECT_EQ(r->get_header_value("X-Image-Channels"), "3");
+  EXPECT_EQ(r->body.rfind("PF\n32 24\n", 0), 0u);
+  const std::string var_file = (std::filesystem::path(RT_TEST_ARTIFACTS) / "progressive" / "variance.var.pfm").string();
+  std::filesystem::remove(var_file);
+  ASSERT_FALSE(render_cli(scene, "--samples 8 --seed 3 --variance " + var_file, "variance").empty());
+  const std::string cli = read_file(var_file);
+  ASSERT_FALSE(cli.empty());
+  EXPECT_TRUE(r->body == cli) << "the server's variance differs from rt-render's";
+  // Anti-aliased edges vary within a pixel: not all zero.
+  bool nonzero = false;
+  for (std::size_t i = r->body.size() - 32u * 24u * 12u; i < r->body.size(); ++i) nonzero = nonzero || r->body[i] != 0;
+  EXPECT_TRUE(nonzero);
+  auto again = c.Get(("/v1/jobs/" + job["id"].get<std::string>() + "/image.var.pfm").c_str(),
+                     {{"If-None-Match", r->get_header_value("ETag")}});
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status, 304);
+}
+
 TEST(Progressive, CliSamplesAndSeedAreCheckedAndChangeThePixels) {
   const std::string scene = small_scene(48, 32, 305);
   const std::string one = render_cli(scene, "", "cli_one");
@@ -312,6 +351,64 @@ TEST(Progressive, LongSinglePassRendersSendPartialPreviews) {
   const std::string image = get_bytes(c, "/v1/jobs/" + id + "/image.png");
   EXPECT_FALSE(has_trns(image));
   EXPECT_TRUE(get_bytes(c, "/v1/jobs/" + id + "/preview.png") == image);
+}
+
+// The partial previews of a long first pass come from one persistent buffer
+// per job (server/jobs/preview_maker.h): each stays decodable, keeps every
+// pixel an earlier one showed (a tile of the first pass is final for that
+// pass), and shows at least as much of the image as the one before it.
+TEST(Progressive, PartialPreviewsStayDecodableAndRefine) {
+  ServerProcess server({"--render-threads", "1"}, "progressive_refine");
+  auto c = server.client();
+  auto fetch = server.client();
+  const json job = submit(c, glass_scene());
+  const std::string id = job["id"];
+  std::vector<Image8> shown;
+  const auto events = read_events(c, id, [&](const json& e) {
+    if (!e.value("partial", false) || shown.size() >= 3) return;
+    auto r = fetch.Get(e["url"].get<std::string>().c_str());
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << e.dump();
+    if (r->get_header_value("X-Preview-Partial") != "true") return;  // the render ended meanwhile
+    const DecodeResult d = decode_image(r->body, 1 << 24);
+    ASSERT_TRUE(d.image) << d.error;
+    ASSERT_EQ(d.image->width, 480);
+    shown.push_back(*d.image);
+  });
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().name, "done");
+  ASSERT_GE(shown.size(), 1u) << "no partial preview before done";
+  // The key colour (255, 0, 255) is a pixel not rendered yet.
+  auto rendered = [](const Image8& img, std::size_t p) {
+    return !(img.rgb[p * 3] == 255 && img.rgb[p * 3 + 1] == 0 && img.rgb[p * 3 + 2] == 255);
+  };
+  const std::size_t pixels = 480u * 360u;
+  std::size_t before = 0;
+  for (std::size_t k = 0; k < shown.size(); ++k) {
+    std::size_t count = 0;
+    for (std::size_t p = 0; p < pixels; ++p) {
+      if (!rendered(shown[k], p)) continue;
+      ++count;
+      if (k > 0 && rendered(shown[k - 1], p)) {
+        ASSERT_EQ(std::memcmp(&shown[k].rgb[p * 3], &shown[k - 1].rgb[p * 3], 3), 0) << "pixel " << p << " changed";
+      }
+    }
+    EXPECT_GT(count, 0u) << "preview " << k << " shows nothing";
+    EXPECT_LT(count, pixels) << "preview " << k << " is partial but shows every pixel";
+    // (Two fetches may both find the newest preview when events come close.)
+    EXPECT_GE(count, before) << "preview " << k << " shows less than the one before";
+    before = count;
+  }
+  // Every pixel a partial preview showed is the final image's.
+  const DecodeResult fin = decode_image(get_bytes(c, "/v1/jobs/" + id + "/image.png"), 1 << 24);
+  ASSERT_TRUE(fin.image);
+  const Image8& last = shown.back();
+  for (std::size_t p = 0; p < pixels; ++p) {
+    if (!rendered(last, p)) continue;
+    const bool nudged = fin.image->rgb[p * 3] == 255 && fin.image->rgb[p * 3 + 1] == 0 && fin.image->rgb[p * 3 + 2] == 255;
+    if (nudged) continue;  // a rendered key colour is shown one step of blue off
+    ASSERT_EQ(std::memcmp(&last.rgb[p * 3], &fin.image->rgb[p * 3], 3), 0) << "pixel " << p;
+  }
 }
 
 }  // namespace
