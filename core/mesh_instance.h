@@ -20,7 +20,8 @@ namespace rt {
 
 struct MeshInstance {
   const Bvh4Node* nodes = nullptr;       // the mesh's BVH, object space
-  const TriangleRecord* records = nullptr;
+  const TriangleRecord* records = nullptr;  // indexed leaves, or
+  const TriangleBlock* blocks = nullptr;    // copied leaves (TriangleBvh::Layout)
   const glm::vec3* positions = nullptr;  // object space
   const glm::vec3* normals = nullptr;    // per position, or null: flat shading
   // world -> object: p_obj = m (p - position), d_obj = m d, with

@@ -14,7 +14,7 @@ bool triangle_has_area(const glm::vec3& a, const glm::vec3& b, const glm::vec3& 
 }
 
 TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count, const std::uint32_t* indices,
-                         std::size_t triangle_count)
+                         std::size_t triangle_count, Layout layout)
     : positions_(positions) {
   std::vector<Aabb> boxes;
   std::vector<std::uint32_t> kept;
@@ -41,17 +41,34 @@ TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count,
   // costs a leaf by its groups of four.
   tree_ = Bvh4::build(boxes, 4);
   assert(tree_.stack_needed() <= kTraversalStack);
-  records_.resize(kept.size());
-  for (std::size_t slot = 0; slot < kept.size(); ++slot) {
-    const std::uint32_t t = kept[tree_.order[slot]];
-    records_[slot] = TriangleRecord{{indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]}, t};
+  if (layout == Layout::automatic) layout = kept.size() <= kCopyLimit ? Layout::copied : Layout::indexed;
+  if (layout == Layout::indexed) {
+    records_.resize(kept.size());
+    for (std::size_t slot = 0; slot < kept.size(); ++slot) {
+      const std::uint32_t t = kept[tree_.order[slot]];
+      records_[slot] = TriangleRecord{{indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]}, t};
+    }
+  } else {
+    // Unused lanes of the last block: all-zero vertices (zero area, never hit).
+    blocks_.assign((kept.size() + 3) / 4, TriangleBlock{});
+    for (std::size_t slot = 0; slot < kept.size(); ++slot) {
+      const std::uint32_t t = kept[tree_.order[slot]];
+      TriangleBlock& b = blocks_[slot / 4];
+      const std::size_t lane = slot % 4;
+      for (int k = 0; k < 3; ++k) {
+        const glm::vec3& p = positions[indices[3 * t + static_cast<std::size_t>(k)]];
+        for (int a = 0; a < 3; ++a) b.v[k * 3 + a][lane] = p[a];
+      }
+      b.prim[lane] = t;
+    }
   }
   tree_.order = {};  // the records carry the triangle index
   tree_.nodes.shrink_to_fit();
 }
 
 std::size_t TriangleBvh::bytes() const {
-  return tree_.nodes.capacity() * sizeof(Bvh4Node) + records_.capacity() * sizeof(TriangleRecord);
+  return tree_.nodes.capacity() * sizeof(Bvh4Node) + records_.capacity() * sizeof(TriangleRecord) +
+         blocks_.capacity() * sizeof(TriangleBlock);
 }
 
 }  // namespace rt

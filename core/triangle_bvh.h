@@ -25,18 +25,42 @@ struct TriangleRecord {
 };
 static_assert(sizeof(TriangleRecord) == 16);
 
+// Four leaf triangles' vertices side by side (SoA: v[k][lane], k = ax, ay,
+// az, bx, ..., cz) and their mesh indices: what a leaf test loads without
+// a gather. 160 bytes, 40 a triangle.
+struct alignas(16) TriangleBlock {
+  float v[9][4];
+  std::uint32_t prim[4];
+};
+static_assert(sizeof(TriangleBlock) == 160);
+
 class TriangleBvh {
  public:
+  // How leaves hold their triangles: `copied` into TriangleBlocks (faster:
+  // no gather, one or two blocks a leaf; 40 bytes a triangle) or `indexed`
+  // (16-byte records naming the mesh's vertices). `automatic` copies up to
+  // kCopyLimit triangles, so that a million-triangle mesh stays within 64
+  // bytes a triangle with its Mesh.
+  enum class Layout : std::uint8_t { automatic, copied, indexed };
+  static constexpr std::size_t kCopyLimit = std::size_t{1} << 19;
+
   // Over triangles [0, triangle_count) of `indices` (3 a triangle) into
   // `positions` (which must outlive the BVH); a triangle with an index
   // >= position_count is left out too (the codecs refuse those).
   TriangleBvh(const glm::vec3* positions, std::size_t position_count, const std::uint32_t* indices,
-              std::size_t triangle_count);
+              std::size_t triangle_count, Layout layout = Layout::automatic);
 
   // nodes()[0] is the root; leaf codes are kLeafBit | count << kCountShift |
   // first record. Null when no triangle has area.
   [[nodiscard]] const Bvh4Node* nodes() const { return tree_.nodes.empty() ? nullptr : tree_.nodes.data(); }
-  [[nodiscard]] const TriangleRecord* records() const { return records_.data(); }
+  // Leaf slot i is record i (indexed) or lane i % 4 of block i / 4
+  // (copied; the other array is empty).
+  [[nodiscard]] const TriangleRecord* records() const { return records_.empty() ? nullptr : records_.data(); }
+  [[nodiscard]] const TriangleBlock* blocks() const { return blocks_.empty() ? nullptr : blocks_.data(); }
+  // The mesh index of leaf slot i.
+  [[nodiscard]] std::uint32_t prim(std::size_t slot) const {
+    return records_.empty() ? blocks_[slot / 4].prim[slot % 4] : records_[slot].prim;
+  }
   [[nodiscard]] std::size_t record_count() const { return records_.size(); }
   [[nodiscard]] std::size_t node_count() const { return tree_.nodes.size(); }
   [[nodiscard]] const glm::vec3* positions() const { return positions_; }
@@ -50,6 +74,7 @@ class TriangleBvh {
   const glm::vec3* positions_;
   Bvh4 tree_;
   std::vector<TriangleRecord> records_;
+  std::vector<TriangleBlock> blocks_;
   Aabb bounds_;
 };
 

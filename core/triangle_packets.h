@@ -56,9 +56,23 @@ template <class V>
   b.record = lanes::select(closer, int_lanes<V>(record), b.record);
 }
 
+// Leaf slot j's vertices in every lane, and its mesh index.
 template <class V>
-[[gnu::always_inline]] inline Vertices<V> broadcast(const MeshInstance& mi, const TriangleRecord& rec) {
+[[gnu::always_inline]] inline Vertices<V> broadcast(const MeshInstance& mi, std::uint32_t j, std::uint32_t& prim) {
   Vertices<V> v;
+  if (mi.blocks != nullptr) {
+    const TriangleBlock& blk = mi.blocks[j / 4];
+    const std::uint32_t lane = j % 4;
+    for (int a = 0; a < 3; ++a) {
+      v.a[a] = V::splat(blk.v[a][lane]);
+      v.b[a] = V::splat(blk.v[3 + a][lane]);
+      v.c[a] = V::splat(blk.v[6 + a][lane]);
+    }
+    prim = blk.prim[lane];
+    return v;
+  }
+  const TriangleRecord& rec = mi.records[j];
+  prim = rec.prim;
   const glm::vec3& a = mi.positions[rec.v[0]];
   const glm::vec3& b = mi.positions[rec.v[1]];
   const glm::vec3& c = mi.positions[rec.v[2]];
@@ -131,11 +145,11 @@ inline void nearest_packet(const TriangleView& w, const lanes::RayLanes<V>& r, V
         traverse::nearest_n(mi.nodes, ir.box, live, best.t, [&](std::uint32_t leaf, V lanes_in) {
           const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
           for (std::uint32_t j = f; j < f + n; ++j) {
-            const TriangleRecord& rec = mi.records[j];
-            const V t = triangle_t(tr, broadcast<V>(mi, rec), zero, inf);
-            const std::uint32_t object = mi.group ? mi.object + rec.prim : mi.object;
-            const std::uint32_t primitive = mi.group ? 0u : rec.prim;
-            accept(best, t, object, primitive, static_cast<std::int32_t>(k), rec.prim, lanes_in);
+            std::uint32_t prim;
+            const V t = triangle_t(tr, broadcast<V>(mi, j, prim), zero, inf);
+            const std::uint32_t object = mi.group ? mi.object + prim : mi.object;
+            const std::uint32_t primitive = mi.group ? 0u : prim;
+            accept(best, t, object, primitive, static_cast<std::int32_t>(k), prim, lanes_in);
           }
         });
       });
@@ -158,7 +172,8 @@ inline int occluded_packet(const TriangleView& w, const lanes::RayLanes<V>& r, V
         traverse::any_n(mi.nodes, ir.box, live, t_max, all, blocked, [&](std::uint32_t leaf, V lanes_in) {
           const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
           for (std::uint32_t j = f; j < f + n; ++j) {
-            const V t = triangle_t(tr, broadcast<V>(mi, mi.records[j]), zero, t_max);
+            std::uint32_t prim;
+            const V t = triangle_t(tr, broadcast<V>(mi, j, prim), zero, t_max);
             blocked |= movemask(lt(t, t_max) & lanes_in);
             if ((blocked & all) == all) return;
           }

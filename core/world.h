@@ -33,7 +33,10 @@ class World {
   // `packets4` keeps packets to SSE's 4; `tree` sends every ray through the
   // tree (what tests compare the packet paths with).
   enum class Mode : std::uint8_t { best, packets4, tree };
-  explicit World(const Scene& scene, Mode mode = Mode::best);
+  // `layout`: how the triangle BVHs' leaves hold their triangles (a knob
+  // for tests and benchmarks; see TriangleBvh::Layout).
+  explicit World(const Scene& scene, Mode mode = Mode::best,
+                 TriangleBvh::Layout layout = TriangleBvh::Layout::automatic);
 
   // The nearest hit with t in `range`, its normal facing the ray. Equal t on
   // two objects resolves to the lower object index, as a scan in scene order
@@ -145,7 +148,7 @@ class World {
     std::int32_t instance;
     std::uint32_t record;  // the instance's triangle (its mesh index)
   };
-  void prepare_triangles();
+  void prepare_triangles(TriangleBvh::Layout layout);
   void triangles_nearest(const Ray& ray, float t_min, float t_max, TriangleBest& best) const;
   [[nodiscard]] bool triangles_occluded(const Ray& ray, float t_max) const;
   // `hit` (the analytic objects' answer) replaced by a nearer triangle's.

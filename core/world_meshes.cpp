@@ -39,12 +39,13 @@ Aabb transformed(const Aabb& b, const glm::mat3& l, const glm::vec3& position) {
 void set_view(MeshInstance& mi, const TriangleBvh& bvh) {
   mi.nodes = bvh.nodes();
   mi.records = bvh.records();
+  mi.blocks = bvh.blocks();
   mi.positions = bvh.positions();
 }
 
 }  // namespace
 
-void World::prepare_triangles() {
+void World::prepare_triangles(TriangleBvh::Layout layout) {
   const std::vector<Object>& objects = scene_.objects;
   std::vector<MeshInstance> placed;
   std::vector<Aabb> boxes;
@@ -68,7 +69,7 @@ void World::prepare_triangles() {
         }
       }
       auto bvh = std::make_unique<TriangleBvh>(mesh->positions.data(), mesh->positions.size(), mesh->indices.data(),
-                                               end - i);
+                                               end - i, layout);
       if (bvh->nodes() != nullptr) {
         MeshInstance mi;
         set_view(mi, *bvh);
@@ -88,7 +89,7 @@ void World::prepare_triangles() {
       const Mesh& mesh = *scene_.meshes[o.mesh];
       if (mesh_bvh[o.mesh] == nullptr) {
         triangle_bvhs_.push_back(std::make_unique<TriangleBvh>(mesh.positions.data(), mesh.positions.size(),
-                                                               mesh.indices.data(), mesh.triangle_count()));
+                                                               mesh.indices.data(), mesh.triangle_count(), layout));
         mesh_bvh[o.mesh] = triangle_bvhs_.back().get();
         triangle_bytes_ += triangle_bvhs_.back()->bytes();
       }

@@ -45,6 +45,35 @@ constexpr std::uint32_t kNoObject = std::numeric_limits<std::uint32_t>::max();
   return v;
 }
 
+// fn(vertices, lanes, prim, stride) for the leaf's slots [f, f + n) four
+// lanes at a time (prim[l * stride] is lane l's mesh index); stops when fn
+// returns true, and returns whether it did.
+template <class Fn>
+[[gnu::always_inline]] inline bool leaf_chunks(const MeshInstance& mi, std::uint32_t f, std::uint32_t n, Fn&& fn) {
+  if (mi.blocks != nullptr) {
+    const std::uint32_t end = f + n;
+    for (std::uint32_t b = f / 4; b * 4 < end; ++b) {
+      const TriangleBlock& blk = mi.blocks[b];
+      const std::uint32_t lo = std::max(f, b * 4) - b * 4, hi = std::min(end, b * 4 + 4) - b * 4;
+      const int mask = ((1 << hi) - 1) & ~((1 << lo) - 1);
+      tri::Vertices<F4> v;
+      for (int a = 0; a < 3; ++a) {
+        v.a[a] = F4{_mm_load_ps(blk.v[a])};
+        v.b[a] = F4{_mm_load_ps(blk.v[3 + a])};
+        v.c[a] = F4{_mm_load_ps(blk.v[6 + a])};
+      }
+      if (fn(v, mask, blk.prim, 1)) return true;
+    }
+    return false;
+  }
+  for (std::uint32_t c = 0; c < n; c += 4) {
+    const int m = static_cast<int>(std::min(4u, n - c));
+    const TriangleRecord* rec = mi.records + f + c;
+    if (fn(gather(mi, rec, m), (1 << m) - 1, &rec->prim, 4)) return true;
+  }
+  return false;
+}
+
 [[gnu::always_inline]] inline Ray local_ray(const MeshInstance& mi, const Ray& ray) {
   if (mi.identity) return ray;
   Ray local;
@@ -98,25 +127,24 @@ void World::triangles_nearest(const Ray& ray, float t_min, float t_max, Triangle
       with_fixed_ray(local, [&](const auto& tr) {
       traverse::nearest1(mi.nodes, box, t_min, best.t, [&](std::uint32_t leaf) {
         const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
-        for (std::uint32_t c = 0; c < n; c += 4) {
-          const int m = static_cast<int>(std::min(4u, n - c));
-          const TriangleRecord* rec = mi.records + f + c;
-          const F4 t = tri::triangle_t(tr, gather(mi, rec, m), t_min4, t_max4);
-          int mask = movemask(le(t, F4::splat(best.t)) & lt(t, t_max4)) & ((1 << m) - 1);  // a miss is +inf
-          if (mask == 0) continue;
+        leaf_chunks(mi, f, n, [&](const tri::Vertices<F4>& v, int lanes_in, const std::uint32_t* prims, int stride) {
+          const F4 t = tri::triangle_t(tr, v, t_min4, t_max4);
+          int mask = movemask(le(t, F4::splat(best.t)) & lt(t, t_max4)) & lanes_in;  // a miss is +inf
+          if (mask == 0) return false;
           alignas(16) float ts[4];
           store(ts, t);
           while (mask != 0) {
             const int l = std::countr_zero(static_cast<unsigned>(mask));
             mask &= mask - 1;
-            const std::uint32_t prim = rec[l].prim;
+            const std::uint32_t prim = prims[l * stride];
             const std::uint32_t object = mi.group ? mi.object + prim : mi.object;
             const std::uint32_t primitive = mi.group ? 0u : prim;
             if (beats(ts[l], object, primitive, best.t, best.object, best.primitive)) {
               best = TriangleBest{ts[l], object, primitive, static_cast<std::int32_t>(k), prim};
             }
           }
-        }
+          return false;
+        });
       });
       });
     }
@@ -135,12 +163,9 @@ bool World::triangles_occluded(const Ray& ray, float t_max) const {
       const bool hit = with_fixed_ray(local, [&](const auto& tr) {
         return traverse::any1(mi.nodes, box, t_max, [&](std::uint32_t leaf) {
           const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
-          for (std::uint32_t c = 0; c < n; c += 4) {
-            const int m = static_cast<int>(std::min(4u, n - c));
-            const F4 t = tri::triangle_t(tr, gather(mi, mi.records + f + c, m), zero, t_max4);
-            if ((movemask(lt(t, t_max4)) & ((1 << m) - 1)) != 0) return true;
-          }
-          return false;
+          return leaf_chunks(mi, f, n, [&](const tri::Vertices<F4>& v, int lanes_in, const std::uint32_t*, int) {
+            return (movemask(lt(tri::triangle_t(tr, v, zero, t_max4), t_max4)) & lanes_in) != 0;
+          });
         });
       });
       if (hit) return true;

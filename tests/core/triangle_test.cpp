@@ -48,8 +48,9 @@ Scene mesh_scene(const Mesh& m, std::vector<Object> objects) {
 // its vertices and at points along its edges, all of which must hit it.
 void expect_watertight(const Mesh& m, const Object& o, const glm::vec3& inner, std::uint32_t seed) {
   const Scene scene = mesh_scene(m, {o});
-  for (const World::Mode mode : {World::Mode::best, World::Mode::tree}) {
-    const World world(scene, mode);
+  for (const World::Mode mode : {World::Mode::best, World::Mode::tree})
+  for (const auto layout : {TriangleBvh::Layout::copied, TriangleBvh::Layout::indexed}) {
+    const World world(scene, mode, layout);
     const glm::mat3 l = glm::mat3_cast(glm::normalize(o.rotation)) * o.linear;
     std::mt19937 gen(seed);
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
@@ -144,7 +145,8 @@ void expect_same(const std::optional<Hit>& a, const std::optional<Hit>& b, const
 TEST(Triangles, packets_answer_lane_by_lane_what_single_rays_answer) {
   for (std::uint32_t seed = 1; seed <= 3; ++seed) {
     const Scene scene = random_scene(seed, 300);
-    const World tree(scene, World::Mode::tree);
+    const auto layout = seed == 2 ? TriangleBvh::Layout::indexed : TriangleBvh::Layout::copied;
+    const World tree(scene, World::Mode::tree, layout);
     std::mt19937 gen(seed * 77);
     std::uniform_real_distribution<float> c(-5.0f, 5.0f);
     std::vector<Ray> rays;
@@ -157,7 +159,7 @@ TEST(Triangles, packets_answer_lane_by_lane_what_single_rays_answer) {
     std::vector<float> t_max(rays.size());
     for (std::size_t i = 0; i < rays.size(); ++i) t_max[i] = 0.5f + 0.005f * static_cast<float>(i % 1000);
     for (const World::Mode mode : {World::Mode::best, World::Mode::packets4}) {
-      const World world(scene, mode);
+      const World world(scene, mode, seed == 3 ? TriangleBvh::Layout::indexed : layout);  // indexed == copied too
       std::vector<std::optional<Hit>> hits(rays.size());
       world.intersect_n(rays.data(), static_cast<int>(rays.size()), hits.data());
       std::vector<char> blocked(rays.size());
@@ -344,7 +346,8 @@ TEST(Triangles, equal_t_goes_to_the_lower_object_then_primitive) {
 // parent's slot box and every leaf triangle inside its slot's box.
 TEST(Triangles, bvh_leaves_cover_each_triangle_once_inside_their_boxes) {
   const Mesh m = icosphere(4);
-  const TriangleBvh bvh(m.positions.data(), m.positions.size(), m.indices.data(), m.triangle_count());
+  for (const auto layout : {TriangleBvh::Layout::indexed, TriangleBvh::Layout::copied}) {
+  const TriangleBvh bvh(m.positions.data(), m.positions.size(), m.indices.data(), m.triangle_count(), layout);
   ASSERT_NE(bvh.nodes(), nullptr);
   std::vector<int> seen(m.triangle_count(), 0);
   auto inside = [](const glm::vec3& p, const Bvh4Node& n, int c) {
@@ -365,11 +368,15 @@ TEST(Triangles, bvh_leaves_cover_each_triangle_once_inside_their_boxes) {
         EXPECT_GE(count, 1u);
         EXPECT_LE(count, static_cast<std::uint32_t>(kMaxLeafSize));
         for (std::uint32_t r = first; r < first + count; ++r) {
-          const TriangleRecord& rec = bvh.records()[r];
-          ++seen[rec.prim];
+          const std::uint32_t prim = bvh.prim(r);
+          ++seen[prim];
           for (int k = 0; k < 3; ++k) {
-            EXPECT_EQ(rec.v[k], m.indices[3 * rec.prim + static_cast<std::size_t>(k)]);
-            EXPECT_TRUE(inside(m.positions[rec.v[k]], n, c));
+            const std::uint32_t v = m.indices[3 * prim + static_cast<std::size_t>(k)];
+            if (bvh.records() != nullptr) EXPECT_EQ(bvh.records()[r].v[k], v);
+            if (bvh.blocks() != nullptr) {
+              for (int a = 0; a < 3; ++a) EXPECT_EQ(bvh.blocks()[r / 4].v[k * 3 + a][r % 4], m.positions[v][a]);
+            }
+            EXPECT_TRUE(inside(m.positions[v], n, c));
           }
         }
         continue;
@@ -387,7 +394,8 @@ TEST(Triangles, bvh_leaves_cover_each_triangle_once_inside_their_boxes) {
   // The memory bound of issue 11 for this mesh: Mesh + BVH per triangle.
   const double per_triangle =
       static_cast<double>(bvh.bytes() + m.positions.size() * 12 + m.indices.size() * 4) / static_cast<double>(m.triangle_count());
-  EXPECT_LE(per_triangle, 64.0);
+  if (layout == TriangleBvh::Layout::indexed) EXPECT_LE(per_triangle, 64.0);
+  }
 }
 
 // An emitting triangle's light density is a density: over uniform sphere
