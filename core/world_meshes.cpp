@@ -3,6 +3,9 @@
 // place it (rays are taken into its object space per instance); the
 // instances get a tree of their world boxes.
 #include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <thread>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -47,9 +50,15 @@ void set_view(MeshInstance& mi, const TriangleBvh& bvh) {
 
 void World::prepare_triangles(TriangleBvh::Layout layout) {
   const std::vector<Object>& objects = scene_.objects;
-  std::vector<MeshInstance> placed;
-  std::vector<Aabb> boxes;
-  std::vector<const TriangleBvh*> mesh_bvh(scene_.meshes.size(), nullptr);
+  // 1. The world-space meshes of triangle runs, and one BVH job per run and
+  // per Scene mesh that an object places.
+  struct Job {
+    const Mesh* mesh;
+    std::unique_ptr<TriangleBvh> bvh;
+  };
+  std::vector<Job> jobs;
+  std::vector<std::size_t> run_job(objects.size(), 0);  // first object of a run -> its job
+  std::vector<std::size_t> mesh_job(scene_.meshes.size(), SIZE_MAX);
   for (std::size_t i = 0; i < objects.size();) {
     const Object& o = objects[i];
     if (o.shape == ShapeType::triangle) {
@@ -68,52 +77,83 @@ void World::prepare_triangles(TriangleBvh::Layout layout) {
           mesh->positions.push_back(t.position + to_world * v);
         }
       }
-      auto bvh = std::make_unique<TriangleBvh>(mesh->positions.data(), mesh->positions.size(), mesh->indices.data(),
-                                               end - i, layout);
-      if (bvh->nodes() != nullptr) {
-        MeshInstance mi;
-        set_view(mi, *bvh);
-        mi.group = true;
-        mi.object = static_cast<std::uint32_t>(i);
-        placed.push_back(mi);
-        boxes.push_back(padded(bvh->bounds()));
-      }
-      triangle_bytes_ += mesh->positions.capacity() * sizeof(glm::vec3) +
-                         mesh->indices.capacity() * sizeof(std::uint32_t) + bvh->bytes();
+      triangle_bytes_ += mesh->positions.capacity() * sizeof(glm::vec3) + mesh->indices.capacity() * sizeof(std::uint32_t);
+      run_job[i] = jobs.size();
+      jobs.push_back(Job{mesh.get(), nullptr});
       group_meshes_.push_back(std::move(mesh));
-      triangle_bvhs_.push_back(std::move(bvh));
       i = end;
       continue;
     }
-    if (o.shape == ShapeType::mesh && o.mesh < scene_.meshes.size() && scene_.meshes[o.mesh] != nullptr) {
-      const Mesh& mesh = *scene_.meshes[o.mesh];
-      if (mesh_bvh[o.mesh] == nullptr) {
-        triangle_bvhs_.push_back(std::make_unique<TriangleBvh>(mesh.positions.data(), mesh.positions.size(),
-                                                               mesh.indices.data(), mesh.triangle_count(), layout));
-        mesh_bvh[o.mesh] = triangle_bvhs_.back().get();
-        triangle_bytes_ += triangle_bvhs_.back()->bytes();
-      }
-      const TriangleBvh& bvh = *mesh_bvh[o.mesh];
-      if (bvh.nodes() != nullptr) {
-        MeshInstance mi;
-        set_view(mi, bvh);
-        mi.object = static_cast<std::uint32_t>(i);
-        if (mesh.normals.size() == mesh.positions.size()) mi.normals = mesh.normals.data();
-        const glm::mat3 l = glm::mat3_cast(glm::normalize(o.rotation)) * o.linear;
-        mi.identity = l == glm::mat3(1.0f) && o.position == glm::vec3(0.0f);
-        if (!mi.identity) {
-          const glm::mat3 inv = glm::inverse(l);
-          for (int c = 0; c < 3; ++c) {
-            for (int r = 0; r < 3; ++r) mi.m[c * 3 + r] = inv[c][r];
-          }
-          for (int a = 0; a < 3; ++a) mi.position[a] = o.position[a];
-          mi.normal_to_world = glm::transpose(inv);
-        }
-        placed.push_back(mi);
-        boxes.push_back(padded(transformed(bvh.bounds(), l, o.position)));
-      }
+    if (o.shape == ShapeType::mesh && o.mesh < scene_.meshes.size() && scene_.meshes[o.mesh] != nullptr &&
+        mesh_job[o.mesh] == SIZE_MAX) {
+      mesh_job[o.mesh] = jobs.size();
+      jobs.push_back(Job{scene_.meshes[o.mesh].get(), nullptr});
     }
     ++i;
+  }
+  if (jobs.empty()) return;
+
+  // 2. The BVHs, each by one thread (so each is the same for any thread
+  // count): a glTF scene has tens of meshes.
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t j = next++; j < jobs.size(); j = next++) {
+      const Mesh& m = *jobs[j].mesh;
+      jobs[j].bvh = std::make_unique<TriangleBvh>(m.positions.data(), m.positions.size(), m.indices.data(),
+                                                  m.triangle_count(), layout);
+    }
+  };
+  const std::size_t threads = std::min<std::size_t>(jobs.size(), std::max(1u, std::thread::hardware_concurrency()));
+  if (threads > 1) {
+    std::vector<std::thread> pool;
+    for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+    for (std::thread& t : pool) t.join();
+  } else {
+    work();
+  }
+
+  // 3. The instances, in scene order.
+  std::vector<MeshInstance> placed;
+  std::vector<Aabb> boxes;
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const Object& o = objects[i];
+    if (o.shape == ShapeType::triangle) {
+      if (i > 0 && objects[i - 1].shape == ShapeType::triangle) continue;  // not a run's first
+      const TriangleBvh& bvh = *jobs[run_job[i]].bvh;
+      if (bvh.nodes() == nullptr) continue;
+      MeshInstance mi;
+      set_view(mi, bvh);
+      mi.group = true;
+      mi.object = static_cast<std::uint32_t>(i);
+      placed.push_back(mi);
+      boxes.push_back(padded(bvh.bounds()));
+      continue;
+    }
+    if (o.shape != ShapeType::mesh || o.mesh >= scene_.meshes.size() || mesh_job[o.mesh] == SIZE_MAX) continue;
+    const Mesh& mesh = *scene_.meshes[o.mesh];
+    const TriangleBvh& bvh = *jobs[mesh_job[o.mesh]].bvh;
+    if (bvh.nodes() == nullptr) continue;
+    MeshInstance mi;
+    set_view(mi, bvh);
+    mi.object = static_cast<std::uint32_t>(i);
+    if (mesh.normals.size() == mesh.positions.size()) mi.normals = mesh.normals.data();
+    const glm::mat3 l = glm::mat3_cast(glm::normalize(o.rotation)) * o.linear;
+    mi.identity = l == glm::mat3(1.0f) && o.position == glm::vec3(0.0f);
+    if (!mi.identity) {
+      const glm::mat3 inv = glm::inverse(l);
+      for (int c = 0; c < 3; ++c) {
+        for (int r = 0; r < 3; ++r) mi.m[c * 3 + r] = inv[c][r];
+      }
+      for (int a = 0; a < 3; ++a) mi.position[a] = o.position[a];
+      mi.normal_to_world = glm::transpose(inv);
+    }
+    placed.push_back(mi);
+    boxes.push_back(padded(transformed(bvh.bounds(), l, o.position)));
+  }
+  for (Job& j : jobs) {
+    triangle_bytes_ += j.bvh->bytes();
+    triangle_bvhs_.push_back(std::move(j.bvh));
   }
   if (placed.empty()) return;
   // A leaf per instance: its box is what culls it.
