@@ -2,6 +2,7 @@
 
 #include <cassert>
 #include <cmath>
+#include <utility>
 
 #include <glm/geometric.hpp>
 
@@ -49,17 +50,37 @@ TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count,
       records_[slot] = TriangleRecord{{indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]}, t};
     }
   } else {
-    // Unused lanes of the last block: all-zero vertices (zero area, never hit).
-    blocks_.assign((kept.size() + 3) / 4, TriangleBlock{});
-    for (std::size_t slot = 0; slot < kept.size(); ++slot) {
-      const std::uint32_t t = kept[tree_.order[slot]];
-      TriangleBlock& b = blocks_[slot / 4];
-      const std::size_t lane = slot % 4;
-      for (int k = 0; k < 3; ++k) {
-        const glm::vec3& p = positions[indices[3 * t + static_cast<std::size_t>(k)]];
-        for (int a = 0; a < 3; ++a) b.v[k * 3 + a][lane] = p[a];
+    // Each leaf placed so that it spans as few blocks as it can (a leaf of
+    // up to four in one block, a larger one from a block's start): one
+    // kernel call a block. Unused lanes keep all-zero vertices (zero area,
+    // never hit; the leaf's lane mask drops them anyway).
+    std::size_t cursor = 0;
+    std::vector<std::pair<std::uint32_t*, std::size_t>> moves;  // leaf code, its new first slot
+    for (Bvh4Node& node : tree_.nodes) {
+      for (std::uint32_t& code : node.child) {
+        if ((code & kLeafBit) == 0) continue;
+        const std::uint32_t count = (code & ~kLeafBit) >> kCountShift;
+        if (count > 4 || cursor % 4 + count > 4) cursor = (cursor + 3) / 4 * 4;
+        moves.emplace_back(&code, cursor);
+        cursor += count;
       }
-      b.prim[lane] = t;
+    }
+    blocks_.assign((cursor + 3) / 4, TriangleBlock{});
+    for (const auto& [code, slot0] : moves) {
+      const std::uint32_t first = *code & kFirstMask, count = (*code & ~kLeafBit) >> kCountShift;
+      for (std::uint32_t i = 0; i < count; ++i) {
+        const std::uint32_t t = kept[tree_.order[first + i]];
+        const std::size_t slot = slot0 + i;
+        TriangleBlock& b = blocks_[slot / 4];
+        const std::size_t lane = slot % 4;
+        for (int k = 0; k < 3; ++k) {
+          const glm::vec3& p = positions[indices[3 * t + static_cast<std::size_t>(k)]];
+          for (int a = 0; a < 3; ++a) b.v[k * 3 + a][lane] = p[a];
+        }
+        b.prim[lane] = t;
+      }
+      assert(slot0 <= kFirstMask);
+      *code = kLeafBit | count << kCountShift | static_cast<std::uint32_t>(slot0);
     }
   }
   tree_.order = {};  // the records carry the triangle index

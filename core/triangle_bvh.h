@@ -37,7 +37,8 @@ static_assert(sizeof(TriangleBlock) == 160);
 class TriangleBvh {
  public:
   // How leaves hold their triangles: `copied` into TriangleBlocks (faster:
-  // no gather, one or two blocks a leaf; 40 bytes a triangle) or `indexed`
+  // no gather, a leaf of up to four in one block; about 43 bytes a
+  // triangle with the padding) or `indexed`
   // (16-byte records naming the mesh's vertices). `automatic` copies up to
   // kCopyLimit triangles, so that a million-triangle mesh stays within 64
   // bytes a triangle with its Mesh.
