@@ -15,6 +15,7 @@ add_executable(rt_core_tests
   scene_json_test.cpp
   scene_roundtrip_test.cpp
   scene_text_test.cpp
+  tessellated_test.cpp
   triangle_test.cpp
 )
 target_link_libraries(rt_core_tests PRIVATE GTest::gtest_main rt_core rt_scene_codecs rt_warnings)
