@@ -1,6 +1,10 @@
 #include "core/triangle_bvh.h"
 
+#include <algorithm>
+#include <atomic>
 #include <cassert>
+#include <span>
+#include <thread>
 #include <cmath>
 #include <utility>
 
@@ -12,6 +16,97 @@ bool triangle_has_area(const glm::vec3& a, const glm::vec3& b, const glm::vec3& 
   const glm::vec3 n = glm::cross(b - a, c - a);
   const float len2 = glm::dot(n, n);
   return std::isfinite(len2) && len2 > 0.0f && std::isfinite(a.x + a.y + a.z + b.x + b.y + b.z + c.x + c.y + c.z);
+}
+
+namespace {
+
+// Leaves are tested four triangles at a time (single rays), so the SAH
+// costs a leaf by its groups of four.
+constexpr int kLeafLanes = 4;
+
+// The triangle indices [0, n) cut into 4 quarters by two rounds of median
+// splits on the centres' longest axis (std::nth_element: the same cut for
+// the same input, whatever the thread count).
+std::vector<std::uint32_t> quarter_split(std::span<const Aabb> boxes, std::size_t cut[5]) {
+  std::vector<std::uint32_t> ids(boxes.size());
+  for (std::uint32_t i = 0; i < ids.size(); ++i) ids[i] = i;
+  auto split = [&](std::size_t lo, std::size_t hi) {
+    Aabb c;
+    for (std::size_t i = lo; i < hi; ++i) c.grow(boxes[ids[i]].center());
+    const glm::vec3 e = c.hi - c.lo;
+    const int axis = e.x >= e.y && e.x >= e.z ? 0 : (e.y >= e.z ? 1 : 2);
+    const std::size_t mid = lo + (hi - lo) / 2;
+    std::nth_element(ids.begin() + static_cast<std::ptrdiff_t>(lo), ids.begin() + static_cast<std::ptrdiff_t>(mid),
+                     ids.begin() + static_cast<std::ptrdiff_t>(hi), [&](std::uint32_t a, std::uint32_t b) {
+                       const float ca = boxes[a].center()[axis], cb = boxes[b].center()[axis];
+                       return ca < cb || (ca == cb && a < b);
+                     });
+    return mid;
+  };
+  cut[0] = 0;
+  cut[4] = ids.size();
+  cut[2] = split(0, ids.size());
+  cut[1] = split(0, cut[2]);
+  cut[3] = split(cut[2], ids.size());
+  return ids;
+}
+
+}  // namespace
+
+// Past kParallelMin triangles: four subtrees over the quarters of
+// quarter_split, built on up to four threads, under one root node (the
+// same tree for any thread count; the top two levels are median splits
+// rather than SAH ones, which for a mesh of many small triangles costs
+// little). Smaller meshes: one SAH build.
+Bvh4 TriangleBvh::build_tree(std::span<const Aabb> boxes) {
+  if (boxes.size() < kParallelMin) return Bvh4::build(boxes, kLeafLanes);
+  std::size_t cut[5];
+  const std::vector<std::uint32_t> ids = quarter_split(boxes, cut);
+  Bvh4 part[4];
+  auto build_part = [&](int q) {
+    std::vector<Aabb> sub;
+    sub.reserve(cut[q + 1] - cut[q]);
+    for (std::size_t i = cut[q]; i < cut[q + 1]; ++i) sub.push_back(boxes[ids[i]]);
+    part[q] = Bvh4::build(sub, kLeafLanes);
+  };
+  const unsigned threads = std::min(4u, std::max(1u, std::thread::hardware_concurrency()));
+  {
+    std::vector<std::thread> pool;
+    std::atomic<int> next{0};
+    auto work = [&] {
+      for (int q = next++; q < 4; q = next++) build_part(q);
+    };
+    for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+    for (std::thread& t : pool) t.join();
+  }
+  Bvh4 out;
+  std::size_t nodes = 1;
+  for (const Bvh4& p : part) nodes += p.nodes.size();
+  out.nodes.reserve(nodes);
+  out.nodes.emplace_back();
+  out.order.resize(boxes.size());
+  for (int q = 0; q < 4; ++q) {
+    const auto node_base = static_cast<std::uint32_t>(out.nodes.size());
+    const auto slot_base = static_cast<std::uint32_t>(cut[q]);
+    for (Bvh4Node n : part[q].nodes) {
+      for (std::uint32_t& code : n.child) {
+        if (code == 0) continue;  // an unused slot (no child is node 0 of a part)
+        code = (code & kLeafBit) != 0 ? code + slot_base : code + node_base;
+      }
+      out.nodes.push_back(n);
+    }
+    for (std::size_t i = 0; i < part[q].order.size(); ++i) out.order[cut[q] + i] = ids[cut[q] + part[q].order[i]];
+    Aabb box;
+    for (std::size_t i = cut[q]; i < cut[q + 1]; ++i) box.grow(boxes[ids[i]]);
+    for (int a = 0; a < 3; ++a) {
+      out.nodes[0].bounds[a * 2][q] = box.lo[a];
+      out.nodes[0].bounds[a * 2 + 1][q] = box.hi[a];
+    }
+    out.nodes[0].child[q] = node_base;
+    out.depth = std::max(out.depth, part[q].depth + 1);
+  }
+  return out;
 }
 
 TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count, const std::uint32_t* indices,
@@ -38,9 +133,7 @@ TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count,
     boxes.push_back(box);
     kept.push_back(static_cast<std::uint32_t>(i));
   }
-  // Leaves are tested four triangles at a time (single rays), so the SAH
-  // costs a leaf by its groups of four.
-  tree_ = Bvh4::build(boxes, 4);
+  tree_ = build_tree(boxes);
   assert(tree_.stack_needed() <= kTraversalStack);
   if (layout == Layout::automatic) layout = kept.size() <= kCopyLimit ? Layout::copied : Layout::indexed;
   if (layout == Layout::indexed) {

@@ -10,6 +10,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -44,6 +45,8 @@ class TriangleBvh {
   // bytes a triangle with its Mesh.
   enum class Layout : std::uint8_t { automatic, copied, indexed };
   static constexpr std::size_t kCopyLimit = std::size_t{1} << 19;
+  // From this many triangles the build runs on up to four threads.
+  static constexpr std::size_t kParallelMin = std::size_t{1} << 16;
 
   // Over triangles [0, triangle_count) of `indices` (3 a triangle) into
   // `positions` (which must outlive the BVH); a triangle with an index
@@ -72,6 +75,8 @@ class TriangleBvh {
   [[nodiscard]] std::size_t bytes() const;
 
  private:
+  [[nodiscard]] static Bvh4 build_tree(std::span<const Aabb> boxes);
+
   const glm::vec3* positions_;
   Bvh4 tree_;
   std::vector<TriangleRecord> records_;

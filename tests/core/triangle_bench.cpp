@@ -1,6 +1,8 @@
 // rt-triangle-bench: the triangle BVH's build and trace times on generated
 // icospheres against Embree's native triangles (when the build found
-// Embree 3), one thread, CPU time of the thread. Not a test: run by hand,
+// Embree 3): traces on one thread in its CPU time; builds in wall time
+// (ours uses up to four threads past 65,536 triangles; Embree gets
+// threads=1 unless RT_BENCH_EMBREE_THREADS says otherwise). Not a test: run by hand,
 //   build/bin/rt-triangle-bench [levels...]   (default 5 7 8: 20k, 328k, 1.3M triangles)
 // Lines: RESULT mesh=icoN triangles=T impl=I ms=M [bytes=B]
 // Trace rows trace the same rays: a 512x512 pinhole camera on the sphere
@@ -35,13 +37,33 @@ double cpu_ms() {
   return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
+double wall_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+double process_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+// The best of `runs` in the thread's CPU time, or in wall time (`wall`:
+// builds, which may use more threads than the calling one).
+double g_build_cpu = 0.0;  // the process CPU time of the best wall-time run
+
 template <class Fn>
-double best_of(int runs, Fn&& fn) {
+double best_of(int runs, Fn&& fn, bool wall = false) {
   double best = 1e300;
   for (int i = 0; i < runs; ++i) {
-    const double t0 = cpu_ms();
+    const double t0 = wall ? wall_ms() : cpu_ms(), c0 = process_cpu_ms();
     fn();
-    best = std::min(best, cpu_ms() - t0);
+    const double t = (wall ? wall_ms() : cpu_ms()) - t0;
+    if (t < best) {
+      best = t;
+      g_build_cpu = process_cpu_ms() - c0;
+    }
   }
   return best;
 }
@@ -89,10 +111,11 @@ int main(int argc, char** argv) {
     const std::size_t tris = mesh.triangle_count();
     const double build_ms = best_of(3, [&] {
       const rt::TriangleBvh bvh(mesh.positions.data(), mesh.positions.size(), mesh.indices.data(), tris);
-    });
+    }, true);
     const rt::TriangleBvh bvh(mesh.positions.data(), mesh.positions.size(), mesh.indices.data(), tris);
     const std::size_t mesh_bytes = mesh.positions.size() * sizeof(glm::vec3) + mesh.indices.size() * 4;
     row(name, tris, "ours-build", build_ms, bvh.bytes());
+    std::printf("# ours-build: %.1f ms of CPU in all threads\n", g_build_cpu);
     row(name, tris, "ours-build+mesh", build_ms, bvh.bytes() + mesh_bytes);
 
     rt::Scene scene;
@@ -122,7 +145,9 @@ int main(int argc, char** argv) {
     }
 
 #ifdef RT_BENCH_EMBREE
-    RTCDevice device = rtcNewDevice("threads=1");
+    const char* et = std::getenv("RT_BENCH_EMBREE_THREADS");
+    const std::string config = std::string("threads=") + (et != nullptr ? et : "1");
+    RTCDevice device = rtcNewDevice(config.c_str());
     RTCScene es = nullptr;
     const double embree_build = best_of(3, [&] {
       if (es != nullptr) rtcReleaseScene(es);
@@ -142,8 +167,9 @@ int main(int argc, char** argv) {
       rtcAttachGeometry(es, g);
       rtcReleaseGeometry(g);
       rtcCommitScene(es);
-    });
+    }, true);
     row(name, tris, "embree-build", embree_build);
+    std::printf("# embree-build: %.1f ms of CPU in all threads\n", g_build_cpu);
     RTCIntersectContext ctx;
     for (int s = 0; s < 2; ++s) {
       const std::vector<rt::Ray>& rays = sets[s];

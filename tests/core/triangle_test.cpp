@@ -345,8 +345,11 @@ TEST(Triangles, equal_t_goes_to_the_lower_object_then_primitive) {
 // Every kept triangle in exactly one leaf; every child box inside its
 // parent's slot box and every leaf triangle inside its slot's box.
 TEST(Triangles, bvh_leaves_cover_each_triangle_once_inside_their_boxes) {
-  const Mesh m = icosphere(4);
+  // icosphere(6) has 81,920 triangles: past kParallelMin, four subtrees joined.
+  static_assert(20 * 4096 >= TriangleBvh::kParallelMin);
+  for (const int level : {4, 6})
   for (const auto layout : {TriangleBvh::Layout::indexed, TriangleBvh::Layout::copied}) {
+  const Mesh m = icosphere(level);
   const TriangleBvh bvh(m.positions.data(), m.positions.size(), m.indices.data(), m.triangle_count(), layout);
   ASSERT_NE(bvh.nodes(), nullptr);
   std::vector<int> seen(m.triangle_count(), 0);
@@ -396,6 +399,46 @@ TEST(Triangles, bvh_leaves_cover_each_triangle_once_inside_their_boxes) {
       static_cast<double>(bvh.bytes() + m.positions.size() * 12 + m.indices.size() * 4) / static_cast<double>(m.triangle_count());
   if (layout == TriangleBvh::Layout::indexed) EXPECT_LE(per_triangle, 64.0);
   }
+}
+
+// Nearest hits on a mesh past kParallelMin (the joined subtrees) against a
+// brute-force Moller-Trumbore in double over every triangle.
+TEST(Triangles, a_large_mesh_hits_what_brute_force_hits) {
+  const Mesh m = icosphere(6);
+  const Scene scene = mesh_scene(m, {mesh_object(0, {0.0f, 0.0f, 0.0f}, glm::quat(1.0f, 0.0f, 0.0f, 0.0f),
+                                                 glm::mat3(1.0f, 0.0f, 0.0f, 0.0f, 0.7f, 0.0f, 0.0f, 0.0f, 1.3f))});
+  const World world(scene);  // keeps a reference to the scene
+  std::mt19937 gen(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  int hits = 0;
+  for (int i = 0; i < 100; ++i) {
+    const glm::vec3 from{3.0f * u(gen), 3.0f * u(gen), 3.0f};
+    const glm::vec3 d = glm::normalize(glm::vec3(0.5f * u(gen), 0.5f * u(gen), 0.0f) - from);
+    double best = 1e300;
+    for (std::size_t t = 0; t < m.triangle_count(); ++t) {
+      glm::dvec3 v[3];
+      for (int k = 0; k < 3; ++k) {
+        const glm::vec3 p = m.positions[m.indices[3 * t + static_cast<std::size_t>(k)]];
+        v[k] = glm::dvec3(p.x, 0.7 * p.y, 1.3 * p.z);
+      }
+      const glm::dvec3 e1 = v[1] - v[0], e2 = v[2] - v[0], dd(d), o(from);
+      const glm::dvec3 p = glm::cross(dd, e2);
+      const double det = glm::dot(e1, p);
+      if (det == 0.0) continue;
+      const glm::dvec3 s = o - v[0];
+      const double b1 = glm::dot(s, p) / det;
+      const glm::dvec3 q = glm::cross(s, e1);
+      const double b2 = glm::dot(dd, q) / det, tt = glm::dot(e2, q) / det;
+      if (b1 >= 0 && b2 >= 0 && b1 + b2 <= 1 && tt > 0 && tt < best) best = tt;
+    }
+    const auto h = world.intersect(Ray{from, d});
+    ASSERT_EQ(h.has_value(), best < 1e300) << "ray " << i;
+    if (h) {
+      ++hits;
+      EXPECT_NEAR(h->t, best, 1e-4 * best) << "ray " << i;
+    }
+  }
+  EXPECT_GT(hits, 30);
 }
 
 // An emitting triangle's light density is a density: over uniform sphere
