@@ -1,5 +1,8 @@
 # Scene codecs (course text, JSON) and their schema/OpenAPI description.
 add_library(rt_scene_codecs STATIC
+  gltf_load.cpp
+  gltf_schema.cpp
+  gltf_scene.cpp
   nearest_name.cpp
   openapi.cpp
   random_scene.cpp

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "api/scene_overrides.h"
 #include "core/limits.h"
 #include "core/scene.h"
 
@@ -23,6 +24,12 @@ struct SceneIssue {
 struct DecodeOptions {
   bool strict = false;  // text: unknown commands and extra arguments are errors, not warnings
   SceneLimits limits;
+  // The image size and render settings a glTF lacks (the other encodings: overrides).
+  SceneOverrides overrides;
+  // glTF: the directory a .gltf's relative buffer URIs are read from (the CLI
+  // passes the scene file's). Unset (HTTP): only data: URIs and a GLB's own
+  // BIN chunk are read, and no file is ever opened.
+  std::optional<std::string> resource_dir;
 };
 
 struct SceneDecode {

@@ -59,3 +59,9 @@ add_executable(rt_api_guide_tests api_guide_test.cpp)
 target_link_libraries(rt_api_guide_tests PRIVATE GTest::gtest_main rt_scene_codecs rt_warnings)
 target_compile_definitions(rt_api_guide_tests PRIVATE RT_API_GUIDE="${PROJECT_SOURCE_DIR}/docs/API.md")
 gtest_discover_tests(rt_api_guide_tests TEST_PREFIX docs. PROPERTIES TIMEOUT 60 LABELS api)
+
+# The glTF decoder (api/gltf_scene.cpp): mapping, bad input, file access,
+# and Debian's assimp-testmodels glTF2 files (skipped when not installed).
+add_executable(rt_gltf_tests gltf_scene_test.cpp ${PROJECT_SOURCE_DIR}/api/base64.cpp)
+target_link_libraries(rt_gltf_tests PRIVATE GTest::gtest_main rt_scene_codecs rt_warnings)
+gtest_discover_tests(rt_gltf_tests PROPERTIES TIMEOUT 60 LABELS api)
