@@ -221,7 +221,7 @@ struct FsContext {
 
 bool inside(const FsContext& c, const std::string& path) {
   if (!c.options->resource_dir) return false;
-  const std::string prefix = c.dir + "/";
+  const std::string prefix = c.dir.back() == '/' ? c.dir : c.dir + "/";  // dir "/" stays "/"
   return path.size() > prefix.size() && path.compare(0, prefix.size(), prefix) == 0 &&
          stays_inside(std::string_view(path).substr(prefix.size()));
 }

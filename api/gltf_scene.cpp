@@ -780,6 +780,11 @@ class Decoder {
     }
     const bool emits = std::any_of(scene_.objects.begin(), scene_.objects.end(),
                                    [](const Object& o) { return checks::nonzero(o.emission); });
+    // Unless the request names one: emitters and no light are path traced
+    // (the text format's rule, SCENE.md §8), the rest Whitted.
+    if (!opt_.overrides.integrator) {
+      scene_.integrator = emits && scene_.lights.empty() ? Integrator::path : Integrator::whitted;
+    }
     if (scene_.lights.empty() && !emits) {
       Light l;
       l.type = LightType::directional;

@@ -14,6 +14,7 @@
 #include <iterator>
 #include <regex>
 #include <string_view>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -26,6 +27,7 @@
 #include "api/route_table.h"
 #include "api/scene_codec.h"
 #include "core/flip.h"
+#include "core/integrator_name.h"
 #include "core/image_compare.h"
 #include "core/image_io.h"
 #include "core/image_thumbnail.h"
@@ -459,9 +461,11 @@ struct HttpApi::Impl {
     SceneEncoding enc;
     if (mt == "application/json") enc = SceneEncoding::json;
     else if (mt == "text/plain") enc = SceneEncoding::text;
+    else if (mt == "model/gltf-binary" || mt == "model/gltf+json") enc = SceneEncoding::gltf;
     else {
       s.problem = problem(ErrorKind::unsupported_media_type,
-                          "Content-Type must be application/json (JSON scene) or text/plain (course text scene), not '" +
+                          "Content-Type must be application/json (JSON scene), text/plain (course text scene), "
+                          "model/gltf-binary (GLB) or model/gltf+json (glTF with data: URIs), not '" +
                               mt.substr(0, 100) + "'");
       return s;
     }
@@ -509,12 +513,38 @@ struct HttpApi::Impl {
       }
       ro.seed = seed;
     }
+    if (samples) opt.overrides.samples = static_cast<int>(*samples);  // the query overrides the scene's SAMPLES
+    // The image size and ray depth a glTF needs (the other encodings: overrides).
+    for (const auto& [name, limit, slot] :
+         {std::tuple{"width", cfg.limits.max_width, &opt.overrides.width},
+          std::tuple{"height", cfg.limits.max_height, &opt.overrides.height},
+          std::tuple{"ray_depth", cfg.limits.max_ray_depth, &opt.overrides.ray_depth}}) {
+      if (!req.has_param(name)) continue;
+      const auto v = parse_int(req.get_param_value(name));
+      if (!v || *v < 1) {
+        s.problem = problem(ErrorKind::bad_request, std::string(name) + " must be an integer of at least 1");
+        return s;
+      }
+      if (*v > limit) {
+        s.problem = problem(ErrorKind::payload_too_large, std::string(name) + " " + std::to_string(*v) +
+                                                              " exceeds the limit of " + std::to_string(limit));
+        return s;
+      }
+      *slot = static_cast<int>(*v);
+    }
+    if (req.has_param("integrator")) {
+      const auto integrator = integrator_from_name(req.get_param_value("integrator"));
+      if (!integrator) {
+        s.problem = problem(ErrorKind::bad_request, "integrator must be whitted, flat or path");
+        return s;
+      }
+      opt.overrides.integrator = *integrator;
+    }
     SceneDecode d = decode_scene(req.body, enc, opt);
     if (!d.ok()) {
       s.problem = scene_problem(d);
       return s;
     }
-    if (samples) d.scene->samples = static_cast<int>(*samples);  // the query overrides the scene's SAMPLES
     s.request.key = scene_key(*d.scene, ro);
     s.request.scene = std::move(*d.scene);
     s.request.options = ro;

@@ -5,7 +5,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
+#include <cstdlib>
 #include <charconv>
 #include <cstdio>
 #include <cstring>
@@ -29,8 +32,10 @@ constexpr int kExitOk = 0, kExitFailure = 1, kExitBadScene = 2;
 void usage(std::ostream& os) {
   os << "usage: rt-render SCENE OUT [--format png|ppm|pfm|f32] [--threads N]\n"
         "                 [--depth-limit-color background|black] [--integrator whitted|flat|path] [--strict]\n"
-        "                 [--samples N] [--seed S]\n"
-        "  SCENE  a .txt (course format) or .json scene, or - for standard input\n"
+        "                 [--samples N] [--seed S] [--size WxH] [--ray-depth N]\n"
+        "                 [--background R,G,B] [--ambient R,G,B]\n"
+        "  SCENE  a .txt (course format), .json, .gltf or .glb scene, or - for standard input\n"
+        "         (a glTF needs --size; its .bin files are read only from beside it)\n"
         "  OUT    the image to write (format from its extension unless --format), or - for standard output\n";
 }
 
@@ -41,11 +46,30 @@ bool ends_with(std::string_view s, std::string_view suffix) {
 struct Args {
   std::string scene_path, out_path;
   std::optional<rt::ImageFormat> format;
-  std::optional<rt::Integrator> integrator;
-  std::optional<int> samples;  // --samples: overrides the scene's SAMPLES
   rt::RenderOptions options;
   rt::api::DecodeOptions decode;
 };
+
+bool parse_int(std::string_view v, int& out) {
+  const auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), out);
+  return !v.empty() && ec == std::errc() && p == v.data() + v.size();
+}
+
+// "R,G,B": three finite numbers >= 0.
+std::optional<glm::vec3> parse_colour(std::string_view v) {
+  glm::vec3 c(0.0f);
+  for (int k = 0; k < 3; ++k) {
+    const std::size_t comma = k < 2 ? v.find(',') : v.size();
+    if (comma == std::string_view::npos) return std::nullopt;
+    const std::string part(v.substr(0, comma));
+    char* end = nullptr;
+    const double d = std::strtod(part.c_str(), &end);
+    if (part.empty() || end != part.c_str() + part.size() || !std::isfinite(d) || d < 0.0 || d > 3.4e38) return std::nullopt;
+    c[k] = static_cast<float>(d);
+    v.remove_prefix(std::min(v.size(), comma + 1));
+  }
+  return c;
+}
 
 // One option with its value (argv[i + 1]); false after saying what is wrong.
 bool parse_option(std::string_view a, std::string_view v, Args& out) {
@@ -80,7 +104,7 @@ bool parse_option(std::string_view a, std::string_view v, Args& out) {
       std::cerr << "rt-render: --samples takes a number from 1 to " << out.decode.limits.max_samples << "\n";
       return false;
     }
-    out.samples = n;
+    out.decode.overrides.samples = n;
     return true;
   }
   if (a == "--seed") {
@@ -91,13 +115,44 @@ bool parse_option(std::string_view a, std::string_view v, Args& out) {
     }
     return true;
   }
+  if (a == "--size") {
+    const std::size_t x = v.find('x');
+    int w = 0, h = 0;
+    const bool ok = x != std::string_view::npos && parse_int(v.substr(0, x), w) && parse_int(v.substr(x + 1), h) &&
+                    w >= 1 && h >= 1 && w <= out.decode.limits.max_width && h <= out.decode.limits.max_height;
+    if (!ok) {
+      std::cerr << "rt-render: --size takes WIDTHxHEIGHT, each from 1 to " << out.decode.limits.max_width << "\n";
+      return false;
+    }
+    out.decode.overrides.width = w;
+    out.decode.overrides.height = h;
+    return true;
+  }
+  if (a == "--ray-depth") {
+    int d = 0;
+    if (!parse_int(v, d) || d < 1 || d > out.decode.limits.max_ray_depth) {
+      std::cerr << "rt-render: --ray-depth takes a number from 1 to " << out.decode.limits.max_ray_depth << "\n";
+      return false;
+    }
+    out.decode.overrides.ray_depth = d;
+    return true;
+  }
+  if (a == "--background" || a == "--ambient") {
+    const auto c = parse_colour(v);
+    if (!c) {
+      std::cerr << "rt-render: " << a << " takes R,G,B (three numbers >= 0)\n";
+      return false;
+    }
+    (a == "--background" ? out.decode.overrides.background : out.decode.overrides.ambient) = *c;
+    return true;
+  }
   // --integrator
   const std::optional<rt::Integrator> integrator = rt::integrator_from_name(v);
   if (!integrator) {
     std::cerr << "rt-render: --integrator is whitted, flat or path\n";
     return false;
   }
-  out.integrator = *integrator;
+  out.decode.overrides.integrator = *integrator;
   return true;
 }
 
@@ -110,7 +165,8 @@ std::optional<int> parse_args(int argc, char** argv, Args& out) {
       return kExitOk;
     }
     if (a == "--format" || a == "--threads" || a == "--depth-limit-color" || a == "--integrator" ||
-        a == "--samples" || a == "--seed") {
+        a == "--samples" || a == "--seed" || a == "--size" || a == "--ray-depth" || a == "--background" ||
+        a == "--ambient") {
       if (i + 1 >= argc) {
         std::cerr << "rt-render: " << a << " needs a value\n";
         return kExitFailure;
@@ -223,17 +279,18 @@ std::optional<std::string> read_scene(const std::string& path) {
 
 // The scene, or nullopt after printing its errors. Warnings are printed too.
 std::optional<rt::Scene> decode(const Args& a, const std::string& body) {
-  const auto encoding = ends_with(a.scene_path, ".json") ? rt::api::SceneEncoding::json
-                        : ends_with(a.scene_path, ".txt") ? rt::api::SceneEncoding::text
-                                                          : rt::api::sniff_encoding(body);
-  rt::api::SceneDecode decoded = rt::api::decode_scene(body, encoding, a.decode);
+  const auto encoding = rt::api::encoding_from_path(a.scene_path).value_or(rt::api::sniff_encoding(body));
+  rt::api::DecodeOptions options = a.decode;
+  if (a.scene_path != "-") {  // a .gltf's .bin files: beside it, nowhere else
+    const std::size_t slash = a.scene_path.rfind('/');
+    options.resource_dir = slash == std::string::npos ? std::string(".") : a.scene_path.substr(0, std::max<std::size_t>(slash, 1));
+  }
+  rt::api::SceneDecode decoded = rt::api::decode_scene(body, encoding, options);
   for (const auto& w : decoded.warnings) std::cerr << a.scene_path << ": warning: " << rt::api::describe(w) << "\n";
   if (!decoded.ok()) {
     for (const auto& e : decoded.errors) std::cerr << a.scene_path << ": error: " << rt::api::describe(e) << "\n";
     return std::nullopt;
   }
-  if (a.integrator) decoded.scene->integrator = *a.integrator;
-  if (a.samples) decoded.scene->samples = *a.samples;
   return std::move(*decoded.scene);
 }
 

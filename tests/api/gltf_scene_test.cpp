@@ -257,8 +257,9 @@ TEST(GltfScene, MaterialRules) {
   EXPECT_EQ(o[2].emission, glm::vec3(4.0f, 2.0f, 1.0f));
   EXPECT_EQ(o[3].material, rt::Material::dielectric);
   EXPECT_FLOAT_EQ(o[3].ior, 1.5f);
-  // Emission: no default light is added.
+  // Emission: no default light is added, and with no light the scene is path traced.
   EXPECT_TRUE(d.scene->lights.empty());
+  EXPECT_EQ(d.scene->integrator, rt::Integrator::path);
   EXPECT_EQ(d.scene->meshes.size(), 4u);  // one Mesh per primitive
 }
 
@@ -288,6 +289,7 @@ TEST(GltfScene, PunctualLights) {
   EXPECT_EQ(l[2].type, rt::LightType::point);
   EXPECT_TRUE(has_warning(d, "spot light"));
   EXPECT_FALSE(has_warning(d, "no light"));
+  EXPECT_EQ(d.scene->integrator, rt::Integrator::whitted);
 }
 
 TEST(GltfScene, OptionsAreTheRenderSettings) {

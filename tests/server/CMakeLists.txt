@@ -2,6 +2,7 @@
 add_executable(rt_server_tests
   api_test.cpp
   fault_test.cpp
+  gltf_test.cpp
   grading_test.cpp
   hostile_test.cpp
   load_test.cpp
