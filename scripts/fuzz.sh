@@ -17,7 +17,11 @@ cd "$root"
 seconds="${1:-30}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(scene_text scene_json scene_validate decode_image http)
+default_set=0
+if [ ${#targets[@]} -eq 0 ]; then
+  targets=(scene_text scene_json scene_validate decode_image http gltf)
+  default_set=1
+fi
 build="$root/build-fuzz"
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
@@ -27,15 +31,16 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
 fi
 cmake --build --preset fuzz >"$log" 2>&1 || { cat "$log" >&2; exit 1; }
 
-declare -A dict=([scene_text]=scene_text [scene_json]=scene_json [scene_validate]=scene [decode_image]=image [http]=http)
+declare -A dict=([scene_text]=scene_text [scene_json]=scene_json [scene_validate]=scene [decode_image]=image [http]=http [gltf]=gltf)
 declare -A seeds=(
   [scene_text]="tests/fuzz/seeds/text tests/data/course server/examples"
   [scene_json]="tests/fuzz/seeds/json tests/data/scenes tests/api/data"
   [scene_validate]="tests/fuzz/seeds/text tests/fuzz/seeds/json tests/data/course tests/data/scenes server/examples"
   [decode_image]="tests/fuzz/seeds/image tests/data/course"
   [http]="tests/fuzz/seeds/http"
+  [gltf]="tests/fuzz/seeds/gltf"
 )
-declare -A max_len=([scene_text]=8192 [scene_json]=8192 [scene_validate]=8192 [decode_image]=65536 [http]=8192)
+declare -A max_len=([scene_text]=8192 [scene_json]=8192 [scene_validate]=8192 [decode_image]=65536 [http]=8192 [gltf]=16384)
 
 # run_target NAME: one fuzzer for $seconds; its exit status goes to fuzz-NAME.rc.
 run_target() {
@@ -55,6 +60,13 @@ run_target() {
 # As many fuzzers at once as there are cores (RT_FUZZ_JOBS to change it):
 # each is single-threaded, so five targets of 30 s take 90 s on 2 cores.
 jobs="${RT_FUZZ_JOBS:-$(nproc)}"
+# The default set keeps the stage's wall time of five targets at SECONDS each
+# (./test.sh's budget): when more targets share the cores, each runs less.
+if [ "$default_set" = 1 ]; then
+  budget_rounds=$(( (5 + jobs - 1) / jobs ))
+  rounds=$(( (${#targets[@]} + jobs - 1) / jobs ))
+  [ "$rounds" -gt "$budget_rounds" ] && seconds=$(( seconds * budget_rounds / rounds ))
+fi
 running=0
 for t in "${targets[@]}"; do
   rm -f "$build/fuzz-$t.rc"

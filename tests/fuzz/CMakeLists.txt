@@ -7,18 +7,20 @@
 # fuzzers found) and the seeds through the same function.
 option(RT_FUZZ "Build the libFuzzer targets (clang only; use the fuzz preset)" OFF)
 
-set(RT_FUZZ_TARGETS scene_text scene_json scene_validate decode_image http)
+set(RT_FUZZ_TARGETS scene_text scene_json scene_validate decode_image http gltf)
 set(RT_FUZZ_LIBS_scene_text rt_scene_codecs)
 set(RT_FUZZ_LIBS_scene_json rt_scene_codecs nlohmann_json::nlohmann_json)
 set(RT_FUZZ_LIBS_scene_validate rt_api rt_scene_codecs rt_core)
 set(RT_FUZZ_LIBS_decode_image rt_core)
 set(RT_FUZZ_LIBS_http rt_server_lib rt_api PkgConfig::HTTPLIB)
+set(RT_FUZZ_LIBS_gltf rt_scene_codecs)
 # Which seed folders each target starts from (tests/fuzz/seeds/ and the test data).
 set(RT_FUZZ_SEEDS_scene_text seeds/text)
 set(RT_FUZZ_SEEDS_scene_json seeds/json)
 set(RT_FUZZ_SEEDS_scene_validate seeds/text seeds/json)
 set(RT_FUZZ_SEEDS_decode_image seeds/image)
 set(RT_FUZZ_SEEDS_http seeds/http)
+set(RT_FUZZ_SEEDS_gltf seeds/gltf)
 
 set(RT_FUZZ_ENABLED OFF)
 if(RT_FUZZ)
