@@ -1161,13 +1161,14 @@ struct HttpApi::Impl {
       for (const auto& e : std::filesystem::directory_iterator(cfg.examples_dir, ec)) {
         const std::string n = e.path().filename().string();
         const std::string ext = e.path().extension().string();
-        if (e.is_regular_file(ec) && (ext == ".txt" || ext == ".json") && n[0] != '.') names.push_back(n);
+        if (e.is_regular_file(ec) && (ext == ".txt" || ext == ".json" || ext == ".gltf") && n[0] != '.') names.push_back(n);
       }
     }
     std::sort(names.begin(), names.end());
     for (const auto& n : names) {
+      const std::string ext = std::filesystem::path(n).extension().string();
       arr.push_back({{"name", n},
-                     {"encoding", n.size() > 5 && n.substr(n.size() - 5) == ".json" ? "json" : "text"},
+                     {"encoding", ext == ".json" ? "json" : ext == ".gltf" ? "gltf" : "text"},
                      {"url", "/v1/examples/" + n}});
     }
     send_json(res, 200, {{"examples", std::move(arr)}});
@@ -1177,13 +1178,14 @@ struct HttpApi::Impl {
     const std::string name = req.matches[1];
     const bool json = name.size() > 5 && name.substr(name.size() - 5) == ".json";
     const bool text = name.size() > 4 && name.substr(name.size() - 4) == ".txt";
-    if (cfg.examples_dir.empty() || name[0] == '.' || (!json && !text)) {
+    const bool gltf = name.size() > 5 && name.substr(name.size() - 5) == ".gltf";  // with data: URIs
+    if (cfg.examples_dir.empty() || name[0] == '.' || (!json && !text && !gltf)) {
       return write_problem(res, problem(ErrorKind::not_found, "no example " + name));
     }
     std::ifstream in(std::filesystem::path(cfg.examples_dir) / name, std::ios::binary);
     if (!in) return write_problem(res, problem(ErrorKind::not_found, "no example " + name));
     std::string body((std::istreambuf_iterator<char>(in)), {});
-    res.set_content(std::move(body), json ? "application/json" : "text/plain; charset=utf-8");
+    res.set_content(std::move(body), json ? "application/json" : gltf ? "model/gltf+json" : "text/plain; charset=utf-8");
   }
 };
 

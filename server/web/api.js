@@ -115,6 +115,23 @@ export async function submitJob(source, encoding, { strict = false, blackAtLimit
   return body;
 }
 
+/**
+ * POST /v1/jobs with a glTF scene: a .glb file (Blob) or a .gltf whose buffers
+ * are data: URIs (Blob or string). width and height are required (a glTF has
+ * no image size of its own).
+ */
+export async function submitGltf(body, { binary, width, height, samples = null, blackAtLimit = false }) {
+  const params = new URLSearchParams({ width: String(width), height: String(height) });
+  if (samples != null) params.set('samples', String(samples));
+  if (blackAtLimit) params.set('depth_limit_color', 'black');
+  const { body: st } = await json('/v1/jobs?' + params.toString(), {
+    method: 'POST',
+    headers: { 'Content-Type': binary ? 'model/gltf-binary' : 'model/gltf+json' },
+    body,
+  });
+  return st;
+}
+
 export async function getJob(id) {
   return (await json(`/v1/jobs/${encodeURIComponent(id)}`)).body;
 }

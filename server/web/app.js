@@ -50,7 +50,21 @@ const editor = new Editor({
 function encodingOf(source) {
   const choice = $('encoding').value;
   if (choice !== 'auto') return choice;
-  return /^\s*[{[]/.test(source) ? 'json' : 'text';
+  if (!/^\s*[{[]/.test(source)) return 'text';
+  // A glTF's JSON has an "asset" (its version); a JSON scene never does.
+  return /^\s*\{[\s\S]*"asset"\s*:/.test(source) ? 'gltf' : 'json';
+}
+
+/** The glTF image size fields (a glTF has none of its own): 640×480 when empty. */
+function gltfSize() {
+  const size = {};
+  for (const [key, id, fallback] of [['width', 'gltf-width', 640], ['height', 'gltf-height', 480]]) {
+    const raw = $(id).value.trim();
+    const n = raw ? Number(raw) : fallback;
+    if (!Number.isInteger(n) || n < 1) return { error: `The glTF ${key} must be a whole number of at least 1 (got "${raw}").` };
+    size[key] = n;
+  }
+  return size;
 }
 
 function showSubmitMessage(text, kind = 'error') {
@@ -65,7 +79,8 @@ function showSubmitMessage(text, kind = 'error') {
  * scenes) at their lines in the editor and in the problem list.
  */
 function showIssues(errors, warnings, source, encoding) {
-  const index = encoding === 'json' ? indexJson(source) : null;
+  const json = encoding === 'json' || encoding === 'gltf';
+  const index = json ? indexJson(source) : null;
   const markers = [];
   const items = [];
   const add = (issue, severity) => {
@@ -74,7 +89,7 @@ function showIssues(errors, warnings, source, encoding) {
     if (Number.isFinite(line) && line > 0) {
       where = `line ${line}`;
     } else if (typeof issue.path === 'string') {
-      line = encoding === 'json' ? lineOfPointer(source, issue.path, issue.message, index) : 1;
+      line = json ? lineOfPointer(source, issue.path, issue.message, index) : 1;
       where = `${issue.path || '(root)'} · line ${line}`;
     } else {
       // A scene-wide issue (a command the scene lacks altogether): no line
@@ -116,7 +131,7 @@ async function loadExamples() {
     for (const ex of examples) {
       const o = document.createElement('option');
       o.value = ex.url;
-      o.textContent = `${ex.name} (${ex.encoding === 'json' ? 'JSON' : 'text'})`;
+      o.textContent = `${ex.name} (${ex.encoding === 'json' ? 'JSON' : ex.encoding === 'gltf' ? 'glTF' : 'text'})`;
       o.dataset.name = ex.name;
       o.dataset.encoding = ex.encoding;
       sel.appendChild(o);
@@ -474,13 +489,20 @@ async function render() {
     $('samples').focus();
     return;
   }
+  const size = encoding === 'gltf' ? gltfSize() : {};
+  if (size.error) {
+    showSubmitMessage(size.error);
+    return;
+  }
   const btn = $('render');
   btn.disabled = true;
   showSubmitMessage('submitting…', 'muted');
   $('problems').replaceChildren();
   editor.clearMarkers();
   try {
-    const st = await api.submitJob(source, encoding, { strict: $('strict').checked, blackAtLimit: $('black-limit').checked, samples: samples.value });
+    const st = encoding === 'gltf'
+      ? await api.submitGltf(source, { binary: false, ...size, samples: samples.value, blackAtLimit: $('black-limit').checked })
+      : await api.submitJob(source, encoding, { strict: $('strict').checked, blackAtLimit: $('black-limit').checked, samples: samples.value });
     saveScene(st.id, { source, encoding, name: state.exampleName });
     state.editorJob = st.id;
     state.editorSource = source;
@@ -524,6 +546,52 @@ async function render() {
   }
 }
 
+/**
+ * A dropped glTF file. A .gltf is JSON: it goes into the editor (its errors
+ * then point at lines) and renders from there. A .glb is binary: it renders
+ * as it is, its problems listed by their glTF JSON pointer.
+ */
+async function renderDroppedFile(file) {
+  const name = file.name.toLowerCase();
+  const head = new Uint8Array(await file.slice(0, 4).arrayBuffer());
+  const glb = name.endsWith('.glb') || String.fromCharCode(...head) === 'glTF';
+  if (!glb) {
+    const text = await file.text();
+    state.exampleName = null;
+    $('encoding').value = name.endsWith('.gltf') ? 'gltf' : 'auto';
+    setEditor(text, null);
+    showExampleInMenu();
+    await render();
+    return;
+  }
+  const samples = samplesOption();
+  const size = gltfSize();
+  if (samples.error || size.error) {
+    showSubmitMessage(samples.error ?? size.error);
+    return;
+  }
+  showSubmitMessage(`submitting ${file.name}…`, 'muted');
+  $('problems').replaceChildren();
+  editor.clearMarkers();
+  try {
+    const st = await api.submitGltf(file, { binary: true, ...size, samples: samples.value, blackAtLimit: $('black-limit').checked });
+    showSubmitMessage(`job ${st.id} accepted: ${file.name}${st.warnings?.length ? ` with ${st.warnings.length} warning${st.warnings.length > 1 ? 's' : ''}` : ''}`,
+      st.warnings?.length ? 'warning' : 'ok');
+    showIssues([], st.warnings, '', 'gltf');
+    gallery.upsert(st);
+    openJob(st);
+  } catch (err) {
+    if (err instanceof api.ProblemError) {
+      if (err.status >= 400 && err.status < 500 && err.status !== 429 && err.status !== 401) showNoJob();
+      const p = err.problem;
+      showSubmitMessage(`${file.name}: ${p.title || 'refused'} (${err.status}): ${p.detail || ''}`);
+      if (Array.isArray(p.errors)) showIssues(p.errors, p.warnings, '', 'gltf');
+    } else {
+      showSubmitMessage(`could not submit ${file.name}: ${err.message}`);
+    }
+  }
+}
+
 async function cancel() {
   if (!state.job) return;
   const id = state.job.id;
@@ -543,7 +611,7 @@ function reopen(st) {
   const saved = loadScene(st.id);
   if (saved) {
     state.exampleName = saved.name ?? null;
-    $('encoding').value = saved.encoding === 'json' ? 'json' : 'text';
+    $('encoding').value = saved.encoding === 'json' || saved.encoding === 'gltf' ? saved.encoding : 'text';
     setEditor(saved.source, st.id);
     showExampleInMenu();
     $('problems').replaceChildren();
@@ -605,6 +673,20 @@ document.addEventListener('keydown', (e) => {
     e.preventDefault();
     render();
   }
+});
+// A .glb / .gltf dropped on the scene editor renders (renderDroppedFile).
+const editorPanel = document.querySelector('.editor-panel');
+editorPanel.addEventListener('dragover', (e) => {
+  e.preventDefault();
+  editorPanel.classList.add('drag-over');
+});
+editorPanel.addEventListener('dragleave', () => editorPanel.classList.remove('drag-over'));
+editorPanel.addEventListener('drop', (e) => {
+  e.preventDefault();
+  e.stopPropagation();
+  editorPanel.classList.remove('drag-over');
+  const file = e.dataTransfer?.files?.[0];
+  if (file) renderDroppedFile(file).catch((err) => showSubmitMessage(`could not read ${file.name}: ${err.message}`));
 });
 // Dropping an image anywhere but the drop zone must not navigate away from the page.
 window.addEventListener('dragover', (e) => e.preventDefault());

@@ -9,7 +9,7 @@ if(NOT RT_NODE)
 endif()
 
 set(RT_BROWSER_ARTIFACTS ${CMAKE_BINARY_DIR}/browser-artifacts)
-foreach(name render validation cancel compare gallery grade token onscreen exposure preview)
+foreach(name render validation cancel compare gallery grade token onscreen exposure preview gltf)
   add_test(NAME browser_${name} COMMAND ${RT_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs)
   set_tests_properties(browser_${name} PROPERTIES
     ENVIRONMENT "RT_SERVER=$<TARGET_FILE:rt-server>;RT_WEB_DIR=${PROJECT_SOURCE_DIR}/server/web;RT_EXAMPLES_DIR=${PROJECT_SOURCE_DIR}/server/examples;RT_ARTIFACTS=${RT_BROWSER_ARTIFACTS}"
