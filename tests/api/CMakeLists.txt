@@ -64,4 +64,6 @@ gtest_discover_tests(rt_api_guide_tests TEST_PREFIX docs. PROPERTIES TIMEOUT 60 
 # and Debian's assimp-testmodels glTF2 files (skipped when not installed).
 add_executable(rt_gltf_tests gltf_scene_test.cpp ${PROJECT_SOURCE_DIR}/api/base64.cpp)
 target_link_libraries(rt_gltf_tests PRIVATE GTest::gtest_main rt_scene_codecs rt_warnings)
+target_compile_definitions(rt_gltf_tests PRIVATE RT_RENDER_BIN="$<TARGET_FILE:rt-render>")
+add_dependencies(rt_gltf_tests rt-render)
 gtest_discover_tests(rt_gltf_tests PROPERTIES TIMEOUT 60 LABELS api)

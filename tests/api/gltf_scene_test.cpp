@@ -4,7 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -590,3 +594,76 @@ TEST(SceneCodec, SniffsGlbAndMapsExtensions) {
 }
 
 }  // namespace
+
+// ---- through rt-render (the CLI reads .bin files beside the scene) ----
+
+struct CliRun {
+  int exit_code = -1;
+  std::string err;
+};
+
+CliRun rt_render(const std::string& args) {
+  const std::string err_file = (fs::temp_directory_path() / ("rt-gltf-cli-" + std::to_string(::getpid()) + ".err")).string();
+  const int status = std::system((std::string(RT_RENDER_BIN) + " " + args + " 2>" + err_file).c_str());
+  CliRun r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = read_file(err_file);
+  fs::remove(err_file);
+  return r;
+}
+
+// Pixels of a binary PPM that are not black (the default background).
+int lit_pixels(const std::string& ppm) {
+  std::istringstream in(ppm);
+  std::string magic;
+  int w = 0, h = 0, maxval = 0;
+  in >> magic >> w >> h >> maxval;
+  in.get();
+  if (magic != "P6" || w <= 0 || h <= 0) return -1;
+  std::string px(static_cast<std::size_t>(w) * h * 3, '\0');
+  in.read(px.data(), static_cast<std::streamsize>(px.size()));
+  int lit = 0;
+  for (std::size_t i = 0; i + 2 < px.size(); i += 3) lit += (px[i] | px[i + 1] | px[i + 2]) != 0 ? 1 : 0;
+  return lit;
+}
+
+TEST(GltfSceneCli, ValidModelsRenderThroughTheCli) {
+  if (!fs::exists(kModels)) GTEST_SKIP() << "assimp-testmodels is not installed";
+  const fs::path out = fs::temp_directory_path() / ("rt-gltf-cli-" + std::to_string(::getpid()) + ".ppm");
+  for (const char* rel : {"2CylinderEngine-glTF-Binary/2CylinderEngine.glb", "BoxBadNormals-glTF-Binary/BoxBadNormals.glb",
+                          "BoxTexcoords-glTF/boxTexcoords.gltf", "BoxTextured-glTF-Binary/BoxTextured.glb",
+                          "BoxTextured-glTF-Embedded/BoxTextured.gltf", "BoxTextured-glTF/BoxTextured.gltf",
+                          "BoxTextured-glTF-pbrSpecularGlossiness/BoxTextured.gltf",
+                          "BoxTextured-glTF-techniqueWebGL/BoxTextured.gltf", "ClearCoat-glTF/ClearCoatTest.gltf",
+                          "cameras/Cameras.gltf", "glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf",
+                          "simple_skin/simple_skin.gltf", "textureTransform/TextureTransformTest.gltf",
+                          "glTF-Asset-Generator/Mesh_PrimitiveMode/Mesh_PrimitiveMode_06.gltf",
+                          "glTF-Asset-Generator/Mesh_PrimitiveMode/Mesh_PrimitiveMode_13.gltf",
+                          "issue_3269/texcoord_crash.gltf"}) {
+    // Flat: a pixel is its object's colour, so a hit shows whatever the
+    // material (glTF's default one is a white mirror, black on a black sky).
+    const CliRun r = rt_render((kModels / rel).string() + " " + out.string() + " --size 32x24 --threads 2 --integrator flat");
+    EXPECT_EQ(r.exit_code, 0) << rel << "\n" << r.err;
+    EXPECT_GT(lit_pixels(read_file(out)), 0) << rel << ": nothing but background";
+    const CliRun whitted = rt_render((kModels / rel).string() + " " + out.string() + " --size 32x24 --threads 2");
+    EXPECT_EQ(whitted.exit_code, 0) << rel << "\n" << whitted.err;
+  }
+  fs::remove(out);
+}
+
+TEST(GltfSceneCli, BrokenModelsExitTwoNamingThePointer) {
+  if (!fs::exists(kModels)) GTEST_SKIP() << "assimp-testmodels is not installed";
+  const fs::path out = fs::temp_directory_path() / ("rt-gltf-cli-bad-" + std::to_string(::getpid()) + ".png");
+  for (const auto& [rel, pointer] : std::vector<std::pair<const char*, const char*>>{
+           {"IndexOutOfRange/IndexOutOfRange.gltf", "error: /accessors/0: index 0 is 255"},
+           {"MissingBin/BoxTextured.gltf", "error: /buffers/0/uri"},
+           {"RecursiveNodes/RecursiveNodes.gltf", "error: /nodes/1/children/0"}}) {
+    const CliRun r = rt_render((kModels / rel).string() + " " + out.string() + " --size 32x24");
+    EXPECT_EQ(r.exit_code, 2) << rel << "\n" << r.err;
+    EXPECT_NE(r.err.find(pointer), std::string::npos) << rel << "\n" << r.err;
+  }
+  EXPECT_FALSE(fs::exists(out));
+  const CliRun nosize = rt_render((kModels / "BoxTextured-glTF-Binary/BoxTextured.glb").string() + " " + out.string());
+  EXPECT_EQ(nosize.exit_code, 2);
+  EXPECT_NE(nosize.err.find("--size"), std::string::npos) << nosize.err;
+}
