@@ -396,6 +396,29 @@ TEST(RedisCluster, SixteenSamplesAreByteIdenticalOnOneAndTwoWorkersWithPreviewsF
   EXPECT_LT(preview_at, events.find("event: done")) << events.substr(0, 2000);
 }
 
+// A glTF job goes through the shared queue as the canonical JSON of its
+// scene (meshes included): a worker renders it to the bytes rt-render makes
+// of the same file.
+TEST(RedisCluster, GltfJobRendersOnAWorkerAsTheCliDoes) {
+  RedisServer redis("gltf");
+  ServerProcess a({"--redis", redis.url(), "--tile-workers", "1"}, "redis_gltf_a");
+  auto w = start_worker(redis, {"--tile-workers", "1"}, "redis_gltf_w");
+  auto c = a.client();
+  const std::string file = std::string(RT_EXAMPLES_DIR) + "/mesh-cube.gltf";
+  auto r = c.Post("/v1/jobs?width=96&height=64&samples=2", read_file(file), "model/gltf+json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 202) << r->body;
+  const std::string id = json::parse(r->body)["id"];
+  const json done = poll_terminal(c, id, std::chrono::seconds(60));
+  ASSERT_EQ(done["state"], "succeeded") << done.dump();
+
+  const std::filesystem::path out = std::filesystem::path(RT_TEST_ARTIFACTS) / "redis" / "gltf.png";
+  std::filesystem::create_directories(out.parent_path());
+  const std::string cmd = std::string(RT_RENDER_BIN) + " " + file + " " + out.string() + " --size 96x64 --samples 2 2>/dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  EXPECT_TRUE(png_of(c, id) == read_file(out.string())) << "the worker's PNG differs from rt-render's";
+}
+
 TEST(RedisCluster, WorkerOnlyNeedsRedis) {
   const std::string cmd = std::string(RT_SERVER_BIN) + " --worker-only 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
