@@ -14,6 +14,7 @@
 #include <iterator>
 #include <regex>
 #include <string_view>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -26,6 +27,7 @@
 #include "api/route_table.h"
 #include "api/scene_codec.h"
 #include "core/flip.h"
+#include "core/integrator_name.h"
 #include "core/image_compare.h"
 #include "core/image_io.h"
 #include "core/image_thumbnail.h"
@@ -460,9 +462,11 @@ struct HttpApi::Impl {
     SceneEncoding enc;
     if (mt == "application/json") enc = SceneEncoding::json;
     else if (mt == "text/plain") enc = SceneEncoding::text;
+    else if (mt == "model/gltf-binary" || mt == "model/gltf+json") enc = SceneEncoding::gltf;
     else {
       s.problem = problem(ErrorKind::unsupported_media_type,
-                          "Content-Type must be application/json (JSON scene) or text/plain (course text scene), not '" +
+                          "Content-Type must be application/json (JSON scene), text/plain (course text scene), "
+                          "model/gltf-binary (GLB) or model/gltf+json (glTF with data: URIs), not '" +
                               mt.substr(0, 100) + "'");
       return s;
     }
@@ -510,12 +514,38 @@ struct HttpApi::Impl {
       }
       ro.seed = seed;
     }
+    if (samples) opt.overrides.samples = static_cast<int>(*samples);  // the query overrides the scene's SAMPLES
+    // The image size and ray depth a glTF needs (the other encodings: overrides).
+    for (const auto& [name, limit, slot] :
+         {std::tuple{"width", cfg.limits.max_width, &opt.overrides.width},
+          std::tuple{"height", cfg.limits.max_height, &opt.overrides.height},
+          std::tuple{"ray_depth", cfg.limits.max_ray_depth, &opt.overrides.ray_depth}}) {
+      if (!req.has_param(name)) continue;
+      const auto v = parse_int(req.get_param_value(name));
+      if (!v || *v < 1) {
+        s.problem = problem(ErrorKind::bad_request, std::string(name) + " must be an integer of at least 1");
+        return s;
+      }
+      if (*v > limit) {
+        s.problem = problem(ErrorKind::payload_too_large, std::string(name) + " " + std::to_string(*v) +
+                                                              " exceeds the limit of " + std::to_string(limit));
+        return s;
+      }
+      *slot = static_cast<int>(*v);
+    }
+    if (req.has_param("integrator")) {
+      const auto integrator = integrator_from_name(req.get_param_value("integrator"));
+      if (!integrator) {
+        s.problem = problem(ErrorKind::bad_request, "integrator must be whitted, flat or path");
+        return s;
+      }
+      opt.overrides.integrator = *integrator;
+    }
     SceneDecode d = decode_scene(req.body, enc, opt);
     if (!d.ok()) {
       s.problem = scene_problem(d);
       return s;
     }
-    if (samples) d.scene->samples = static_cast<int>(*samples);  // the query overrides the scene's SAMPLES
     s.request.key = scene_key(*d.scene, ro);
     s.request.scene = std::move(*d.scene);
     s.request.options = ro;
@@ -1166,13 +1196,14 @@ struct HttpApi::Impl {
       for (const auto& e : std::filesystem::directory_iterator(cfg.examples_dir, ec)) {
         const std::string n = e.path().filename().string();
         const std::string ext = e.path().extension().string();
-        if (e.is_regular_file(ec) && (ext == ".txt" || ext == ".json") && n[0] != '.') names.push_back(n);
+        if (e.is_regular_file(ec) && (ext == ".txt" || ext == ".json" || ext == ".gltf") && n[0] != '.') names.push_back(n);
       }
     }
     std::sort(names.begin(), names.end());
     for (const auto& n : names) {
+      const std::string ext = std::filesystem::path(n).extension().string();
       arr.push_back({{"name", n},
-                     {"encoding", n.size() > 5 && n.substr(n.size() - 5) == ".json" ? "json" : "text"},
+                     {"encoding", ext == ".json" ? "json" : ext == ".gltf" ? "gltf" : "text"},
                      {"url", "/v1/examples/" + n}});
     }
     send_json(res, 200, {{"examples", std::move(arr)}});
@@ -1182,13 +1213,14 @@ struct HttpApi::Impl {
     const std::string name = req.matches[1];
     const bool json = name.size() > 5 && name.substr(name.size() - 5) == ".json";
     const bool text = name.size() > 4 && name.substr(name.size() - 4) == ".txt";
-    if (cfg.examples_dir.empty() || name[0] == '.' || (!json && !text)) {
+    const bool gltf = name.size() > 5 && name.substr(name.size() - 5) == ".gltf";  // with data: URIs
+    if (cfg.examples_dir.empty() || name[0] == '.' || (!json && !text && !gltf)) {
       return write_problem(res, problem(ErrorKind::not_found, "no example " + name));
     }
     std::ifstream in(std::filesystem::path(cfg.examples_dir) / name, std::ios::binary);
     if (!in) return write_problem(res, problem(ErrorKind::not_found, "no example " + name));
     std::string body((std::istreambuf_iterator<char>(in)), {});
-    res.set_content(std::move(body), json ? "application/json" : "text/plain; charset=utf-8");
+    res.set_content(std::move(body), json ? "application/json" : gltf ? "model/gltf+json" : "text/plain; charset=utf-8");
   }
 };
 

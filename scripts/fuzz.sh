@@ -17,7 +17,11 @@ cd "$root"
 seconds="${1:-30}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(scene_text scene_triangles scene_json scene_validate decode_image http)
+default_set=0
+if [ ${#targets[@]} -eq 0 ]; then
+  targets=(scene_text scene_triangles scene_json scene_validate decode_image http gltf)
+  default_set=1
+fi
 build="$root/build-fuzz"
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
@@ -27,7 +31,7 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
 fi
 cmake --build --preset fuzz >"$log" 2>&1 || { cat "$log" >&2; exit 1; }
 
-declare -A dict=([scene_text]=scene_text [scene_triangles]=scene_text [scene_json]=scene_json [scene_validate]=scene [decode_image]=image [http]=http)
+declare -A dict=([scene_text]=scene_text [scene_triangles]=scene_text [scene_json]=scene_json [scene_validate]=scene [decode_image]=image [http]=http [gltf]=gltf)
 declare -A seeds=(
   [scene_text]="tests/fuzz/seeds/text tests/data/course server/examples"
   [scene_triangles]="tests/fuzz/seeds/triangles"
@@ -35,8 +39,9 @@ declare -A seeds=(
   [scene_validate]="tests/fuzz/seeds/text tests/fuzz/seeds/json tests/data/course tests/data/scenes server/examples"
   [decode_image]="tests/fuzz/seeds/image tests/data/course"
   [http]="tests/fuzz/seeds/http"
+  [gltf]="tests/fuzz/seeds/gltf"
 )
-declare -A max_len=([scene_text]=8192 [scene_triangles]=8192 [scene_json]=8192 [scene_validate]=8192 [decode_image]=65536 [http]=8192)
+declare -A max_len=([scene_text]=8192 [scene_triangles]=8192 [scene_json]=8192 [scene_validate]=8192 [decode_image]=65536 [http]=8192 [gltf]=16384)
 
 # The two course-text targets share one target's time (half each), so the
 # stage takes no longer for the second (scene_triangles: homework 5's
@@ -61,9 +66,17 @@ run_target() {
 }
 
 # As many fuzzers at once as there are cores (RT_FUZZ_JOBS to change it):
-# each is single-threaded, so the six targets (two of them 15 s) take 75-90 s
-# on 2 cores.
+# each is single-threaded.
 jobs="${RT_FUZZ_JOBS:-$(nproc)}"
+# The default set keeps the stage's budget (./test.sh's): the fuzzing time of
+# five targets at SECONDS each, about 90 s on 2 cores. When more targets
+# share it (gltf: the glTF decoder), each full one runs SECONDS x 5 / (their
+# count in full targets): 25 s and the two text ones 12 s for seven today.
+if [ "$default_set" = 1 ]; then
+  halves=0
+  for t in "${targets[@]}"; do halves=$(( halves + 2 / ${share[$t]:-1} )); done
+  [ "$halves" -gt 10 ] && seconds=$(( seconds * 10 / halves ))
+fi
 running=0
 for t in "${targets[@]}"; do
   rm -f "$build/fuzz-$t.rc"
