@@ -1,7 +1,12 @@
 #include "core/triangle_bvh.h"
 
+#include <algorithm>
+#include <atomic>
 #include <cassert>
+#include <span>
+#include <thread>
 #include <cmath>
+#include <utility>
 
 #include <glm/geometric.hpp>
 
@@ -13,8 +18,99 @@ bool triangle_has_area(const glm::vec3& a, const glm::vec3& b, const glm::vec3& 
   return std::isfinite(len2) && len2 > 0.0f && std::isfinite(a.x + a.y + a.z + b.x + b.y + b.z + c.x + c.y + c.z);
 }
 
+namespace {
+
+// Leaves are tested four triangles at a time (single rays), so the SAH
+// costs a leaf by its groups of four.
+constexpr int kLeafLanes = 4;
+
+// The triangle indices [0, n) cut into 4 quarters by two rounds of median
+// splits on the centres' longest axis (std::nth_element: the same cut for
+// the same input, whatever the thread count).
+std::vector<std::uint32_t> quarter_split(std::span<const Aabb> boxes, std::size_t cut[5]) {
+  std::vector<std::uint32_t> ids(boxes.size());
+  for (std::uint32_t i = 0; i < ids.size(); ++i) ids[i] = i;
+  auto split = [&](std::size_t lo, std::size_t hi) {
+    Aabb c;
+    for (std::size_t i = lo; i < hi; ++i) c.grow(boxes[ids[i]].center());
+    const glm::vec3 e = c.hi - c.lo;
+    const int axis = e.x >= e.y && e.x >= e.z ? 0 : (e.y >= e.z ? 1 : 2);
+    const std::size_t mid = lo + (hi - lo) / 2;
+    std::nth_element(ids.begin() + static_cast<std::ptrdiff_t>(lo), ids.begin() + static_cast<std::ptrdiff_t>(mid),
+                     ids.begin() + static_cast<std::ptrdiff_t>(hi), [&](std::uint32_t a, std::uint32_t b) {
+                       const float ca = boxes[a].center()[axis], cb = boxes[b].center()[axis];
+                       return ca < cb || (ca == cb && a < b);
+                     });
+    return mid;
+  };
+  cut[0] = 0;
+  cut[4] = ids.size();
+  cut[2] = split(0, ids.size());
+  cut[1] = split(0, cut[2]);
+  cut[3] = split(cut[2], ids.size());
+  return ids;
+}
+
+}  // namespace
+
+// Past kParallelMin triangles: four subtrees over the quarters of
+// quarter_split, built on up to four threads, under one root node (the
+// same tree for any thread count; the top two levels are median splits
+// rather than SAH ones, which for a mesh of many small triangles costs
+// little). Smaller meshes: one SAH build.
+Bvh4 TriangleBvh::build_tree(std::span<const Aabb> boxes) {
+  if (boxes.size() < kParallelMin) return Bvh4::build(boxes, kLeafLanes);
+  std::size_t cut[5];
+  const std::vector<std::uint32_t> ids = quarter_split(boxes, cut);
+  Bvh4 part[4];
+  auto build_part = [&](int q) {
+    std::vector<Aabb> sub;
+    sub.reserve(cut[q + 1] - cut[q]);
+    for (std::size_t i = cut[q]; i < cut[q + 1]; ++i) sub.push_back(boxes[ids[i]]);
+    part[q] = Bvh4::build(sub, kLeafLanes);
+  };
+  const unsigned threads = std::min(4u, std::max(1u, std::thread::hardware_concurrency()));
+  {
+    std::vector<std::thread> pool;
+    std::atomic<int> next{0};
+    auto work = [&] {
+      for (int q = next++; q < 4; q = next++) build_part(q);
+    };
+    for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+    for (std::thread& t : pool) t.join();
+  }
+  Bvh4 out;
+  std::size_t nodes = 1;
+  for (const Bvh4& p : part) nodes += p.nodes.size();
+  out.nodes.reserve(nodes);
+  out.nodes.emplace_back();
+  out.order.resize(boxes.size());
+  for (int q = 0; q < 4; ++q) {
+    const auto node_base = static_cast<std::uint32_t>(out.nodes.size());
+    const auto slot_base = static_cast<std::uint32_t>(cut[q]);
+    for (Bvh4Node n : part[q].nodes) {
+      for (std::uint32_t& code : n.child) {
+        if (code == 0) continue;  // an unused slot (no child is node 0 of a part)
+        code = (code & kLeafBit) != 0 ? code + slot_base : code + node_base;
+      }
+      out.nodes.push_back(n);
+    }
+    for (std::size_t i = 0; i < part[q].order.size(); ++i) out.order[cut[q] + i] = ids[cut[q] + part[q].order[i]];
+    Aabb box;
+    for (std::size_t i = cut[q]; i < cut[q + 1]; ++i) box.grow(boxes[ids[i]]);
+    for (int a = 0; a < 3; ++a) {
+      out.nodes[0].bounds[a * 2][q] = box.lo[a];
+      out.nodes[0].bounds[a * 2 + 1][q] = box.hi[a];
+    }
+    out.nodes[0].child[q] = node_base;
+    out.depth = std::max(out.depth, part[q].depth + 1);
+  }
+  return out;
+}
+
 TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count, const std::uint32_t* indices,
-                         std::size_t triangle_count)
+                         std::size_t triangle_count, Layout layout)
     : positions_(positions) {
   std::vector<Aabb> boxes;
   std::vector<std::uint32_t> kept;
@@ -37,21 +133,56 @@ TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count,
     boxes.push_back(box);
     kept.push_back(static_cast<std::uint32_t>(i));
   }
-  // Leaves are tested four triangles at a time (single rays), so the SAH
-  // costs a leaf by its groups of four.
-  tree_ = Bvh4::build(boxes, 4);
+  tree_ = build_tree(boxes);
   assert(tree_.stack_needed() <= kTraversalStack);
-  records_.resize(kept.size());
-  for (std::size_t slot = 0; slot < kept.size(); ++slot) {
-    const std::uint32_t t = kept[tree_.order[slot]];
-    records_[slot] = TriangleRecord{{indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]}, t};
+  if (layout == Layout::automatic) layout = kept.size() <= kCopyLimit ? Layout::copied : Layout::indexed;
+  if (layout == Layout::indexed) {
+    records_.resize(kept.size());
+    for (std::size_t slot = 0; slot < kept.size(); ++slot) {
+      const std::uint32_t t = kept[tree_.order[slot]];
+      records_[slot] = TriangleRecord{{indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]}, t};
+    }
+  } else {
+    // Each leaf placed so that it spans as few blocks as it can (a leaf of
+    // up to four in one block, a larger one from a block's start): one
+    // kernel call a block. Unused lanes keep all-zero vertices (zero area,
+    // never hit; the leaf's lane mask drops them anyway).
+    std::size_t cursor = 0;
+    std::vector<std::pair<std::uint32_t*, std::size_t>> moves;  // leaf code, its new first slot
+    for (Bvh4Node& node : tree_.nodes) {
+      for (std::uint32_t& code : node.child) {
+        if ((code & kLeafBit) == 0) continue;
+        const std::uint32_t count = (code & ~kLeafBit) >> kCountShift;
+        if (count > 4 || cursor % 4 + count > 4) cursor = (cursor + 3) / 4 * 4;
+        moves.emplace_back(&code, cursor);
+        cursor += count;
+      }
+    }
+    blocks_.assign((cursor + 3) / 4, TriangleBlock{});
+    for (const auto& [code, slot0] : moves) {
+      const std::uint32_t first = *code & kFirstMask, count = (*code & ~kLeafBit) >> kCountShift;
+      for (std::uint32_t i = 0; i < count; ++i) {
+        const std::uint32_t t = kept[tree_.order[first + i]];
+        const std::size_t slot = slot0 + i;
+        TriangleBlock& b = blocks_[slot / 4];
+        const std::size_t lane = slot % 4;
+        for (int k = 0; k < 3; ++k) {
+          const glm::vec3& p = positions[indices[3 * t + static_cast<std::size_t>(k)]];
+          for (int a = 0; a < 3; ++a) b.v[k * 3 + a][lane] = p[a];
+        }
+        b.prim[lane] = t;
+      }
+      assert(slot0 <= kFirstMask);
+      *code = kLeafBit | count << kCountShift | static_cast<std::uint32_t>(slot0);
+    }
   }
   tree_.order = {};  // the records carry the triangle index
   tree_.nodes.shrink_to_fit();
 }
 
 std::size_t TriangleBvh::bytes() const {
-  return tree_.nodes.capacity() * sizeof(Bvh4Node) + records_.capacity() * sizeof(TriangleRecord);
+  return tree_.nodes.capacity() * sizeof(Bvh4Node) + records_.capacity() * sizeof(TriangleRecord) +
+         blocks_.capacity() * sizeof(TriangleBlock);
 }
 
 }  // namespace rt
