@@ -90,16 +90,23 @@ class TextDecoder {
 
  private:
   // A 200k-TRIANGLE scene would otherwise copy its objects some 18 times
-  // as the vector grows: room for every NEW_PRIMITIVE (a cheap search),
-  // never more than the limits allow.
-  void reserve_objects() {
-    const auto cap = static_cast<std::size_t>(
-        std::min<std::int64_t>(opt_.limits.max_objects + opt_.limits.max_triangles + 1, std::int64_t{1} << 24));
+  // as the vector grows: room for every NEW_PRIMITIVE (a cheap search), but
+  // no more than the limits let through: the TRIANGLEs up to max_triangles
+  // and max_objects others (10^6 BOX primitives reserve 10^5).
+  static std::size_t occurrences(std::string_view text, std::string_view word, std::size_t cap) {
     std::size_t n = 0;
-    for (std::size_t at = text_.find("NEW_PRIMITIVE"); at != std::string_view::npos && n < cap;
-         at = text_.find("NEW_PRIMITIVE", at + 13)) {
+    for (std::size_t at = text.find(word); at != std::string_view::npos && n < cap; at = text.find(word, at + word.size())) {
       ++n;
     }
+    return n;
+  }
+
+  void reserve_objects() {
+    constexpr auto kCap = std::size_t{1} << 24;
+    const auto limit = [](std::int64_t v) { return static_cast<std::size_t>(std::clamp<std::int64_t>(v, 0, kCap)); };
+    const std::size_t primitives = occurrences(text_, "NEW_PRIMITIVE", kCap);
+    const std::size_t triangles = occurrences(text_, "TRIANGLE", limit(opt_.limits.max_triangles));
+    const std::size_t n = std::min(primitives, triangles + limit(opt_.limits.max_objects));
     scene_.objects.reserve(n);
     object_line_.reserve(n);
     object_shape_line_.reserve(n);

@@ -9,6 +9,7 @@
 #include <iterator>
 #include <regex>
 #include <set>
+#include <tuple>
 #include <string>
 #include <utility>
 #include <vector>
@@ -455,9 +456,48 @@ TEST(SceneSchema, AllowedKeysAreTheKeysTheDecoderKnows) {
       const bool unknown = has_error_at(d, where + "/" + key, "unknown key");
       EXPECT_EQ(unknown, !props.contains(key)) << where << " key " << key;
     }
-    // Every documented key is in the every-key scene, so each is accepted there.
+    // Every documented key is in the every-key scene, so each is accepted
+    // there; but "meshes", whose index ranges no schema can check (the
+    // mutations of validate_openapi.py would find the two disagreeing): the
+    // mesh keys have their own scene below.
     for (const auto& [k, v] : props.items()) {
+      if (where.empty() && k == "meshes") continue;
       EXPECT_TRUE(base.at(json::json_pointer(where)).contains(k)) << where << "/" << k << " missing from every-key.json";
+    }
+  }
+}
+
+TEST(SceneSchema, MeshKeysAreTheKeysTheDecoderKnows) {
+  const auto data = std::filesystem::path(RT_API_TEST_DATA) / "valid";
+  const json own = json::parse(read_text(data / "triangle-and-mesh.json"));
+  const json shared = json::parse(read_text(data / "shared-mesh.json"));
+  ASSERT_TRUE(rt::api::decode_json_scene(own.dump()).ok());
+  ASSERT_TRUE(rt::api::decode_json_scene(shared.dump()).ok());
+  const json& d = scene_defs();
+  const std::vector<std::tuple<const json*, std::string, const json*>> cases = {
+      {&own, "/objects/0", &d.at("triangle")},
+      {&own, "/objects/1", &d.at("mesh")},
+      {&shared, "/objects/1", &d.at("mesh")},
+      {&shared, "/meshes/0", &d.at("mesh_data")}};
+  for (const auto& [base, where, schema] : cases) {
+    const json& props = schema->at("properties");
+    for (const std::string key : {"bogus", "vertices", "positions", "indices", "normals", "mesh", "linear", "radii",
+                                  "position", "rotation", "color", "emission", "material", "ior", "type", "meshes"}) {
+      json scene = *base;
+      json& obj = scene.at(json::json_pointer(where));
+      if (obj.contains(key)) continue;
+      obj[key] = json::array({1, 1, 1});
+      const rt::api::SceneDecode dec = rt::api::decode_json_scene(scene.dump());
+      EXPECT_EQ(has_error_at(dec, where + "/" + key, "unknown key"), !props.contains(key)) << where << " key " << key;
+    }
+    // Each documented key is in one of the two scenes ("mesh" and the arrays exclude each other).
+    for (const auto& [k, v] : props.items()) {
+      const auto has = [&](const json& scene) {
+        const json::json_pointer p(where);
+        return scene.contains(p) && scene.at(p).contains(k);
+      };
+      EXPECT_TRUE(has(own) || has(shared))
+          << where << "/" << k;
     }
   }
 }
@@ -496,6 +536,8 @@ TEST(SceneSchema, DefaultsAreTheDecodersDefaults) {
       // The keys of homework 3 are left out at their defaults, so older
       // scenes keep their canonical bytes and job keys (api/scene_json.cpp).
       if ((k == "samples" || k == "emission") && !encoded.contains(k)) continue;
+      // "meshes" is written only when a mesh is placed twice (or out of order).
+      if (k == "meshes" && !encoded.contains(k)) continue;
       ++with_default;
       EXPECT_TRUE(encoded.contains(k)) << where << "/" << k;
       if (encoded.contains(k)) {
