@@ -20,6 +20,7 @@
 #include "api/openapi.h"
 #include "api/route_table.h"
 #include "api/scene_json.h"
+#include "api/scene_text.h"
 
 #ifdef RT_HAVE_RT_API
 #include "api/job_json.h"
@@ -113,6 +114,19 @@ TEST(OpenApi, IsOpenApi31WithInfo) {
   EXPECT_TRUE(std::regex_match(doc.at("openapi").get<std::string>(), std::regex(R"(3\.1\.\d+)")));
   EXPECT_FALSE(doc.at("info").at("title").get<std::string>().empty());
   EXPECT_FALSE(doc.at("info").at("version").get<std::string>().empty());
+}
+
+TEST(OpenApi, SceneRequestExamplesDecode) {
+  const json& content = openapi_document().at("components").at("requestBodies").at("Scene").at("content");
+  int n = 0;
+  for (const auto& [name, example] : content.at("application/json").at("examples").items()) {
+    const rt::api::SceneDecode d = rt::api::decode_json_scene(example.at("value").dump());
+    EXPECT_TRUE(d.ok()) << name;
+    ++n;
+  }
+  EXPECT_GT(n, 0);
+  const rt::api::SceneDecode t = rt::api::decode_text_scene(content.at("text/plain").at("example").get<std::string>());
+  EXPECT_TRUE(t.ok());
 }
 
 TEST(OpenApi, PathsAndMethodsAreExactlyTheRouteTable) {
