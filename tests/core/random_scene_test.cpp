@@ -104,6 +104,13 @@ TEST(RandomScene, HomeworkFiveDecodesWithItsTriangles) {
     EXPECT_EQ(triangles, written) << seed;
     for (const auto& w : d.warnings) EXPECT_EQ(w.message.find("zero area"), std::string::npos) << seed;
     decoded_triangles += static_cast<int>(triangles);
+    if (seed < 20) {  // and they render (small, one sample: the triangle BVH's path, not its image)
+      Scene s = *d.scene;
+      s.width = 16;
+      s.height = 12;
+      s.samples = 1;
+      ASSERT_EQ(render_8bit(s, 1).rgb.size(), 16u * 12u * 3u) << seed;
+    }
   }
   EXPECT_GT(decoded_triangles, 100);
 }

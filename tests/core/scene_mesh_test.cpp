@@ -483,6 +483,26 @@ TEST(SceneMeshRoundTrip, json_mesh_scene_is_a_fixed_point_with_exact_floats) {
   EXPECT_EQ(api::encode_json_scene(*back.scene), canonical);
 }
 
+TEST(SceneMeshRoundTrip, text_and_its_json_render_the_same_bytes) {
+  for (const char* name : {"practice5_1", "practice5_2"}) {
+    const auto s = load_course_scene(name);
+    ASSERT_TRUE(s) << name;
+    const SceneDecode back = decode_json_scene(api::encode_json_scene(*s).dump());
+    ASSERT_TRUE(back.ok()) << issues(back.errors);
+    Scene a = *s, b = *back.scene;
+    for (Scene* x : {&a, &b}) {
+      x->width = 48;
+      x->height = 36;
+      x->samples = 2;
+    }
+    const Image8 ia = render_8bit(a, 1), ib = render_8bit(b, 2);
+    EXPECT_EQ(ia.rgb, ib.rgb) << name;
+    std::size_t lit = 0;
+    for (const auto v : ia.rgb) lit += v > 0;
+    EXPECT_GT(lit, ia.rgb.size() / 4) << name;  // not a black image
+  }
+}
+
 TEST(SceneMeshRoundTrip, a_mesh_placed_twice_is_written_once) {
   // As a glTF mesh used by two nodes decodes: one Scene::meshes entry, two objects.
   Scene s;
