@@ -3,8 +3,8 @@
 #
 # Builds the libFuzzer targets of tests/fuzz (clang, ASan + UBSan, the "fuzz"
 # preset, into build-fuzz/) and runs each for SECONDS_PER_TARGET (default 30;
-# scene_text and scene_triangles half of it each) with a 1 s timeout per input and a 512 MB memory limit. Fails on any crash,
-# leak, timeout or out-of-memory; the input that did it is left under
+# scene_text and scene_triangles half of it each) with a 1 s timeout per
+# input and a 512 MB memory limit. Fails on any crash, leak, timeout or out-of-memory; the input that did it is left under
 # build-fuzz/artifacts/TARGET/ (copy it into tests/fuzz/regressions/TARGET/
 # once fixed: the CTest tests fuzz.replay.* replay that folder in every build).
 # The corpus grows across runs in build-fuzz/corpus/TARGET/.
