@@ -86,6 +86,8 @@ glm::vec3 random_target(const Object& o, Random& rnd) {
     }
     case ShapeType::ellipsoid: local = o.size * rnd.in_ball(); break;
     case ShapeType::box: local = o.size * rnd.in_cube(1.0f); break;
+    case ShapeType::triangle:  // these scenes are analytic (triangles: triangle_test.cpp)
+    case ShapeType::mesh: local = glm::vec3(0.0f); break;
   }
   return o.position + q * local;
 }
