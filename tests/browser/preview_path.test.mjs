@@ -10,9 +10,9 @@ import { withApp, openApp, waitForState, screenshot } from './harness.mjs';
 const T = 'preview_path';
 
 // A diffuse floor and ball under an emitting box: SCENE.md §8 (SAMPLES and
-// EMISSION, no lights: path-traced), ~2 s on one render thread.
+// EMISSION, no lights: path-traced), ~5 s on one render thread (at 320x240 a quiet machine finished it before the browser had fetched two previews).
 const SCENE = [
-  'DIMENSIONS 320 240', 'SAMPLES 64', 'RAY_DEPTH 4', 'BG_COLOR 0.1 0.1 0.1',
+  'DIMENSIONS 480 360', 'SAMPLES 64', 'RAY_DEPTH 4', 'BG_COLOR 0.1 0.1 0.1',
   'CAMERA_POSITION 0 1 4', 'CAMERA_RIGHT 1 0 0', 'CAMERA_UP 0 1 0', 'CAMERA_FORWARD 0 0 -1', 'CAMERA_FOV_X 1.2',
   'NEW_PRIMITIVE', 'PLANE 0 1 0', 'COLOR 0.8 0.8 0.8',
   'NEW_PRIMITIVE', 'ELLIPSOID 0.5 0.5 0.5', 'POSITION 0 0.5 0', 'COLOR 0.9 0.3 0.3',

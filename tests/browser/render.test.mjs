@@ -88,6 +88,9 @@ test('render practice2 from the example menu', { timeout: 110000 }, async () => 
     assert.equal(await page.textContent('#exposure-value'), '+1.5');
     const brighter = await sample();
     assert.ok(brighter > before * 1.1, `exposure +1.5: ${before} -> ${brighter}`);
+    // The touch starts the fetch; its resource-timing entry appears when the
+    // body has arrived, which may be after the PNG-based tone map is shown.
+    await page.waitForFunction(() => performance.getEntriesByType('resource').some((e) => /image\.f32/.test(e.name)), null, { timeout: 30000 });
     assert.equal(await f32Fetched(), 1);
     assert.equal(await page.getAttribute('#viewer', 'data-mode'), 'gl');
     assert.equal(await page.getAttribute('#viewer', 'data-showing'), 'gl');
