@@ -26,8 +26,13 @@ constexpr std::uint32_t kNoObject = std::numeric_limits<std::uint32_t>::max();
 
 // A vec3 into an SSE register without reading past it (x, y by one 8-byte
 // load, z by a 4-byte one): the positions array may end right after it.
+// The 8 bytes go through memcpy: a vec3 is only 4-byte aligned, and
+// _mm_load_sd's double* promises 8 (UBSan: misaligned load); the compiler
+// still emits one movsd.
 [[gnu::always_inline]] inline __m128 load3(const glm::vec3& p) {
-  const __m128 xy = _mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(&p.x)));
+  double xy_bits;
+  std::memcpy(&xy_bits, &p.x, sizeof xy_bits);
+  const __m128 xy = _mm_castpd_ps(_mm_set_sd(xy_bits));
   return _mm_movelh_ps(xy, _mm_load_ss(&p.z));
 }
 
