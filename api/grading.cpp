@@ -63,9 +63,11 @@ std::string fixed(double v, int digits) {
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
   return buf;
 }
-}  // namespace
 
-CaseVerdict grade_images(const Image8& reference, const Image8& candidate, const GradingPolicy& policy) {
+// What every case reports whichever way it is judged: the compare metrics,
+// FLIP and both maps; or, for a candidate of the wrong size, only the reason
+// (no metrics; `compare` stays empty). Not yet passed.
+CaseVerdict measure_case(const Image8& reference, const Image8& candidate, const GradingPolicy& policy) {
   CaseVerdict v;
   if (reference.width != candidate.width || reference.height != candidate.height) {
     v.reason = "the candidate is " + std::to_string(candidate.width) + "x" + std::to_string(candidate.height) +
@@ -79,12 +81,19 @@ CaseVerdict grade_images(const Image8& reference, const Image8& candidate, const
   v.flip_max = f.max;
   v.diff_png = encode_png(diff_image(candidate, reference, policy.threshold));
   v.flip_png = encode_png(flip_magma(f));
+  return v;
+}
+}  // namespace
+
+CaseVerdict grade_images(const Image8& reference, const Image8& candidate, const GradingPolicy& policy) {
+  CaseVerdict v = measure_case(reference, candidate, policy);
+  if (!v.compare) return v;
   const double share = v.compare->share_over();
   if (share > policy.max_share_over) {
     v.reason = fixed(100 * share, 3) + " % of the pixels differ by more than " + std::to_string(policy.threshold) +
                " (at most " + fixed(100 * policy.max_share_over, 3) + " % allowed)";
-  } else if (f.mean > policy.max_flip) {
-    v.reason = "FLIP " + fixed(f.mean, 4) + " is above the limit " + fixed(policy.max_flip, 4);
+  } else if (v.flip_mean > policy.max_flip) {
+    v.reason = "FLIP " + fixed(v.flip_mean, 4) + " is above the limit " + fixed(policy.max_flip, 4);
   } else {
     v.passed = true;
     v.reason = "within the policy";
@@ -94,19 +103,8 @@ CaseVerdict grade_images(const Image8& reference, const Image8& candidate, const
 
 CaseVerdict grade_noisy(const Image8& reference, const HdrImage& mean, const HdrImage& variance,
                         Integrator integrator, const Image8& candidate, const GradingPolicy& policy) {
-  CaseVerdict v;
-  if (reference.width != candidate.width || reference.height != candidate.height) {
-    v.reason = "the candidate is " + std::to_string(candidate.width) + "x" + std::to_string(candidate.height) +
-               " but the reference is " + std::to_string(reference.width) + "x" + std::to_string(reference.height);
-    return v;
-  }
-  v.compare = compare_images(candidate, reference, policy.threshold);
-  const FlipResult f = flip(reference, candidate);
-  v.flip_mean = f.mean;
-  v.flip_weighted_median = f.weighted_median;
-  v.flip_max = f.max;
-  v.diff_png = encode_png(diff_image(candidate, reference, policy.threshold));
-  v.flip_png = encode_png(flip_magma(f));
+  CaseVerdict v = measure_case(reference, candidate, policy);
+  if (!v.compare) return v;
   v.noise = compare_with_noise(candidate, reference, mean, variance, integrator, policy.noise_k);
   const NoiseCompareResult& n = *v.noise;
   static constexpr const char* kChannel[] = {"red", "green", "blue"};
