@@ -13,6 +13,9 @@
 //     largest magnitude difference / sqrt(2), raised to q_f = 0.5;
 //   error = colour ^ (1 - feature).
 // Image borders are clamped (the edge pixel repeats), as in NVIDIA's tool.
+// tests/core/flip_nvidia_test.cpp holds NVIDIA's own means for a set of
+// ordinary pairs (noise, blur, shift, brightness, unrelated) and checks ours
+// against them (issue 14).
 
 #include <cstdint>
 #include <vector>

@@ -3,6 +3,7 @@
 add_executable(rt_core_tests
   analytic_test.cpp
   flip_test.cpp
+  flip_nvidia_test.cpp
   channel_table_test.cpp
   golden_test.cpp
   identity_test.cpp
