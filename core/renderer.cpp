@@ -79,11 +79,13 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
   // be one pixel's samples, which the packet paths like just as well).
   std::array<Ray, kBatch> rays;
   std::array<PixelSample, kBatch> ids;
+  std::array<glm::vec2, kBatch> uv;  // each sample's point in its pixel
   std::array<glm::vec3, kBatch> colors;
   std::array<float*, kBatch> dest;
   int n = 0;
   auto flush = [&] {
     if (n == 0) return;
+    camera.write_n(ids.data(), uv.data(), n, rays.data());
     integrator->li_batch(rays.data(), ids.data(), n, colors.data());
     for (int i = 0; i < n; ++i) {
       float* d = dest[static_cast<std::size_t>(i)];
@@ -130,8 +132,7 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
       float* pixel = row + static_cast<std::size_t>(x - rect.x0) * 3;
       for (std::uint32_t s = first; s < last; ++s) {
         const PixelSample id{static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(y), s};
-        const glm::vec2 p = sampler.pixel_point(id);
-        rays[static_cast<std::size_t>(n)] = camera.at(x, y, p.x, p.y);
+        uv[static_cast<std::size_t>(n)] = sampler.pixel_point(id);
         ids[static_cast<std::size_t>(n)] = id;
         dest[static_cast<std::size_t>(n)] = pixel;
         if (++n == kBatch) flush();
