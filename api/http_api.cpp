@@ -170,6 +170,19 @@ std::string sse_event(std::string_view event, std::uint64_t id, const nlohmann::
   return "id: " + std::to_string(id) + "\nevent: " + std::string(event) + "\ndata: " + dump_json(data) + "\n\n";
 }
 
+// Where an event stream is: the version last sent (to begin with the client's
+// Last-Event-ID, 0 without one) and whether its last event has gone.
+struct StreamCursor {
+  std::uint64_t seen = 0;
+  bool finished = false;
+};
+
+// The last event of a stream whose job or grading is gone (deleted, expired).
+std::string gone_event(const std::string& id, StreamCursor& c) {
+  c.finished = true;
+  return sse_event("done", c.seen + 1, {{"id", id}, {"state", "gone"}});
+}
+
 }  // namespace
 
 void set_body_over_limit(bool over) { t_body_over_limit = over; }
@@ -778,10 +791,17 @@ struct HttpApi::Impl {
                image_format_mime(ImageFormat::pfm));
   }
 
-  void events(const Request& req, Response& res) {
-    const std::string id = req.matches[1];
-    const StatusLookup l = jobs.status(id);
-    if (missing(res, l.lookup, id)) return;
+  // Starts an event stream (a job's, a grading's): at most cfg.max_streams
+  // open at once (503 with Retry-After past that), resumed after the client's
+  // Last-Event-ID, kept out of caches and proxy buffers, a `retry` frame
+  // first and a heartbeat comment after cfg.heartbeat without an event.
+  // step(cursor, first, out) appends the events after cursor.seen to out
+  // (after a short wait for them unless first: the provider is called again
+  // at once), moves cursor.seen on and sets cursor.finished after the last.
+  // step is called as const (the provider is a std::function): what it
+  // changes between calls lives behind a shared_ptr it captures.
+  template <class Step>
+  void start_event_stream(const Request& req, Response& res, Step step) {
     if (streams.fetch_add(1) >= cfg.max_streams) {
       streams.fetch_sub(1);
       res.set_header("Retry-After", "2");
@@ -789,36 +809,59 @@ struct HttpApi::Impl {
                                                                     std::to_string(cfg.max_streams) + ")"));
     }
     struct Stream {
-      std::uint64_t seen = 0;          // version last sent (or the client's Last-Event-ID)
-      bool started = false, finished = false;
+      StreamCursor cursor;
+      bool started = false;
+      Steady::time_point last_write = Steady::now();
+    };
+    auto s = std::make_shared<Stream>();
+    if (const auto last = parse_int(req.get_header_value("Last-Event-ID")); last && *last > 0) {
+      s->cursor.seen = static_cast<std::uint64_t>(*last);
+    }
+    res.set_header("Cache-Control", "no-cache");
+    res.set_header("X-Accel-Buffering", "no");
+    res.set_chunked_content_provider(
+        "text/event-stream",
+        [this, s, step = std::move(step)](std::size_t, httplib::DataSink& sink) {
+          if (s->cursor.finished) {
+            sink.done();
+            return true;
+          }
+          if (!sink.is_writable()) return false;
+          std::string out;
+          const bool first = !s->started;
+          if (first) {
+            s->started = true;
+            out += "retry: 2000\n\n";
+          }
+          step(s->cursor, first, out);
+          if (out.empty() && Steady::now() - s->last_write >= cfg.heartbeat) out = ": heartbeat\n\n";
+          if (!out.empty()) {
+            if (!sink.write(out.data(), out.size())) return false;
+            s->last_write = Steady::now();
+          }
+          return true;
+        },
+        [this](bool) { streams.fetch_sub(1); });
+  }
+
+  void events(const Request& req, Response& res) {
+    const std::string id = req.matches[1];
+    const StatusLookup l = jobs.status(id);
+    if (missing(res, l.lookup, id)) return;
+    struct Stream {
       std::optional<JobState> state;
       double progress = -1.0;
-      Steady::time_point last_write = Steady::now();
       // Previews: the newest one is sent at most every kPreviewInterval;
       // the ones that came in between are dropped, never queued.
       std::uint64_t preview_sent = 0;  // JobStatus::preview_seq last sent
       bool preview_pending = false;    // a newer one waits for the interval
       Steady::time_point last_preview{};
     };
-    auto s = std::make_shared<Stream>();
-    if (const auto last = parse_int(req.get_header_value("Last-Event-ID")); last && *last > 0) {
-      s->seen = static_cast<std::uint64_t>(*last);
-    }
-    res.set_header("Cache-Control", "no-cache");
-    res.set_header("X-Accel-Buffering", "no");
-    res.set_chunked_content_provider(
-        "text/event-stream",
-        [this, id, s](std::size_t, httplib::DataSink& sink) {
-          if (s->finished) {
-            sink.done();
-            return true;
-          }
-          if (!sink.is_writable()) return false;
-          std::string out;
+    start_event_stream(
+        req, res,
+        [this, id, s = std::make_shared<Stream>()](StreamCursor& c, bool first, std::string& out) {
           StatusLookup now;
-          if (!s->started) {
-            s->started = true;
-            out += "retry: 2000\n\n";
+          if (first) {
             now = jobs.status(id);
           } else {
             // Short waits keep the stream responsive to shutdown and disconnects.
@@ -828,16 +871,15 @@ struct HttpApi::Impl {
                   s->last_preview + kPreviewInterval - Steady::now());
               wait = std::clamp(due, std::chrono::milliseconds(1), wait);
             }
-            now = jobs.wait_for_change(id, s->seen, wait);
+            now = jobs.wait_for_change(id, c.seen, wait);
           }
           if (now.lookup != Lookup::found || !now.status) {
-            out += sse_event("done", s->seen + 1, {{"id", id}, {"state", "gone"}});
-            s->finished = true;
+            out += gone_event(id, c);
           } else {
             const JobStatus& st = *now.status;
             // A preview goes before the state change that came with it
             // (a pass, or success) and before `done`.
-            if (!s->state && st.version <= s->seen) s->preview_sent = std::max(s->preview_sent, st.preview_seq);  // resumed: seen it
+            if (!s->state && st.version <= c.seen) s->preview_sent = std::max(s->preview_sent, st.preview_seq);  // resumed: seen it
             s->preview_pending = st.preview_seq > s->preview_sent &&
                                  (st.state == JobState::running || st.state == JobState::succeeded);
             if (s->preview_pending && Steady::now() - s->last_preview >= kPreviewInterval) {
@@ -846,7 +888,7 @@ struct HttpApi::Impl {
               s->preview_pending = false;
               s->last_preview = Steady::now();
             }
-            if (st.version > s->seen) {
+            if (st.version > c.seen) {
               if (!s->state || *s->state != st.state) {
                 out += sse_event("state", st.version, job_to_json(st));
               } else if (st.progress != s->progress) {
@@ -855,28 +897,21 @@ struct HttpApi::Impl {
               }
               s->state = st.state;
               s->progress = st.progress;
-              s->seen = st.version;
+              c.seen = st.version;
               if (is_terminal(st.state)) {
                 out += sse_event("done", st.version, job_to_json(st));
-                s->finished = true;
+                c.finished = true;
               }
             } else if (!s->state) {
               s->state = st.state;  // resumed at the current version: nothing new to say
               s->progress = st.progress;
               if (is_terminal(st.state)) {
                 out += sse_event("done", st.version, job_to_json(st));
-                s->finished = true;
+                c.finished = true;
               }
             }
           }
-          if (out.empty() && Steady::now() - s->last_write >= cfg.heartbeat) out = ": heartbeat\n\n";
-          if (!out.empty()) {
-            if (!sink.write(out.data(), out.size())) return false;
-            s->last_write = Steady::now();
-          }
-          return true;
-        },
-        [this](bool) { streams.fetch_sub(1); });
+        });
   }
 
   void compare(const Request& req, Response& res) {
@@ -1069,62 +1104,23 @@ struct HttpApi::Impl {
   void grading_events(const Request& req, Response& res) {
     const std::string id = req.matches[1];
     if (!gradings.version(id)) return write_problem(res, problem(ErrorKind::not_found, "no grading " + id));
-    if (streams.fetch_add(1) >= cfg.max_streams) {
-      streams.fetch_sub(1);
-      res.set_header("Retry-After", "2");
-      return write_problem(res, problem(ErrorKind::unavailable, "too many open event streams (limit " +
-                                                                    std::to_string(cfg.max_streams) + ")"));
-    }
-    struct Stream {
-      std::uint64_t seen = 0;
-      bool started = false, finished = false;
-      Steady::time_point last_write = Steady::now();
-    };
-    auto s = std::make_shared<Stream>();
-    if (const auto last = parse_int(req.get_header_value("Last-Event-ID")); last && *last > 0) {
-      s->seen = static_cast<std::uint64_t>(*last);
-    }
-    res.set_header("Cache-Control", "no-cache");
-    res.set_header("X-Accel-Buffering", "no");
-    res.set_chunked_content_provider(
-        "text/event-stream",
-        [this, id, s](std::size_t, httplib::DataSink& sink) {
-          if (s->finished) {
-            sink.done();
-            return true;
-          }
-          if (!sink.is_writable()) return false;
-          std::string out;
-          if (!s->started) {
-            s->started = true;
-            out += "retry: 2000\n\n";
-          } else {
-            // Gradings advance when looked at: look a few times a second.
-            std::this_thread::sleep_for(std::chrono::milliseconds(100));
-          }
-          const auto r = gradings.report(id);
-          if (!r) {
-            out += sse_event("done", s->seen + 1, {{"id", id}, {"state", "gone"}});
-            s->finished = true;
-          } else {
-            const auto v = (*r)["version"].get<std::uint64_t>();
-            const bool done = (*r)["state"] == "succeeded";
-            if (done) {
-              out += sse_event("done", v, *r);
-              s->finished = true;
-            } else if (v > s->seen) {
-              out += sse_event("progress", v, *r);
-            }
-            s->seen = std::max(s->seen, v);
-          }
-          if (out.empty() && Steady::now() - s->last_write >= cfg.heartbeat) out = ": heartbeat\n\n";
-          if (!out.empty()) {
-            if (!sink.write(out.data(), out.size())) return false;
-            s->last_write = Steady::now();
-          }
-          return true;
-        },
-        [this](bool) { streams.fetch_sub(1); });
+    start_event_stream(req, res, [this, id](StreamCursor& c, bool first, std::string& out) {
+      // Gradings advance when looked at: look a few times a second.
+      if (!first) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      const auto r = gradings.report(id);
+      if (!r) {
+        out += gone_event(id, c);
+        return;
+      }
+      const auto v = (*r)["version"].get<std::uint64_t>();
+      if ((*r)["state"] == "succeeded") {
+        out += sse_event("done", v, *r);
+        c.finished = true;
+      } else if (v > c.seen) {
+        out += sse_event("progress", v, *r);
+      }
+      c.seen = std::max(c.seen, v);
+    });
   }
 
   void get_diff(const Request& req, Response& res) {
