@@ -20,6 +20,7 @@
 
 #include "api/grading_service.h"
 #include "api/job_json.h"
+#include "api/metric_text.h"
 #include "api/openapi.h"
 #include "api/problem.h"
 #include "api/problem_types.h"
@@ -424,8 +425,7 @@ struct HttpApi::Impl {
 
   void get_metrics(const Request&, Response& res) {
     std::string body = metrics.exposition(jobs.stats());
-    body += "# HELP rt_event_streams Open event streams.\n# TYPE rt_event_streams gauge\n";
-    body += "rt_event_streams " + std::to_string(streams.load()) + "\n";
+    gauge(body, "rt_event_streams", "Open event streams.", static_cast<std::uint64_t>(streams.load()));
     if (cfg.extra_metrics) body += cfg.extra_metrics();
     res.set_content(body, "text/plain; version=0.0.4; charset=utf-8");
   }
