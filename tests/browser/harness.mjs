@@ -173,3 +173,25 @@ export function visibleMean(page, stride = 97) {
     return sum / n;
   }, stride);
 }
+
+/**
+ * The 2D canvas against the image.png of the job it shows (data-job), decoded
+ * as the page decodes it (no colour conversion, no premultiplied alpha):
+ * {width, height} of the canvas, {pngWidth, pngHeight} of the PNG and
+ * `differing`, how many RGBA bytes of the PNG differ from the canvas's.
+ */
+export function compareCanvasToImagePng(page) {
+  return page.evaluate(async () => {
+    const canvas = document.querySelector('#canvas');
+    const shown = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height).data;
+    const res = await fetch(`/v1/jobs/${canvas.dataset.job}/image.png`);
+    const bmp = await createImageBitmap(await res.blob(), { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
+    const c = new OffscreenCanvas(bmp.width, bmp.height);
+    const ctx = c.getContext('2d');
+    ctx.drawImage(bmp, 0, 0);
+    const png = ctx.getImageData(0, 0, c.width, c.height).data;
+    let differing = 0;
+    for (let k = 0; k < png.length; ++k) if (png[k] !== shown[k]) ++differing;
+    return { width: canvas.width, height: canvas.height, pngWidth: bmp.width, pngHeight: bmp.height, differing };
+  });
+}

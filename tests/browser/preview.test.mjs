@@ -7,7 +7,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import path from 'node:path';
-import { withApp, openApp, pickExample, waitForState, screenshot, examplesDir } from './harness.mjs';
+import { withApp, openApp, pickExample, waitForState, screenshot, examplesDir, compareCanvasToImagePng } from './harness.mjs';
 
 const T = 'preview';
 
@@ -93,19 +93,7 @@ test('a long render shows previews that refine before done', { timeout: 170000 }
     await page.waitForSelector('#canvas[data-ready="true"]', { timeout: 60000 });
     assert.equal(await page.getAttribute('#canvas', 'data-preview'), null);
     assert.equal(await page.locator('#eta-stat').isHidden(), true);
-    const same = await page.evaluate(async () => {
-      const c = document.querySelector('#canvas');
-      const shown = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-      const res = await fetch(`/v1/jobs/${c.dataset.job}/image.png`);
-      const bmp = await createImageBitmap(await res.blob(), { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
-      const o = new OffscreenCanvas(bmp.width, bmp.height);
-      o.getContext('2d').drawImage(bmp, 0, 0);
-      const png = o.getContext('2d').getImageData(0, 0, bmp.width, bmp.height).data;
-      let diff = 0;
-      for (let k = 0; k < png.length; ++k) if (png[k] !== shown[k]) ++diff;
-      return diff;
-    });
-    assert.equal(same, 0, 'the final canvas is image.png');
+    assert.equal((await compareCanvasToImagePng(page)).differing, 0, 'the final canvas is image.png');
     await screenshot(page, T, 'done');
   });
 });

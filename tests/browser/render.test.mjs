@@ -4,7 +4,7 @@
 // fetching image.f32 on the first touch), downloads are there.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { withApp, openApp, pickExample, waitForState, screenshot, visibleMean } from './harness.mjs';
+import { withApp, openApp, pickExample, waitForState, screenshot, visibleMean, compareCanvasToImagePng } from './harness.mjs';
 
 const T = 'render';
 
@@ -45,21 +45,9 @@ test('render practice2 from the example menu', { timeout: 110000 }, async () => 
     await screenshot(page, T, 'rendered');
     const jobId = await page.getAttribute('#canvas', 'data-job');
     assert.match(jobId, /^j/);
-    const check = await page.evaluate(async (id) => {
-      const canvas = document.querySelector('#canvas');
-      const shown = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height).data;
-      const res = await fetch(`/v1/jobs/${id}/image.png`);
-      const bmp = await createImageBitmap(await res.blob(), { colorSpaceConversion: 'none', premultiplyAlpha: 'none' });
-      const c = new OffscreenCanvas(bmp.width, bmp.height);
-      const ctx = c.getContext('2d');
-      ctx.drawImage(bmp, 0, 0);
-      const png = ctx.getImageData(0, 0, c.width, c.height).data;
-      let differing = 0;
-      for (let k = 0; k < png.length; ++k) if (png[k] !== shown[k]) ++differing;
-      return { width: canvas.width, height: canvas.height, pngW: bmp.width, pngH: bmp.height, differing };
-    }, jobId);
+    const check = await compareCanvasToImagePng(page);
     assert.deepEqual({ w: check.width, h: check.height }, { w: 1920, h: 1080 });
-    assert.deepEqual({ w: check.pngW, h: check.pngH }, { w: 1920, h: 1080 });
+    assert.deepEqual({ w: check.pngWidth, h: check.pngHeight }, { w: 1920, h: 1080 });
     assert.equal(check.differing, 0, 'canvas pixels differ from image.png');
     assert.match(await page.textContent('#image-size'), /^1920×1080/);
     assert.match(await page.textContent('#rays-per-s'), /\d/);
