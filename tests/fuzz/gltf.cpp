@@ -22,9 +22,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   opt.overrides.height = 24;
   rt::api::GltfFileLog log;
   const rt::api::SceneDecode d = rt::api::decode_gltf_scene(bytes, opt, &log);
-  if (d.ok() == !d.errors.empty()) rt::fuzz::property_failed("a scene exactly when there are no errors");
+  rt::fuzz::check_decode(d);
   if (log.lookups != 0 || log.opens != 0) rt::fuzz::property_failed("a file was looked up without a resource directory");
-  for (const auto& e : d.errors) (void)rt::api::describe(e);
   if (!d.ok()) return 0;
   std::int64_t triangles = 0;
   for (const rt::Object& o : d.scene->objects) {

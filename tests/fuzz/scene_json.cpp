@@ -17,8 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   rt::api::DecodeOptions opt;
   opt.limits = rt::fuzz::small_limits();
   const rt::api::SceneDecode d = rt::api::decode_json_scene(text, opt);
-  if (d.ok() == !d.errors.empty()) rt::fuzz::property_failed("a scene exactly when there are no errors");
-  for (const auto& e : d.errors) (void)rt::api::describe(e);
+  rt::fuzz::check_decode(d);
   if (!d.ok()) return 0;
   const std::string out = rt::api::encode_json_scene(*d.scene).dump();
   const rt::api::SceneDecode again = rt::api::decode_json_scene(out, opt);

@@ -20,16 +20,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   rt::api::DecodeOptions opt;
   opt.limits = rt::fuzz::small_limits();
-  for (const bool strict : {false, true}) {
-    opt.strict = strict;
-    const rt::api::SceneDecode d = rt::api::decode_text_scene(text, opt);
-    if (d.ok() == !d.errors.empty()) rt::fuzz::property_failed("a scene exactly when there are no errors");
-    if (d.over_limit && d.errors.empty()) rt::fuzz::property_failed("over a limit without an error");
-    for (const auto& e : d.errors) (void)rt::api::describe(e);
-    for (const auto& w : d.warnings) (void)rt::api::describe(w);
-    if (!d.ok()) continue;
+  rt::fuzz::decode_text_both_ways(text, opt, [&](const rt::Scene& scene) {
     std::int64_t triangles = 0, others = 0;
-    for (const rt::Object& o : d.scene->objects) {
+    for (const rt::Object& o : scene.objects) {
       if (o.shape != rt::ShapeType::triangle) {
         ++others;
         continue;
@@ -42,15 +35,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (triangles > opt.limits.max_triangles) rt::fuzz::property_failed("more triangles than the limit");
     if (others > opt.limits.max_objects) rt::fuzz::property_failed("more objects than the limit");
 
-    const std::string out = rt::api::encode_text_scene(*d.scene);
-    const rt::api::SceneDecode again = rt::api::decode_text_scene(out, opt);
-    if (!again.ok()) rt::fuzz::property_failed("the encoded scene does not decode", out);
-    if (rt::api::encode_text_scene(*again.scene) != out) rt::fuzz::property_failed("text is not a fixed point", out);
+    rt::fuzz::check_text_fixed_point(scene, opt);
 
-    const std::string js = rt::api::encode_json_scene(*d.scene).dump();
+    const std::string js = rt::api::encode_json_scene(scene).dump();
     const rt::api::SceneDecode from_json = rt::api::decode_json_scene(js, opt);
     if (!from_json.ok()) rt::fuzz::property_failed("the canonical JSON does not decode", js);
     if (rt::api::encode_json_scene(*from_json.scene).dump() != js) rt::fuzz::property_failed("JSON is not a fixed point", js);
-  }
+  });
   return 0;
 }
