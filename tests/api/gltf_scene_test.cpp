@@ -571,18 +571,6 @@ TEST(GltfSceneModels, OverHttpTheirBinFilesAreNotRead) {
   EXPECT_EQ(log.opens, 0);
 }
 
-TEST(GltfSceneModels, Probe) {
-  if (std::getenv("RT_GLTF_PROBE") == nullptr) GTEST_SKIP();
-  for (const auto& e : fs::recursive_directory_iterator(kModels)) {
-    const auto ext = e.path().extension();
-    if (ext != ".gltf" && ext != ".glb") continue;
-    const std::string rel = fs::relative(e.path(), kModels).string();
-    const SceneDecode d = decode_model(rel, true);
-    std::cout << (d.ok() ? "OK   " : "FAIL ") << rel << (d.ok() ? "" : "\n     " + all_errors(d));
-    if (d.ok()) std::cout << "  objects=" << d.scene->objects.size() << " warnings=" << d.warnings.size() << "\n";
-  }
-}
-
 TEST(SceneCodec, SniffsGlbAndMapsExtensions) {
   EXPECT_EQ(rt::api::sniff_encoding(one_triangle_glb()), rt::api::SceneEncoding::gltf);
   EXPECT_EQ(rt::api::encoding_from_path("a/b.GLB"), rt::api::SceneEncoding::gltf);
