@@ -7,6 +7,7 @@
 #include <climits>
 #include <memory>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include "core/camera_rays.h"
@@ -121,23 +122,35 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
   };
   const auto first = static_cast<std::uint32_t>(range.first);
   const auto last = first + static_cast<std::uint32_t>(range.count);
-  for (int y = rect.y0; y < rect.y1; ++y) {
-    float* row = sum + static_cast<std::size_t>(y - rect.y0) * stride;
-    for (int x = rect.x0; x < rect.x1; ++x) {
-      if (cancel != nullptr && cancel->load(std::memory_order_relaxed)) {
-        stats.cancelled = true;
-        stats.rays = integrator->rays();
-        return stats;
-      }
-      float* pixel = row + static_cast<std::size_t>(x - rect.x0) * 3;
-      for (std::uint32_t s = first; s < last; ++s) {
-        const PixelSample id{static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(y), s};
-        uv[static_cast<std::size_t>(n)] = sampler.pixel_point(id);
-        ids[static_cast<std::size_t>(n)] = id;
-        dest[static_cast<std::size_t>(n)] = pixel;
-        if (++n == kBatch) flush();
+  // The pixel loop twice, with the sampler's one-sample case decided
+  // outside it: tested inside, the compiler hoists the pixel's rotation hash
+  // (pixel_point()) out of the sample loop and computes it for every pixel
+  // of a one-sample render too. False when cancelled.
+  auto pixels = [&](auto centred) -> bool {
+    for (int y = rect.y0; y < rect.y1; ++y) {
+      float* row = sum + static_cast<std::size_t>(y - rect.y0) * stride;
+      for (int x = rect.x0; x < rect.x1; ++x) {
+        if (cancel != nullptr && cancel->load(std::memory_order_relaxed)) return false;
+        float* pixel = row + static_cast<std::size_t>(x - rect.x0) * 3;
+        for (std::uint32_t s = first; s < last; ++s) {
+          const PixelSample id{static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(y), s};
+          if constexpr (decltype(centred)::value) {
+            uv[static_cast<std::size_t>(n)] = glm::vec2(0.5f);
+          } else {
+            uv[static_cast<std::size_t>(n)] = sampler.pixel_point(id);
+          }
+          ids[static_cast<std::size_t>(n)] = id;
+          dest[static_cast<std::size_t>(n)] = pixel;
+          if (++n == kBatch) flush();
+        }
       }
     }
+    return true;
+  };
+  if (!(sampler.centred() ? pixels(std::true_type{}) : pixels(std::false_type{}))) {
+    stats.cancelled = true;
+    stats.rays = integrator->rays();
+    return stats;
   }
   flush();
   stats.rays = integrator->rays();

@@ -41,6 +41,9 @@ class Sampler {
 
   Sampler(int samples, std::uint64_t seed) : centre_(samples <= 1), seed_(seed) {}
 
+  // Whether every sample is the pixel centre (n = 1).
+  [[nodiscard]] bool centred() const { return centre_; }
+
   // The point in pixel s.x, s.y of sample s.sample: both in [0, 1).
   [[nodiscard]] glm::vec2 pixel_point(const PixelSample& s) const {
     if (centre_) return {0.5f, 0.5f};

@@ -5,6 +5,7 @@
 #include <bit>
 #include <cassert>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <optional>
 #include <vector>
@@ -107,7 +108,7 @@ struct Wavefront {
   std::vector<Ray> shadow = std::vector<Ray>(kMaxPathNodes);
   std::vector<float> shadow_t = std::vector<float>(kMaxPathNodes);
   std::vector<std::uint32_t> shadow_of = std::vector<std::uint32_t>(kMaxPathNodes);
-  std::vector<glm::vec3> shadow_term = std::vector<glm::vec3>(kMaxPathNodes);
+  std::vector<glm::vec3> shadow_term = std::vector<glm::vec3>(kMaxPathNodes + 1);  // +1: write_shadows4's spill
   // The current level's diffuse hits as lanes for the lights: point, normal
   // and shadow-ray origin per axis, and the level slot; `diffuse` of them,
   // the arrays padded to whole lanes (the padding lanes are masked off).
@@ -129,6 +130,40 @@ struct Wavefront {
     return static_cast<std::uint32_t>(size++);
   }
 };
+
+// The shadow rays of diffuse lanes i .. i+3, all four kept, as
+// wf.shadow[at .. at+3] and their lengths, slots and terms: the values the
+// lane-by-lane copy below writes, through two 4x4 transposes and 16-byte
+// stores (a ray is 24 bytes: (origin, direction.x) at its start and
+// (origin.z, direction) 8 bytes in; a term's 16-byte store spills one float
+// into the next term, which that one's store then writes over, and past the
+// last one into the padding).
+[[gnu::always_inline]] inline void write_shadows4(Wavefront& wf, std::size_t i, std::size_t at,
+                                                 const LightSampleLanes& ls) {
+  static_assert(sizeof(Ray) == 24 && offsetof(Ray, direction) == 12 && sizeof(glm::vec3) == 12);
+  __m128 ox = _mm_loadu_ps(&wf.shadow_origin[0][i]);
+  __m128 oy = _mm_loadu_ps(&wf.shadow_origin[1][i]);
+  __m128 oz = _mm_loadu_ps(&wf.shadow_origin[2][i]);
+  __m128 dx = ls.l[0].v, dy = ls.l[1].v, dz = ls.l[2].v;
+  __m128 a0 = ox, a1 = oy, a2 = oz, a3 = dx;
+  _MM_TRANSPOSE4_PS(a0, a1, a2, a3);  // per ray: origin x, y, z, direction x
+  __m128 b0 = oz, b1 = dx, b2 = dy, b3 = dz;
+  _MM_TRANSPOSE4_PS(b0, b1, b2, b3);  // per ray: origin z, direction x, y, z
+  float* r = &wf.shadow[at].origin.x;
+  const __m128 a[4] = {a0, a1, a2, a3}, b[4] = {b0, b1, b2, b3};
+  for (int l = 0; l < 4; ++l) {
+    _mm_storeu_ps(r + 6 * l, a[l]);
+    _mm_storeu_ps(r + 6 * l + 2, b[l]);
+  }
+  _mm_storeu_ps(&wf.shadow_t[at], ls.t_max.v);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&wf.shadow_of[at]),
+                   _mm_loadu_si128(reinterpret_cast<const __m128i*>(&wf.slot[i])));
+  __m128 t0 = ls.term[0].v, t1 = ls.term[1].v, t2 = ls.term[2].v, t3 = _mm_setzero_ps();
+  _MM_TRANSPOSE4_PS(t0, t1, t2, t3);
+  float* t = &wf.shadow_term[at].x;
+  const __m128 term[4] = {t0, t1, t2, t3};
+  for (int l = 0; l < 4; ++l) _mm_storeu_ps(t + 3 * l, term[l]);
+}
 
 void set_leaf(PathNode& node, const glm::vec3& value) {
   node.value = value;
@@ -221,6 +256,11 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
           unsigned keep = ~static_cast<unsigned>(movemask(le(ls.cos_theta, lanes::F4::zero()))) &
                           ((1u << valid) - 1u);
           if (keep == 0) continue;
+          if (keep == 0xfu) {
+            write_shadows4(wf, i, shadows, ls);
+            shadows += 4;
+            continue;
+          }
           alignas(16) float l[3][4], t_max[4], term[3][4];
           for (int a = 0; a < 3; ++a) {
             _mm_store_ps(l[a], ls.l[a].v);

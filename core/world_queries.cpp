@@ -83,9 +83,18 @@ float World::plane_t(const Prim& p, const Ray& ray, Interval range) {
 // Written into `h` field by field rather than returned: a Hit assembled in a
 // temporary and copied into an optional is read back with wide loads of
 // narrow stores, which stall store forwarding.
+namespace {
+// transpose(m) * v without building the transpose: component i of glm's
+// mat3 * vec3 is (t[0][i] v.x + t[1][i] v.y) + t[2][i] v.z, which for
+// t = transpose(m) is glm's dot(m[i], v), the same sum in the same order.
+[[gnu::always_inline]] inline glm::vec3 transposed_times(const glm::mat3& m, const glm::vec3& v) {
+  return {glm::dot(m[0], v), glm::dot(m[1], v), glm::dot(m[2], v)};
+}
+}  // namespace
+
 void World::make_hit(const Prim& p, const Ray& ray, float t, Hit& h) {
-  // Transposing back is exact: the same bits as the rotation to_local came from.
-  const glm::mat3 to_world = glm::transpose(p.to_local);
+  // The world normal is transpose(to_local) times the local one: transposing
+  // back is exact, the same bits as the rotation to_local came from.
   h.t = t;
   h.point = ray_at(ray, t);
   h.object = p.index();
@@ -98,12 +107,12 @@ void World::make_hit(const Prim& p, const Ray& ray, float t, Hit& h) {
     case ShapeType::mesh: n = p.size; break;
     case ShapeType::ellipsoid: {
       const glm::vec3 local = p.to_local * (h.point - p.position);
-      n = glm::normalize(to_world * shapes::ellipsoid_normal(local, p.size));
+      n = glm::normalize(transposed_times(p.to_local, shapes::ellipsoid_normal(local, p.size)));
       break;
     }
     case ShapeType::box: {
       const glm::vec3 local = p.to_local * (h.point - p.position);
-      n = to_world * shapes::box_normal(local, p.size);
+      n = transposed_times(p.to_local, shapes::box_normal(local, p.size));
       break;
     }
   }
