@@ -92,7 +92,9 @@ namespace {
 }
 }  // namespace
 
-void World::make_hit(const Prim& p, const Ray& ray, float t, Hit& h) {
+// Inlined into its two callers (both here), so the stores of the Hit that
+// emplace() default-constructs and this overwrites can be dropped.
+[[gnu::always_inline]] inline void World::make_hit(const Prim& p, const Ray& ray, float t, Hit& h) {
   // The world normal is transpose(to_local) times the local one: transposing
   // back is exact, the same bits as the rotation to_local came from.
   h.t = t;
