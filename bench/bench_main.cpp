@@ -8,8 +8,9 @@
 //   embree-trace8  the same rays in packets through rtcIntersect8/rtcOccluded8
 //   embree-trace16 the same in packets of 16 (only where Embree runs them
 //                  natively: AVX-512)
-//   ours-build     the mesh scenes: constructing the World (ms), with the
-//                  bytes it built for triangles and the triangle count
+//   ours-build     the mesh scenes: constructing the World (ms; it builds on
+//                  all threads), with the bytes it built for triangles and
+//                  the triangle count
 //   embree-build   the same scene's rtcCommitScene (triangles native, high
 //                  build quality), 1 and all build threads, with the bytes
 //                  Embree's memory monitor saw it allocate
@@ -246,7 +247,7 @@ void bench_samples(const std::string& name, const rt::Scene& base, int runs, int
 // first ray) against Embree's rtcCommitScene at 1 and all build threads.
 // Fewer runs past kBigMesh triangles: a 1M-triangle build takes seconds.
 void bench_builds(const std::string& name, const rt::Scene& scene, int runs, int all_threads,
-                  std::vector<Result>& results, std::vector<std::string>& notes) {
+                  [[maybe_unused]] bool embree_rows, std::vector<Result>& results, std::vector<std::string>& notes) {
   const std::size_t triangles = scene_triangles(scene);
   const int build_runs = triangles > kBigMesh ? 3 : runs;
   std::size_t bytes = 0;
@@ -256,9 +257,11 @@ void bench_builds(const std::string& name, const rt::Scene& scene, int runs, int
   });
   char extra[160];
   std::snprintf(extra, sizeof extra, " build_ms=%.3f bytes=%zu triangles=%zu", ours_ms, bytes, triangles);
-  // World takes no thread count; its triangle BVH build runs on the calling
-  // thread (threads=1: change this if World's build starts threads).
-  results.push_back(Result{name, "ours-build", 1, ours_ms, 0, extra});
+  // World takes no thread count: it builds its meshes' BVHs on every core
+  // (a mesh of > TriangleBvh::kParallelMin triangles on up to four threads,
+  // several meshes one a thread), so the row is labelled with all threads
+  // and compares with embree-build at the same count.
+  results.push_back(Result{name, "ours-build", all_threads, ours_ms, 0, extra});
   print_result(results.back());
   const std::size_t mesh_bytes = scene_mesh_bytes(scene);
   const double per = triangles == 0 ? 0.0 : static_cast<double>(bytes + mesh_bytes) / static_cast<double>(triangles);
@@ -271,6 +274,7 @@ void bench_builds(const std::string& name, const rt::Scene& scene, int runs, int
 #ifdef RT_BENCH_EMBREE
   std::vector<int> thread_counts = {1};
   if (all_threads > 1) thread_counts.push_back(all_threads);
+  if (!embree_rows) thread_counts.clear();
   for (const int threads : thread_counts) {
     // median_ms times the whole construction; the row is the commit's own time.
     std::vector<double> commits;
@@ -295,6 +299,7 @@ void bench_builds(const std::string& name, const rt::Scene& scene, int runs, int
 void usage() {
   std::fprintf(stderr,
                "usage: rt-bench [--runs N] [--scene NAME]... [--data DIR] [--clock cpu] [--no-trace] [--no-mesh]\n"
+               "                [--trace-only] [--no-embree]\n"
                "  --runs N      timed runs per measurement after one warm-up (default 7, at least 5)\n"
                "  --scene NAME  practice2, anchor, stress-1k, stress-10k, practice3_1, practice3_2,\n"
                "                practice3_3 (path-traced at 64 samples: 3 runs), mesh-dragon-10k,\n"
@@ -304,6 +309,8 @@ void usage() {
                "  --clock cpu   report process CPU time instead of wall time (for comparing\n"
                "                changes on a busy machine; not for the published figures)\n"
                "  --no-trace    only the renderer rows (and to-8bit, png-encode), no ray-set tracers\n"
+               "  --trace-only  only the ray-set tracers' rows (no renderer, build or samples rows)\n"
+               "  --no-embree   leave out the embree-* rows (e.g. to profile ours alone)\n"
                "  --samples-only  only the SAMPLES line (practice2's samples and progressive rows, at\n"
                "                1 and all threads): the A/B of a pass-schedule change\n");
 }
@@ -317,6 +324,8 @@ int main(int argc, char** argv) {
   bool trace = true;
   bool meshes = true;
   bool samples_only = false;
+  bool trace_only = false;
+  bool embree_rows = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--runs" && i + 1 < argc) {
@@ -327,6 +336,10 @@ int main(int argc, char** argv) {
       g_cpu_clock = std::string(argv[++i]) == "cpu";
     } else if (a == "--no-trace") {
       trace = false;
+    } else if (a == "--trace-only") {
+      trace_only = true;
+    } else if (a == "--no-embree") {
+      embree_rows = false;
     } else if (a == "--no-mesh") {
       meshes = false;
     } else if (a == "--samples-only") {
@@ -406,6 +419,7 @@ int main(int argc, char** argv) {
     std::vector<int> thread_counts = {1};
     if (all_threads > 1) thread_counts.push_back(all_threads);
     for (const int threads : thread_counts) {
+      if (trace_only) break;
       rt::RenderOptions options;
       options.threads = threads;
       rt::RenderStats stats;
@@ -414,8 +428,8 @@ int main(int argc, char** argv) {
       print_result(results.back());
       frame_rays = stats.rays;
     }
-    if (bs.name == "practice2") bench_samples(bs.name, scene, runs, all_threads, results, notes);
-    if (bs.name == "practice2") {
+    if (bs.name == "practice2" && !trace_only) bench_samples(bs.name, scene, runs, all_threads, results, notes);
+    if (bs.name == "practice2" && !trace_only) {
       // The output path of a finished frame, on one thread: tone mapping to
       // 8 bits, then the PNG (rays=0: no rays in these rows).
       rt::Image8 img;
@@ -432,14 +446,14 @@ int main(int argc, char** argv) {
                       std::to_string(img.height) + ": " + std::to_string(ms) + " ms");
     }
 
-    if (bs.mesh()) bench_builds(bs.name, scene, runs, all_threads, results, notes);
+    if (bs.mesh() && !trace_only) bench_builds(bs.name, scene, runs, all_threads, embree_rows, results, notes);
 
     if (!trace || path) continue;
 
     // The recorded ray set of one frame, through each tracer on one thread.
     const rt::World world(scene);
     const rt::bench::RaySet rays = rt::bench::record_rays(world, rt::RenderOptions{});
-    if (rays.size() != frame_rays) {
+    if (!trace_only && rays.size() != frame_rays) {
       std::fprintf(stderr, "rt-bench: %s: recorded %llu rays but the renderer traced %llu\n", bs.name.c_str(),
                    static_cast<unsigned long long>(rays.size()),
                    static_cast<unsigned long long>(frame_rays));
@@ -451,6 +465,7 @@ int main(int argc, char** argv) {
     print_result(results.back());
 
 #ifdef RT_BENCH_EMBREE
+    if (!embree_rows) continue;
     const rt::bench::EmbreeTracer embree(scene, 1, clock_ms);
     rt::bench::TraceAnswers theirs;
     theirs.resize_for(rays);
