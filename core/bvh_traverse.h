@@ -136,6 +136,10 @@ template <class V>
 template <class V, class Leaf>
 [[gnu::always_inline]] inline void nearest_n(const Bvh4Node* nodes, const BoxLanes<V>& r, V active, const V& best_t,
                                              Leaf&& leaf) {
+  // The entry being visited stays in registers (the nearest child goes on
+  // directly, the others onto the stack), and entries are moved member by
+  // member: a whole-struct copy is done in 16-byte pieces, and the 32-byte
+  // load of a lane vector right after them misses store forwarding.
   struct Entry {
     V t_near, active;
     std::uint32_t code;
@@ -143,38 +147,60 @@ template <class V, class Leaf>
   Entry stack[kTraversalStack];
   int sp = 0;
   const V zero = V::zero();
-  stack[sp++] = Entry{zero, active, 0};
-  while (sp > 0) {
-    const Entry e = stack[--sp];
-    const V live = e.active & le(e.t_near, best_t * V::splat(kBoxSlack));
-    if (movemask(live) == 0) continue;
-    if ((e.code & kLeafBit) != 0) {
-      leaf(e.code, live);
-      continue;
-    }
-    const Bvh4Node& node = nodes[e.code];
-    Entry kids[4];
-    float key[4];
-    int nk = 0;
-    for (int c = 0; c < 4 && node.child[c] != 0; ++c) {  // unused slots (code 0) come last
-      V t_near;
-      const V hit = child_hit(node, c, r, zero, best_t, t_near) & live;
-      const int m = movemask(hit);
-      if (m == 0) continue;
-      alignas(32) float near[V::kWidth];
-      store(near, t_near);
-      const float d = near[std::countr_zero(static_cast<unsigned>(m))];  // first live lane's entry
-      int j = nk++;
-      while (j > 0 && key[j - 1] < d) {
-        kids[j] = kids[j - 1];
-        key[j] = key[j - 1];
-        --j;
+  V cur_near = zero, cur_active = active;
+  std::uint32_t code = 0;
+  for (;;) {
+    const V live = cur_active & le(cur_near, best_t * V::splat(kBoxSlack));
+    if (movemask(live) != 0) {
+      if ((code & kLeafBit) != 0) {
+        leaf(code, live);
+      } else {
+        const Bvh4Node& node = nodes[code];
+        V kid_near[4], kid_hit[4];
+        std::uint32_t kid_code[4];
+        float key[4];
+        int nk = 0;
+        for (int c = 0; c < 4 && node.child[c] != 0; ++c) {  // unused slots (code 0) come last
+          V t_near;
+          const V hit = child_hit(node, c, r, zero, best_t, t_near) & live;
+          const int m = movemask(hit);
+          if (m == 0) continue;
+          alignas(32) float near[V::kWidth];
+          store(near, t_near);
+          const float d = near[std::countr_zero(static_cast<unsigned>(m))];  // first live lane's entry
+          int j = nk++;
+          while (j > 0 && key[j - 1] < d) {
+            kid_near[j] = kid_near[j - 1];
+            kid_hit[j] = kid_hit[j - 1];
+            kid_code[j] = kid_code[j - 1];
+            key[j] = key[j - 1];
+            --j;
+          }
+          kid_near[j] = t_near;
+          kid_hit[j] = hit;
+          kid_code[j] = node.child[c];
+          key[j] = d;
+        }
+        if (nk > 0) {
+          assert(sp + nk - 1 <= kTraversalStack);
+          for (int i = 0; i < nk - 1; ++i) {
+            stack[sp].t_near = kid_near[i];
+            stack[sp].active = kid_hit[i];
+            stack[sp].code = kid_code[i];
+            ++sp;
+          }
+          cur_near = kid_near[nk - 1];
+          cur_active = kid_hit[nk - 1];
+          code = kid_code[nk - 1];
+          continue;
+        }
       }
-      kids[j] = Entry{t_near, hit, node.child[c]};
-      key[j] = d;
     }
-    assert(sp + nk <= kTraversalStack);
-    for (int i = 0; i < nk; ++i) stack[sp++] = kids[i];
+    if (sp == 0) return;
+    --sp;
+    cur_near = stack[sp].t_near;
+    cur_active = stack[sp].active;
+    code = stack[sp].code;
   }
 }
 
@@ -184,6 +210,7 @@ template <class V, class Leaf>
 template <class V, class Leaf>
 [[gnu::always_inline]] inline void any_n(const Bvh4Node* nodes, const BoxLanes<V>& r, V active, V t_max, int all,
                                          int& blocked, Leaf&& leaf) {
+  // As nearest_n: the visited entry in registers, moves member by member.
   struct Entry {
     V active;
     std::uint32_t code;
@@ -191,25 +218,44 @@ template <class V, class Leaf>
   Entry stack[kTraversalStack];
   int sp = 0;
   const V zero = V::zero();
-  stack[sp++] = Entry{active, 0};
-  while (sp > 0) {
-    const Entry e = stack[--sp];
-    const V live = andnot(V::from_mask(blocked), e.active);
-    if (movemask(live) == 0) continue;
-    if ((e.code & kLeafBit) != 0) {
-      leaf(e.code, live);
-      if ((blocked & all) == all) return;
-      continue;
-    }
-    const Bvh4Node& node = nodes[e.code];
-    for (int c = 0; c < 4 && node.child[c] != 0; ++c) {
-      V t_near;
-      const V hit = child_hit(node, c, r, zero, t_max, t_near) & live;
-      if (movemask(hit) != 0) {
-        assert(sp < kTraversalStack);
-        stack[sp++] = Entry{hit, node.child[c]};
+  V cur_active = active;
+  std::uint32_t code = 0;
+  for (;;) {
+    const V live = andnot(V::from_mask(blocked), cur_active);
+    if (movemask(live) != 0) {
+      if ((code & kLeafBit) != 0) {
+        leaf(code, live);
+        if ((blocked & all) == all) return;
+      } else {
+        const Bvh4Node& node = nodes[code];
+        V first_hit = zero;
+        std::uint32_t first_code = 0;
+        bool any = false;
+        for (int c = 0; c < 4 && node.child[c] != 0; ++c) {
+          V t_near;
+          const V hit = child_hit(node, c, r, zero, t_max, t_near) & live;
+          if (movemask(hit) == 0) continue;
+          if (any) {  // the previous one waits (the last child hit goes on first, as when all were pushed)
+            assert(sp < kTraversalStack);
+            stack[sp].active = first_hit;
+            stack[sp].code = first_code;
+            ++sp;
+          }
+          first_hit = hit;
+          first_code = node.child[c];
+          any = true;
+        }
+        if (any) {
+          cur_active = first_hit;
+          code = first_code;
+          continue;
+        }
       }
     }
+    if (sp == 0) return;
+    --sp;
+    cur_active = stack[sp].active;
+    code = stack[sp].code;
   }
 }
 
