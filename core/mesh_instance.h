@@ -24,6 +24,9 @@ struct MeshInstance {
   const TriangleBlock* blocks = nullptr;    // copied leaves (TriangleBvh::Layout)
   const glm::vec3* positions = nullptr;  // object space
   const glm::vec3* normals = nullptr;    // per position, or null: flat shading
+  // The mesh's vertex indices (3 a triangle), or null for a group (whose
+  // triangle j is positions 3 j, 3 j + 1, 3 j + 2): read once per hit.
+  const std::uint32_t* indices = nullptr;
   // world -> object: p_obj = m (p - position), d_obj = m d, with
   // m[c * 3 + r] = inverse(rotation * linear)[c][r] (a ray's t is kept).
   float m[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};

@@ -138,6 +138,7 @@ void World::prepare_triangles(TriangleBvh::Layout layout) {
     set_view(mi, bvh);
     mi.object = static_cast<std::uint32_t>(i);
     if (mesh.normals.size() == mesh.positions.size()) mi.normals = mesh.normals.data();
+    mi.indices = mesh.indices.data();
     const glm::mat3 l = glm::mat3_cast(glm::normalize(o.rotation)) * o.linear;
     mi.identity = l == glm::mat3(1.0f) && o.position == glm::vec3(0.0f);
     if (!mi.identity) {

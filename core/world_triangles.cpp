@@ -185,18 +185,24 @@ void World::make_triangle_hit(const MeshInstance& mi, std::uint32_t prim, const 
   h.object = mi.group ? mi.object + prim : mi.object;
   h.primitive = mi.group ? 0u : prim;
   // The triangle's vertex indices: group meshes are 3 prim, 3 prim + 1, ...
-  const std::uint32_t* idx = nullptr;
-  std::uint32_t group_idx[3] = {3 * prim, 3 * prim + 1, 3 * prim + 2};
-  if (mi.group) {
-    idx = group_idx;
-  } else {
-    idx = &scene_.meshes[scene_.objects[h.object].mesh]->indices[3 * static_cast<std::size_t>(prim)];
-  }
+  const std::uint32_t group_idx[3] = {3 * prim, 3 * prim + 1, 3 * prim + 2};
+  const std::uint32_t* idx = mi.indices == nullptr ? group_idx : mi.indices + 3 * static_cast<std::size_t>(prim);
   const glm::vec3& a = mi.positions[idx[0]];
   const glm::vec3& b = mi.positions[idx[1]];
   const glm::vec3& c = mi.positions[idx[2]];
-  // The barycentrics by the traversal's own arithmetic (one lane).
-  const Ray local = local_ray(mi, ray);
+  // The barycentrics by the traversal's own arithmetic (one lane), the
+  // local ray in plain floats (local_ray's arithmetic): a Ray assembled
+  // from scalar stores and reloaded in 16-byte pieces stalls on store
+  // forwarding, measurably in this once-a-hit function.
+  float lo[3], ld[3];
+  if (mi.identity) {
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = ray.origin[k];
+      ld[k] = ray.direction[k];
+    }
+  } else {
+    to_object<float>(mi, &ray.origin.x, &ray.direction.x, lo, ld);
+  }
   tri::Vertices<F4> v;
   for (int k = 0; k < 3; ++k) {
     v.a[k] = F4::splat(a[k]);
@@ -204,7 +210,11 @@ void World::make_triangle_hit(const MeshInstance& mi, std::uint32_t prim, const 
     v.c[k] = F4::splat(c[k]);
   }
   F4 b1, b2;
-  with_fixed_ray(local, [&](const auto& tr) { tri::barycentrics(tr, v, b1, b2); });
+  switch (tri::dominant_axis(ld[0], ld[1], ld[2])) {
+    case 0: tri::barycentrics(tri::RayFixed<F4, 0>::broadcast(lo, ld), v, b1, b2); break;
+    case 1: tri::barycentrics(tri::RayFixed<F4, 1>::broadcast(lo, ld), v, b1, b2); break;
+    default: tri::barycentrics(tri::RayFixed<F4, 2>::broadcast(lo, ld), v, b1, b2); break;
+  }
   h.barycentric = glm::vec2(_mm_cvtss_f32(b1.v), _mm_cvtss_f32(b2.v));
   glm::vec3 n = glm::cross(b - a, c - a);
   if (!mi.identity) n = mi.normal_to_world * n;
