@@ -131,6 +131,15 @@ template <class V>
   return le(t_near, t_far);
 }
 
+// Both cache lines of inner child `code` (a leaf code: nothing), fetched
+// while the packet walk tests its siblings.
+[[gnu::always_inline]] inline void prefetch_node(const Bvh4Node* nodes, std::uint32_t code) {
+  if ((code & kLeafBit) != 0) return;
+  const char* p = reinterpret_cast<const char*>(&nodes[code]);
+  _mm_prefetch(p, _MM_HINT_T0);
+  _mm_prefetch(p + 64, _MM_HINT_T0);
+}
+
 // leaf(code, lanes) for every leaf, with the lanes of `active` that meet
 // its box within [0, best_t] of each lane.
 template <class V, class Leaf>
@@ -180,6 +189,7 @@ template <class V, class Leaf>
           kid_hit[j] = hit;
           kid_code[j] = node.child[c];
           key[j] = d;
+          prefetch_node(nodes, node.child[c]);
         }
         if (nk > 0) {
           assert(sp + nk - 1 <= kTraversalStack);
@@ -244,6 +254,7 @@ template <class V, class Leaf>
           first_hit = hit;
           first_code = node.child[c];
           any = true;
+          prefetch_node(nodes, first_code);
         }
         if (any) {
           cur_active = first_hit;
