@@ -7,6 +7,8 @@
 // lower (object, primitive)), and conservative culling, so only the order
 // of visits is shared and the rule makes the answer independent of it.
 
+#include <immintrin.h>
+
 #include <cstdint>
 #include <cstring>
 
@@ -84,6 +86,17 @@ template <class V>
   return v;
 }
 
+// Indexed leaves: the vertices of slots [f, f + n) requested before the
+// first is tested, so that their cache misses overlap (each triangle's
+// loads wait on its record otherwise).
+template <class V>
+[[gnu::always_inline]] inline void prefetch_leaf(const MeshInstance& mi, std::uint32_t f, std::uint32_t n) {
+  if (mi.records == nullptr) return;
+  for (std::uint32_t j = f; j < f + n; ++j) {
+    for (int k = 0; k < 3; ++k) _mm_prefetch(reinterpret_cast<const char*>(&mi.positions[mi.records[j].v[k]]), _MM_HINT_T0);
+  }
+}
+
 // The lanes' rays in the instance's object space.
 template <class V>
 struct InstanceRays {
@@ -144,6 +157,7 @@ inline void nearest_packet(const TriangleView& w, const lanes::RayLanes<V>& r, V
       with_lane_ray(ir, live, [&](const auto& tr) {
         traverse::nearest_n(mi.nodes, ir.box, live, best.t, [&](std::uint32_t leaf, V lanes_in) {
           const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
+          prefetch_leaf<V>(mi, f, n);
           for (std::uint32_t j = f; j < f + n; ++j) {
             std::uint32_t prim;
             const V t = triangle_t(tr, broadcast<V>(mi, j, prim), zero, inf);
@@ -171,6 +185,7 @@ inline int occluded_packet(const TriangleView& w, const lanes::RayLanes<V>& r, V
       with_lane_ray(ir, live, [&](const auto& tr) {
         traverse::any_n(mi.nodes, ir.box, live, t_max, all, blocked, [&](std::uint32_t leaf, V lanes_in) {
           const std::uint32_t f = leaf & kFirstMask, n = (leaf & ~kLeafBit) >> kCountShift;
+          prefetch_leaf<V>(mi, f, n);
           for (std::uint32_t j = f; j < f + n; ++j) {
             std::uint32_t prim;
             const V t = triangle_t(tr, broadcast<V>(mi, j, prim), zero, t_max);
