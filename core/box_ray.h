@@ -7,18 +7,13 @@
 #include <cstdint>
 
 #include "core/bvh.h"
+#include "core/lanes.h"
 #include "core/ray.h"
+#include "core/slab.h"
 
 namespace rt {
 
-// The triangle BVHs' slab tests scale the exit distance by this before
-// comparing it with the entry distance: the computed distances carry a few
-// ulps of error (Ize 2013 bounds it by 1 + 2 gamma_3, about 1 + 4e-7), and a
-// triangle's computed t may lie a little before its box's computed entry;
-// 1e-5 covers both, so a box is never culled where its triangle test would
-// hit (a ray through a shared edge on a box face included), whatever order
-// a traversal visits the boxes in.
-inline constexpr float kBoxSlack = 1.00001f;
+// kBoxSlack: core/slab.h.
 
 // A ray prepared for the 4-wide slab test: origin and reciprocal direction in
 // every lane, and per axis which bounds row is the entry plane. Zero
@@ -56,29 +51,29 @@ struct BoxRay {
   // Entry distances of the four children, and the mask of those the ray
   // meets inside [t_min, t_max].
   int test(const Bvh4Node& n, __m128 t_min, __m128 t_max, __m128& t_near) const {
-    const __m128 nx = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[0]), o[0]), inv[0]);
-    const __m128 ny = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[1]), o[1]), inv[1]);
-    const __m128 nz = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[2]), o[2]), inv[2]);
-    const __m128 fx = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[0]), o[0]), inv[0]);
-    const __m128 fy = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[1]), o[1]), inv[1]);
-    const __m128 fz = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[2]), o[2]), inv[2]);
-    t_near = _mm_max_ps(_mm_max_ps(nx, ny), _mm_max_ps(nz, t_min));
-    const __m128 t_far = _mm_min_ps(_mm_min_ps(fx, fy), _mm_min_ps(fz, t_max));
-    return _mm_movemask_ps(_mm_cmple_ps(t_near, t_far));
+    return test_children<false>(n, t_min, t_max, t_near);
   }
 
   // test() with the exit distance (t_max included) scaled by kBoxSlack: the
   // triangle BVHs' conservative test (see kBoxSlack).
   int test_slack(const Bvh4Node& n, __m128 t_min, __m128 t_max, __m128& t_near) const {
-    const __m128 nx = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[0]), o[0]), inv[0]);
-    const __m128 ny = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[1]), o[1]), inv[1]);
-    const __m128 nz = _mm_mul_ps(_mm_sub_ps(row(n, near_offset[2]), o[2]), inv[2]);
-    const __m128 fx = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[0]), o[0]), inv[0]);
-    const __m128 fy = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[1]), o[1]), inv[1]);
-    const __m128 fz = _mm_mul_ps(_mm_sub_ps(row(n, far_offset[2]), o[2]), inv[2]);
-    t_near = _mm_max_ps(_mm_max_ps(nx, ny), _mm_max_ps(nz, t_min));
-    const __m128 t_far = _mm_mul_ps(_mm_min_ps(_mm_min_ps(fx, fy), _mm_min_ps(fz, t_max)), _mm_set1_ps(kBoxSlack));
-    return _mm_movemask_ps(_mm_cmple_ps(t_near, t_far));
+    return test_children<true>(n, t_min, t_max, t_near);
+  }
+
+  // Both of them: the sign-ordered rows give each axis's entry and exit
+  // planes, then slab_meet (core/slab.h) as for every other box test.
+  template <bool Slack>
+  [[gnu::always_inline]] int test_children(const Bvh4Node& n, __m128 t_min, __m128 t_max, __m128& t_near) const {
+    using lanes::F4;
+    F4 near[3], far[3];
+    for (int a = 0; a < 3; ++a) {
+      near[a] = F4{_mm_mul_ps(_mm_sub_ps(row(n, near_offset[a]), o[a]), inv[a])};
+      far[a] = F4{_mm_mul_ps(_mm_sub_ps(row(n, far_offset[a]), o[a]), inv[a])};
+    }
+    F4 t_near4;
+    const F4 hit = slab_meet<Slack>(near, far, F4{t_min}, F4{t_max}, t_near4);
+    t_near = t_near4.v;
+    return movemask(hit);
   }
 };
 

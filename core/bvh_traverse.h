@@ -17,6 +17,7 @@
 
 #include "core/box_ray.h"
 #include "core/bvh.h"
+#include "core/slab.h"
 
 namespace rt::traverse {
 
@@ -115,20 +116,12 @@ struct BoxLanes {
 };
 
 // The lanes of `active` that meet child c's box within [t_min, t_max],
-// and their entry distances (BoxRay::test_slack's arithmetic per lane).
-template <class V>
+// and their entry distances (BoxRay::test_slack's arithmetic per lane, or
+// test's without Slack: slab_lanes of core/slab.h).
+template <bool Slack = true, class V>
 [[gnu::always_inline]] inline V child_hit(const Bvh4Node& node, int c, const BoxLanes<V>& r, V t_min, V t_max,
                                           V& t_near) {
-  V n[3], f[3];
-  for (int a = 0; a < 3; ++a) {
-    const V t0 = (V::splat(node.bounds[a * 2][c]) - r.o[a]) * r.inv[a];
-    const V t1 = (V::splat(node.bounds[a * 2 + 1][c]) - r.o[a]) * r.inv[a];
-    n[a] = min(t0, t1);
-    f[a] = max(t0, t1);
-  }
-  t_near = max(max(n[0], n[1]), max(n[2], t_min));
-  const V t_far = min(min(f[0], f[1]), min(f[2], t_max)) * V::splat(kBoxSlack);
-  return le(t_near, t_far);
+  return slab_lanes<Slack>(&node.bounds[0][c], &node.bounds[1][c], 8, r.o, r.inv, t_min, t_max, t_near);
 }
 
 // leaf(code, lanes) for every leaf, with the lanes of `active` that meet

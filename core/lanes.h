@@ -14,6 +14,7 @@
 #include "core/bvh.h"
 #include "core/ray.h"
 #include "core/scene.h"
+#include "core/slab.h"
 
 namespace rt::lanes {
 
@@ -110,20 +111,11 @@ inline V clamped_reciprocal(V d) {
 }
 
 // The lanes (all bits set) whose ray meets the object's padded box within
-// [t_min, t_max]: the tree's slab test (min / max of the two planes pick the
-// sign-ordered ones, since nothing here is NaN).
+// [t_min, t_max]: the tree's slab test (core/slab.h, exact form).
 template <class V>
 inline V box_mask(const PacketObject& b, const RayLanes<V>& r, V t_min, V t_max) {
-  V n[3], f[3];
-  for (int a = 0; a < 3; ++a) {
-    const V t0 = (V::splat(b.lo[a]) - r.o[a]) * r.inv[a];
-    const V t1 = (V::splat(b.hi[a]) - r.o[a]) * r.inv[a];
-    n[a] = min(t0, t1);
-    f[a] = max(t0, t1);
-  }
-  const V t_near = max(max(n[0], n[1]), max(n[2], t_min));
-  const V t_far = min(min(f[0], f[1]), min(f[2], t_max));
-  return le(t_near, t_far);
+  V t_near;
+  return slab_lanes<false>(b.lo, b.hi, 1, r.o, r.inv, t_min, t_max, t_near);
 }
 
 template <class V>

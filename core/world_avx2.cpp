@@ -112,18 +112,9 @@ struct Best {
 
 // The tree node's slab test of child slot c, per lane: entry distances and
 // the lanes that meet its box within [t_min, t_max] (BoxRay::test's
-// arithmetic; min / max of the two planes pick the sign-ordered ones).
+// arithmetic per lane: slab_lanes of core/slab.h, exact form).
 F8 child_hit(const Bvh4Node& node, int c, const RayLanes<F8>& r, F8 t_min, F8 t_max, F8& t_near) {
-  F8 n[3], f[3];
-  for (int a = 0; a < 3; ++a) {
-    const F8 t0 = (F8::splat(node.bounds[a * 2][c]) - r.o[a]) * r.inv[a];
-    const F8 t1 = (F8::splat(node.bounds[a * 2 + 1][c]) - r.o[a]) * r.inv[a];
-    n[a] = min(t0, t1);
-    f[a] = max(t0, t1);
-  }
-  t_near = max(max(n[0], n[1]), max(n[2], t_min));
-  const F8 t_far = min(min(f[0], f[1]), min(f[2], t_max));
-  return le(t_near, t_far);
+  return slab_lanes<false>(&node.bounds[0][c], &node.bounds[1][c], 8, r.o, r.inv, t_min, t_max, t_near);
 }
 
 constexpr std::int32_t kKindBlock = 1 << kKindShift;
