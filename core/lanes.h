@@ -96,12 +96,6 @@ inline V surrounds(V t, V t_min, V t_max) {
   return lt(t_min, t) & lt(t, t_max);
 }
 
-// Row r of glm's mat3 * vec3: m[0][r] x + m[1][r] y + m[2][r] z, in that order.
-template <class V>
-inline V mat_row(const float* m, int r, V x, V y, V z) {
-  return (V::splat(m[r]) * x + V::splat(m[3 + r]) * y) + V::splat(m[6 + r]) * z;
-}
-
 // 1 / d clamped to +-1e30 keeping the sign (a zero component's inf too).
 template <class V>
 inline V clamped_reciprocal(V d) {
@@ -118,24 +112,54 @@ inline V box_mask(const PacketObject& b, const RayLanes<V>& r, V t_min, V t_max)
   return slab_lanes<false>(b.lo, b.hi, 1, r.o, r.inv, t_min, t_max, t_near);
 }
 
+// Where a shape test reads an object's numbers, as lanes; two kinds, so
+// each test below is written once for both:
+// - Broadcast: one object in every lane (a packet of rays, a ray a lane),
+// - BlockLanes: one object a lane (Block4: up to four objects of one shape,
+//   SoA, against one ray broadcast to every lane; the object tree's leaves).
 template <class V>
-struct Vec3Lanes {
-  V x, y, z;
+struct Broadcast {
+  ShapeRef s;
+  [[gnu::always_inline]] V m(int i) const { return V::splat(s.m[i]); }
+  [[gnu::always_inline]] V position(int a) const { return V::splat(s.position[a]); }
+  [[gnu::always_inline]] V size(int a) const { return V::splat(s.size[a]); }
 };
 
-// The rays' origins relative to the object's position (world axes).
-template <class V>
-inline Vec3Lanes<V> offset(const ShapeRef& p, const RayLanes<V>& r) {
-  return {r.o[0] - V::splat(p.position[0]), r.o[1] - V::splat(p.position[1]), r.o[2] - V::splat(p.position[2])};
+// Up to four bounded objects of one shape, one a lane. m[c * 3 + r] holds
+// to_local[c][r]; an unused lane has NaN in position, which misses every ray.
+struct Block4 {
+  __m128 m[9];         // world -> object rotation
+  __m128 position[3];
+  __m128 size[3];      // ellipsoid: 1 / radii; box: half sizes
+};
+struct BlockLanes {
+  const Block4& b;
+  [[gnu::always_inline]] F4 m(int i) const { return F4{b.m[i]}; }
+  [[gnu::always_inline]] F4 position(int a) const { return F4{b.position[a]}; }
+  [[gnu::always_inline]] F4 size(int a) const { return F4{b.size[a]}; }
+};
+
+// Row r of glm's mat3 * vec3: m[0][r] x + m[1][r] y + m[2][r] z, in that order.
+template <class V, class S>
+[[gnu::always_inline]] inline V mat_row(const S& s, int r, V x, V y, V z) {
+  return (s.m(r) * x + s.m(3 + r) * y) + s.m(6 + r) * z;
 }
 
-// shapes::intersect_plane of World::plane_t: -dot(n, o - p) / dot(n, d).
-template <class V>
-inline V plane_t(const ShapeRef& p, const RayLanes<V>& r, V t_min, V t_max) {
-  const auto [wx, wy, wz] = offset(p, r);
-  const V nx = V::splat(p.size[0]), ny = V::splat(p.size[1]), nz = V::splat(p.size[2]);
+// The shape tests of rays o + t d (o, d: x, y, z lanes) against the
+// object(s) of S. Each lane performs the operations of core/shapes.h's
+// scalar tests in their order (glm's mat3 * vec3 is mat_row, its dot is
+// (x + y) + z), and lane arithmetic is IEEE single precision like the scalar
+// code, so every width and both sources give the same bits; the scalar
+// early returns become masks.
+
+// shapes::intersect_plane of World::plane_t: -dot(n, o - p) / dot(n, d),
+// the normal in world space (size).
+template <class V, class S>
+[[gnu::always_inline]] inline V plane_lanes(const S& p, const V* o, const V* d, V t_min, V t_max) {
+  const V wx = o[0] - p.position(0), wy = o[1] - p.position(1), wz = o[2] - p.position(2);
+  const V nx = p.size(0), ny = p.size(1), nz = p.size(2);
   const V n_o = (nx * wx + ny * wy) + nz * wz;
-  const V n_d = (nx * r.d[0] + ny * r.d[1]) + nz * r.d[2];
+  const V n_d = (nx * d[0] + ny * d[1]) + nz * d[2];
   const V t = negate(n_o) / n_d;
   return select(surrounds(t, t_min, t_max), t, V::splat(__builtin_inff()));
 }
@@ -143,16 +167,16 @@ inline V plane_t(const ShapeRef& p, const RayLanes<V>& r, V t_min, V t_max) {
 // shapes::intersect_ellipsoid after the rotation into object space; a
 // negative (or NaN) discriminant makes every root NaN, which no interval
 // surrounds: the scalar early return as a mask.
-template <class V>
-inline V ellipsoid_t(const ShapeRef& e, const RayLanes<V>& r, V t_min, V t_max) {
-  const auto [wx, wy, wz] = offset(e, r);
-  const V sx = V::splat(e.size[0]), sy = V::splat(e.size[1]), sz = V::splat(e.size[2]);
-  const V osx = mat_row(e.m, 0, wx, wy, wz) * sx;
-  const V osy = mat_row(e.m, 1, wx, wy, wz) * sy;
-  const V osz = mat_row(e.m, 2, wx, wy, wz) * sz;
-  const V dsx = mat_row(e.m, 0, r.d[0], r.d[1], r.d[2]) * sx;
-  const V dsy = mat_row(e.m, 1, r.d[0], r.d[1], r.d[2]) * sy;
-  const V dsz = mat_row(e.m, 2, r.d[0], r.d[1], r.d[2]) * sz;
+template <class V, class S>
+[[gnu::always_inline]] inline V ellipsoid_lanes(const S& e, const V* o, const V* d, V t_min, V t_max) {
+  const V wx = o[0] - e.position(0), wy = o[1] - e.position(1), wz = o[2] - e.position(2);
+  const V sx = e.size(0), sy = e.size(1), sz = e.size(2);
+  const V osx = mat_row(e, 0, wx, wy, wz) * sx;
+  const V osy = mat_row(e, 1, wx, wy, wz) * sy;
+  const V osz = mat_row(e, 2, wx, wy, wz) * sz;
+  const V dsx = mat_row(e, 0, d[0], d[1], d[2]) * sx;
+  const V dsy = mat_row(e, 1, d[0], d[1], d[2]) * sy;
+  const V dsz = mat_row(e, 2, d[0], d[1], d[2]) * sz;
   const V a = (dsx * dsx + dsy * dsy) + dsz * dsz;
   const V b = (osx * dsx + osy * dsy) + osz * dsz;
   const V c = ((osx * osx + osy * osy) + osz * osz) - V::splat(1.0f);
@@ -177,16 +201,16 @@ inline V fmin(V a, V b) {
 }
 
 // shapes::intersect_box after the rotation into object space.
-template <class V>
-inline V box_t(const ShapeRef& b, const RayLanes<V>& r, V t_min, V t_max) {
-  const auto [wx, wy, wz] = offset(b, r);
+template <class V, class S>
+[[gnu::always_inline]] inline V box_lanes(const S& b, const V* o, const V* d, V t_min, V t_max) {
+  const V wx = o[0] - b.position(0), wy = o[1] - b.position(1), wz = o[2] - b.position(2);
   V lo[3], hi[3];
   for (int k = 0; k < 3; ++k) {
-    const V o = mat_row(b.m, k, wx, wy, wz);
-    const V inv_d = V::splat(1.0f) / mat_row(b.m, k, r.d[0], r.d[1], r.d[2]);
-    const V s = V::splat(b.size[k]);
-    const V t1 = (negate(s) - o) * inv_d;
-    const V t2 = (s - o) * inv_d;
+    const V ok = mat_row(b, k, wx, wy, wz);
+    const V inv_d = V::splat(1.0f) / mat_row(b, k, d[0], d[1], d[2]);
+    const V s = b.size(k);
+    const V t1 = (negate(s) - ok) * inv_d;
+    const V t2 = (s - ok) * inv_d;
     lo[k] = min(t2, t1);  // glm::min(t1, t2) = t2 < t1 ? t2 : t1
     hi[k] = max(t2, t1);  // glm::max(t1, t2) = t1 < t2 ? t2 : t1
   }
@@ -195,6 +219,20 @@ inline V box_t(const ShapeRef& b, const RayLanes<V>& r, V t_min, V t_max) {
   const V miss = V::splat(__builtin_inff());
   const V t = select(surrounds(t_near, t_min, t_max), t_near, select(surrounds(t_far, t_min, t_max), t_far, miss));
   return select(gt(t_near, t_far), miss, t);
+}
+
+// One object against a packet of rays (a ray a lane).
+template <class V>
+inline V plane_t(const ShapeRef& p, const RayLanes<V>& r, V t_min, V t_max) {
+  return plane_lanes(Broadcast<V>{p}, r.o, r.d, t_min, t_max);
+}
+template <class V>
+inline V ellipsoid_t(const ShapeRef& e, const RayLanes<V>& r, V t_min, V t_max) {
+  return ellipsoid_lanes(Broadcast<V>{e}, r.o, r.d, t_min, t_max);
+}
+template <class V>
+inline V box_t(const ShapeRef& b, const RayLanes<V>& r, V t_min, V t_max) {
+  return box_lanes(Broadcast<V>{b}, r.o, r.d, t_min, t_max);
 }
 
 template <class V>

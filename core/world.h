@@ -87,7 +87,7 @@ class World {
 
   // Up to four bounded objects of one shape, tested together. 256 bytes.
   struct alignas(64) Block {
-    shapes::Lanes4 lanes;
+    lanes::Block4 lanes;
     ShapeType shape = ShapeType::ellipsoid;
   };
   static constexpr int kLanes = 4;
@@ -116,7 +116,8 @@ class World {
   // Nearest t of one plane, or +inf (bounded objects: bounded_t and hit_t4 in world.cpp).
   [[nodiscard]] static float plane_t(const Prim& p, const Ray& ray, Interval range);
   // The four lanes' nearest t (+inf for a miss or an unused lane).
-  [[nodiscard]] static __m128 hit_t4(const Block& b, const shapes::Ray4& ray, __m128 t_min, __m128 t_max);
+  [[nodiscard]] static __m128 hit_t4(const Block& b, const lanes::F4* o, const lanes::F4* d, __m128 t_min,
+                                      __m128 t_max);
   // n <= 4 rays against every object (SSE): nearest hits into out[0..n),
   // or the mask of blocked lanes.
   void packet_nearest(const Ray* rays, int n, std::optional<Hit>* out) const;

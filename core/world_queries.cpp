@@ -26,11 +26,15 @@ float next_up(float t) {
   return std::nextafter(t, std::numeric_limits<float>::infinity());
 }
 
-shapes::Ray4 broadcast(const Ray& r) {
-  shapes::Ray4 out;
+// One ray in every lane, for a block's four objects (World::hit_t4).
+struct Ray4 {
+  lanes::F4 o[3], d[3];
+};
+Ray4 broadcast(const Ray& r) {
+  Ray4 out;
   for (int a = 0; a < 3; ++a) {
-    out.o[a] = _mm_set1_ps(r.origin[a]);
-    out.d[a] = _mm_set1_ps(r.direction[a]);
+    out.o[a] = lanes::F4::splat(r.origin[a]);
+    out.d[a] = lanes::F4::splat(r.direction[a]);
   }
   return out;
 }
@@ -75,9 +79,13 @@ float World::plane_t(const Prim& p, const Ray& ray, Interval range) {
   return shapes::intersect_plane(p.size, ray.origin - p.position, ray.direction, range);
 }
 
-[[gnu::always_inline]] inline __m128 World::hit_t4(const Block& b, const shapes::Ray4& ray, __m128 t_min, __m128 t_max) {
-  return b.shape == ShapeType::ellipsoid ? shapes::intersect_ellipsoid4(b.lanes, ray, t_min, t_max)
-                                         : shapes::intersect_box4(b.lanes, ray, t_min, t_max);
+// The block's shape test with each object in its own lane (lanes::BlockLanes).
+[[gnu::always_inline]] inline __m128 World::hit_t4(const Block& b, const lanes::F4* o, const lanes::F4* d,
+                                                   __m128 t_min, __m128 t_max) {
+  const lanes::BlockLanes objects{b.lanes};
+  const lanes::F4 lo{t_min}, hi{t_max};
+  return (b.shape == ShapeType::ellipsoid ? lanes::ellipsoid_lanes(objects, o, d, lo, hi)
+                                          : lanes::box_lanes(objects, o, d, lo, hi)).v;
 }
 
 // Written into `h` field by field rather than returned: a Hit assembled in a
@@ -160,6 +168,7 @@ std::optional<Hit> World::intersect_objects(const Ray& ray, Interval range) cons
   if (!bvh_.nodes.empty()) {
     const BoxRay box_ray(ray);
     const VecRay vec_ray(ray);
+    const Ray4 ray4 = broadcast(ray);
     const __m128 t_min = _mm_set1_ps(range.min);
     StackEntry stack[kTraversalStack];
     int sp = 0;
@@ -185,7 +194,7 @@ std::optional<Hit> World::intersect_objects(const Ray& ray, Interval range) cons
         }
         for (std::uint32_t k = first; k < first + count; ++k) {
           const __m128 limit4 = _mm_set1_ps(limit);
-          const __m128 t4 = hit_t4(blocks_[k], broadcast(ray), t_min, limit4);
+          const __m128 t4 = hit_t4(blocks_[k], ray4.o, ray4.d, t_min, limit4);
           int mask = _mm_movemask_ps(_mm_cmplt_ps(t4, limit4));
           if (mask == 0) continue;
           alignas(16) float t[4];
@@ -348,6 +357,7 @@ bool World::occluded_objects(const Ray& ray, float t_max) const {
 
   const BoxRay box_ray(ray);
   const VecRay vec_ray(ray);
+  const Ray4 ray4 = broadcast(ray);
   const __m128 t_min = _mm_set1_ps(0.0f), t_max4 = _mm_set1_ps(t_max);
   std::uint32_t stack[kTraversalStack];
   int sp = 0;
@@ -358,7 +368,7 @@ bool World::occluded_objects(const Ray& ray, float t_max) const {
       const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
       if (count == 0 && single_t(singles_[first], vec_ray, range) < t_max) return true;
       for (std::uint32_t k = first; k < first + count; ++k) {
-        if (_mm_movemask_ps(_mm_cmplt_ps(hit_t4(blocks_[k], broadcast(ray), t_min, t_max4), t_max4)) != 0) {
+        if (_mm_movemask_ps(_mm_cmplt_ps(hit_t4(blocks_[k], ray4.o, ray4.d, t_min, t_max4), t_max4)) != 0) {
           return true;
         }
       }
