@@ -8,6 +8,9 @@
 // (lane type V of core/lanes.h; F8 is instantiated in world_avx2.cpp only).
 // Every box test scales the exit distance by kBoxSlack, so the walk is
 // conservative and the answer does not depend on the order of visits.
+// The analytic object tree (core/world_queries.cpp, world_avx2.cpp) walks
+// with the same functions and Slack = false: its exact slab test, and a
+// popped subtree kept while its entry is within best_t itself.
 
 #include <immintrin.h>
 
@@ -21,11 +24,35 @@
 
 namespace rt::traverse {
 
+// What the single-ray walks prefetch of a child they will visit later,
+// prefetch(nodes, code): by default an inner node's first cache line (the
+// triangle BVHs); a caller may pass its own (the object tree also fetches
+// its leaves).
+struct PrefetchNode {
+  [[gnu::always_inline]] void operator()(const Bvh4Node* nodes, std::uint32_t code) const {
+    if ((code & kLeafBit) == 0) _mm_prefetch(reinterpret_cast<const char*>(&nodes[code]), _MM_HINT_T0);
+  }
+};
+struct NoPrefetch {
+  [[gnu::always_inline]] void operator()(const Bvh4Node*, std::uint32_t) const {}
+};
+
+// The bound a popped subtree's entry distance is compared with.
+template <bool Slack>
+[[gnu::always_inline]] inline float pop_bound(float best_t) {
+  if constexpr (Slack) {
+    return best_t * kBoxSlack;
+  } else {
+    return best_t;
+  }
+}
+
 // leaf(code) for every leaf code whose box the ray meets within
-// [t_min, best_t], nearest child first.
-template <class Leaf>
+// [t_min, best_t], nearest child first; prefetch(nodes, code) for every
+// child of a node whose box test lets two or more through.
+template <bool Slack = true, class Leaf, class Prefetch = PrefetchNode>
 [[gnu::always_inline]] inline void nearest1(const Bvh4Node* nodes, const BoxRay& ray, float t_min, const float& best_t,
-                                            Leaf&& leaf) {
+                                            Leaf&& leaf, Prefetch&& prefetch = {}) {
   struct Entry {
     std::uint32_t code;
     float t_near;
@@ -40,7 +67,7 @@ template <class Leaf>
     } else {
       const Bvh4Node& node = nodes[code];
       __m128 t_near4;
-      int mask = ray.test_slack(node, t_min4, _mm_set1_ps(best_t), t_near4);
+      int mask = ray.test_children<Slack>(node, t_min4, _mm_set1_ps(best_t), t_near4);
       if (mask != 0) {
         if ((mask & (mask - 1)) == 0) {
           code = node.child[std::countr_zero(static_cast<unsigned>(mask))];
@@ -54,7 +81,7 @@ template <class Leaf>
           const int i = std::countr_zero(static_cast<unsigned>(mask));
           mask &= mask - 1;
           const Entry e{node.child[i], t_near[i]};
-          if ((e.code & kLeafBit) == 0) _mm_prefetch(reinterpret_cast<const char*>(&nodes[e.code]), _MM_HINT_T0);
+          prefetch(nodes, e.code);
           int j = n++;
           while (j > 0 && hits[j - 1].t_near < e.t_near) {
             hits[j] = hits[j - 1];
@@ -71,7 +98,7 @@ template <class Leaf>
     bool found = false;
     while (sp > 0) {
       const Entry& e = stack[--sp];
-      if (e.t_near <= best_t * kBoxSlack) {
+      if (e.t_near <= pop_bound<Slack>(best_t)) {
         code = e.code;
         found = true;
         break;
@@ -82,9 +109,11 @@ template <class Leaf>
 }
 
 // Whether leaf(code) returns true for a leaf whose box the ray meets within
-// [0, t_max] (stops at the first).
-template <class Leaf>
-[[gnu::always_inline]] inline bool any1(const Bvh4Node* nodes, const BoxRay& ray, float t_max, Leaf&& leaf) {
+// [0, t_max] (stops at the first); prefetch(nodes, code) for every child
+// pushed.
+template <bool Slack = true, class Leaf, class Prefetch = NoPrefetch>
+[[gnu::always_inline]] inline bool any1(const Bvh4Node* nodes, const BoxRay& ray, float t_max, Leaf&& leaf,
+                                        Prefetch&& prefetch = {}) {
   std::uint32_t stack[kTraversalStack];
   int sp = 0;
   stack[sp++] = 0;
@@ -97,12 +126,13 @@ template <class Leaf>
     }
     const Bvh4Node& node = nodes[code];
     __m128 t_near4;
-    int mask = ray.test_slack(node, t_min4, t_max4, t_near4);
+    int mask = ray.test_children<Slack>(node, t_min4, t_max4, t_near4);
     while (mask != 0) {
       const int i = std::countr_zero(static_cast<unsigned>(mask));
       mask &= mask - 1;
       assert(sp < kTraversalStack);
       stack[sp++] = node.child[i];
+      prefetch(nodes, node.child[i]);
     }
   }
   return false;
@@ -126,7 +156,7 @@ template <bool Slack = true, class V>
 
 // leaf(code, lanes) for every leaf, with the lanes of `active` that meet
 // its box within [0, best_t] of each lane.
-template <class V, class Leaf>
+template <bool Slack = true, class V, class Leaf>
 [[gnu::always_inline]] inline void nearest_n(const Bvh4Node* nodes, const BoxLanes<V>& r, V active, const V& best_t,
                                              Leaf&& leaf) {
   struct Entry {
@@ -139,7 +169,9 @@ template <class V, class Leaf>
   stack[sp++] = Entry{zero, active, 0};
   while (sp > 0) {
     const Entry e = stack[--sp];
-    const V live = e.active & le(e.t_near, best_t * V::splat(kBoxSlack));
+    V bound = best_t;
+    if constexpr (Slack) bound = bound * V::splat(kBoxSlack);
+    const V live = e.active & le(e.t_near, bound);
     if (movemask(live) == 0) continue;
     if ((e.code & kLeafBit) != 0) {
       leaf(e.code, live);
@@ -151,7 +183,7 @@ template <class V, class Leaf>
     int nk = 0;
     for (int c = 0; c < 4 && node.child[c] != 0; ++c) {  // unused slots (code 0) come last
       V t_near;
-      const V hit = child_hit(node, c, r, zero, best_t, t_near) & live;
+      const V hit = child_hit<Slack>(node, c, r, zero, best_t, t_near) & live;
       const int m = movemask(hit);
       if (m == 0) continue;
       alignas(32) float near[V::kWidth];
@@ -174,7 +206,7 @@ template <class V, class Leaf>
 // leaf(code, lanes) for every leaf with the lanes of `active` not yet in
 // `blocked` that meet its box within [0, t_max]; the handler ORs lanes into
 // `blocked`; stops when every lane of `all` is blocked.
-template <class V, class Leaf>
+template <bool Slack = true, class V, class Leaf>
 [[gnu::always_inline]] inline void any_n(const Bvh4Node* nodes, const BoxLanes<V>& r, V active, V t_max, int all,
                                          int& blocked, Leaf&& leaf) {
   struct Entry {
@@ -197,7 +229,7 @@ template <class V, class Leaf>
     const Bvh4Node& node = nodes[e.code];
     for (int c = 0; c < 4 && node.child[c] != 0; ++c) {
       V t_near;
-      const V hit = child_hit(node, c, r, zero, t_max, t_near) & live;
+      const V hit = child_hit<Slack>(node, c, r, zero, t_max, t_near) & live;
       if (movemask(hit) != 0) {
         assert(sp < kTraversalStack);
         stack[sp++] = Entry{hit, node.child[c]};

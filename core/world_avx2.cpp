@@ -6,8 +6,6 @@
 
 #include <immintrin.h>
 
-#include <bit>
-#include <cassert>
 #include <cstring>
 #include <limits>
 
@@ -71,14 +69,10 @@ RayLanes<F8> gather8(const Ray* rays, int n) {
   return r;
 }
 
-// The lanes below n, and an int mask of lanes as a vector mask.
+// The lanes below n.
 F8 lanes_below(int n) {
   return F8{_mm256_castsi256_ps(
       _mm256_cmpgt_epi32(_mm256_set1_epi32(n), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)))};
-}
-F8 lanes_of(int mask) {
-  const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-  return F8{_mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(mask), bit), bit))};
 }
 
 ShapeRef record_ref(const float* record) {
@@ -110,11 +104,14 @@ struct Best {
   }
 };
 
-// The tree node's slab test of child slot c, per lane: entry distances and
-// the lanes that meet its box within [t_min, t_max] (BoxRay::test's
-// arithmetic per lane: slab_lanes of core/slab.h, exact form).
-F8 child_hit(const Bvh4Node& node, int c, const RayLanes<F8>& r, F8 t_min, F8 t_max, F8& t_near) {
-  return slab_lanes<false>(&node.bounds[0][c], &node.bounds[1][c], 8, r.o, r.inv, t_min, t_max, t_near);
+// What the slab tests of the tree walks read of the rays.
+traverse::BoxLanes<F8> box_lanes(const RayLanes<F8>& r) {
+  traverse::BoxLanes<F8> b;
+  for (int a = 0; a < 3; ++a) {
+    b.o[a] = r.o[a];
+    b.inv[a] = r.inv[a];
+  }
+  return b;
 }
 
 constexpr std::int32_t kKindBlock = 1 << kKindShift;
@@ -152,49 +149,12 @@ void tree_nearest8(const TreeView& w, const Ray* rays, int n, float* t, std::int
                 kKindPlane | static_cast<std::int32_t>(p), valid);
   }
   if (w.nodes != nullptr) {
-    struct Entry {
-      F8 t_near, active;
-      std::uint32_t code;
-    };
-    Entry stack[kTraversalStack];
-    int sp = 0;
-    stack[sp++] = Entry{zero, valid, 0};
-    while (sp > 0) {
-      const Entry e = stack[--sp];
-      const F8 active = e.active & le(e.t_near, best.t);
-      if (movemask(active) == 0) continue;
-      const std::uint32_t code = e.code;
-      if ((code & kLeafBit) != 0) {
-        for_each_record(w, code, [&](const float* rec, std::int32_t hit_code) {
-          best.accept(object_t(record_ref(rec), r, zero, inf), record_index(rec), hit_code, active);
-        });
-        continue;
-      }
-      const Bvh4Node& node = w.nodes[code];
-      Entry kids[4];
-      float key[4];
-      int nk = 0;
-      for (int c = 0; c < 4 && node.child[c] != 0; ++c) {  // unused slots (code 0) come last
-        F8 t_near;
-        const F8 hit = child_hit(node, c, r, zero, best.t, t_near) & active;
-        const int m = movemask(hit);
-        if (m == 0) continue;
-        alignas(32) float near[8];
-        _mm256_store_ps(near, t_near.v);
-        // Nearest first by the first live lane's entry distance.
-        const float d = near[std::countr_zero(static_cast<unsigned>(m))];
-        int j = nk++;
-        while (j > 0 && key[j - 1] < d) {
-          kids[j] = kids[j - 1];
-          key[j] = key[j - 1];
-          --j;
-        }
-        kids[j] = Entry{t_near, hit, node.child[c]};
-        key[j] = d;
-      }
-      assert(sp + nk <= kTraversalStack);  // Bvh4::stack_needed() <= kTraversalStack
-      for (int i = 0; i < nk; ++i) stack[sp++] = kids[i];
-    }
+    // The triangle BVHs' packet walk with the exact slab test (Slack = false).
+    traverse::nearest_n<false>(w.nodes, box_lanes(r), valid, best.t, [&](std::uint32_t code, F8 active) {
+      for_each_record(w, code, [&](const float* rec, std::int32_t hit_code) {
+        best.accept(object_t(record_ref(rec), r, zero, inf), record_index(rec), hit_code, active);
+      });
+    });
   }
   _mm256_storeu_ps(t, best.t.v);
   _mm256_storeu_si256(reinterpret_cast<__m256i*>(k), best.code);
@@ -215,35 +175,12 @@ int tree_occluded8(const TreeView& w, const Ray* rays, const float* t_max, int n
     if ((blocked & lanes) == lanes) return lanes;
   }
   if (w.nodes == nullptr) return blocked & lanes;
-  struct Entry {
-    F8 active;
-    std::uint32_t code;
-  };
-  Entry stack[kTraversalStack];
-  int sp = 0;
-  stack[sp++] = Entry{lanes_below(n), 0};
-  while (sp > 0) {
-    const Entry e = stack[--sp];
-    const F8 active = andnot(lanes_of(blocked), e.active);
-    if (movemask(active) == 0) continue;
-    const std::uint32_t code = e.code;
-    if ((code & kLeafBit) != 0) {
-      for_each_record(w, code, [&](const float* rec, std::int32_t) {
-        blocked |= movemask(lt(object_t(record_ref(rec), r, zero, t_max8), t_max8) & active);
-      });
-      if ((blocked & lanes) == lanes) return lanes;
-      continue;
-    }
-    const Bvh4Node& node = w.nodes[code];
-    for (int c = 0; c < 4 && node.child[c] != 0; ++c) {
-      F8 t_near;
-      const F8 hit = child_hit(node, c, r, zero, t_max8, t_near) & active;
-      if (movemask(hit) != 0) {
-        assert(sp < kTraversalStack);
-        stack[sp++] = Entry{hit, node.child[c]};
-      }
-    }
-  }
+  traverse::any_n<false>(w.nodes, box_lanes(r), lanes_below(n), t_max8, lanes, blocked,
+                         [&](std::uint32_t code, F8 active) {
+                           for_each_record(w, code, [&](const float* rec, std::int32_t) {
+                             blocked |= movemask(lt(object_t(record_ref(rec), r, zero, t_max8), t_max8) & active);
+                           });
+                         });
   return blocked & lanes;
 }
 

@@ -6,12 +6,12 @@
 
 #include <algorithm>
 #include <bit>
-#include <cassert>
 #include <cmath>
 #include <cstddef>
 #include <type_traits>
 
 #include "core/box_ray.h"
+#include "core/bvh_traverse.h"
 #include "core/shapes.h"
 
 namespace rt {
@@ -66,11 +66,6 @@ struct VecRay {
   if (ellipsoid) return intersect_ellipsoid1(sz, o, d, range);
   return intersect_box1(sz, o, _mm_div_ps(_mm_set1_ps(1.0f), d), range);
 }
-
-struct StackEntry {
-  std::uint32_t code;
-  float t_near;
-};
 
 }  // namespace
 
@@ -170,75 +165,31 @@ std::optional<Hit> World::intersect_objects(const Ray& ray, Interval range) cons
     const VecRay vec_ray(ray);
     const Ray4 ray4 = broadcast(ray);
     const __m128 t_min = _mm_set1_ps(range.min);
-    StackEntry stack[kTraversalStack];
-    int sp = 0;
-    // The next subtree that may still hold a hit no farther than best_t into
-    // `code`; false when none is left.
-    auto pop_nearer = [&](std::uint32_t& code) {
-      while (sp > 0) {
-        const StackEntry& e = stack[--sp];
-        if (e.t_near <= best_t) {
-          code = e.code;
-          return true;
-        }
-      }
-      return false;
-    };
-    std::uint32_t code = 0;
-    for (;;) {
-      if ((code & kLeafBit) != 0) {
-        const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
-        if (count == 0) {
-          const Prim& p = singles_[first];
-          accept(p, single_t(p, vec_ray, Interval{range.min, limit}));
-        }
-        for (std::uint32_t k = first; k < first + count; ++k) {
-          const __m128 limit4 = _mm_set1_ps(limit);
-          const __m128 t4 = hit_t4(blocks_[k], ray4.o, ray4.d, t_min, limit4);
-          int mask = _mm_movemask_ps(_mm_cmplt_ps(t4, limit4));
-          if (mask == 0) continue;
-          alignas(16) float t[4];
-          _mm_store_ps(t, t4);
-          while (mask != 0) {
-            const int l = std::countr_zero(static_cast<unsigned>(mask));
-            mask &= mask - 1;
-            accept(prims_[k * kLanes + l], t[l]);
+    // The triangle BVHs' walk with the exact slab test (Slack = false):
+    // best_t narrows the rest of it after every leaf.
+    traverse::nearest1<false>(
+        bvh_.nodes.data(), box_ray, range.min, best_t,
+        [&](std::uint32_t code) {
+          const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+          if (count == 0) {
+            const Prim& p = singles_[first];
+            accept(p, single_t(p, vec_ray, Interval{range.min, limit}));
           }
-        }
-      } else {
-        const Bvh4Node& node = bvh_.nodes[code];
-        __m128 t_near4;
-        int mask = box_ray.test(node, t_min, _mm_set1_ps(best_t), t_near4);
-        if (mask != 0) {
-          if ((mask & (mask - 1)) == 0) {  // one child: no ordering, no stack
-            code = node.child[std::countr_zero(static_cast<unsigned>(mask))];
-            continue;
-          }
-          alignas(16) float t_near[4];
-          _mm_store_ps(t_near, t_near4);
-          // Push the children far to near and continue with the nearest.
-          StackEntry hits[4];
-          int n = 0;
-          while (mask != 0) {
-            const int i = std::countr_zero(static_cast<unsigned>(mask));
-            mask &= mask - 1;
-            StackEntry e{node.child[i], t_near[i]};
-            prefetch(e.code);
-            int j = n++;
-            while (j > 0 && hits[j - 1].t_near < e.t_near) {
-              hits[j] = hits[j - 1];
-              --j;
+          for (std::uint32_t k = first; k < first + count; ++k) {
+            const __m128 limit4 = _mm_set1_ps(limit);
+            const __m128 t4 = hit_t4(blocks_[k], ray4.o, ray4.d, t_min, limit4);
+            int mask = _mm_movemask_ps(_mm_cmplt_ps(t4, limit4));
+            if (mask == 0) continue;
+            alignas(16) float t[4];
+            _mm_store_ps(t, t4);
+            while (mask != 0) {
+              const int l = std::countr_zero(static_cast<unsigned>(mask));
+              mask &= mask - 1;
+              accept(prims_[k * kLanes + l], t[l]);
             }
-            hits[j] = e;
           }
-          assert(sp + n - 1 <= kTraversalStack);
-          for (int i = 0; i < n - 1; ++i) stack[sp++] = hits[i];
-          code = hits[n - 1].code;
-          continue;
-        }
-      }
-      if (!pop_nearer(code)) break;
-    }
+        },
+        [this](const Bvh4Node*, std::uint32_t code) { prefetch(code); });
   }
 
   if (best == nullptr) return std::nullopt;
@@ -359,33 +310,19 @@ bool World::occluded_objects(const Ray& ray, float t_max) const {
   const VecRay vec_ray(ray);
   const Ray4 ray4 = broadcast(ray);
   const __m128 t_min = _mm_set1_ps(0.0f), t_max4 = _mm_set1_ps(t_max);
-  std::uint32_t stack[kTraversalStack];
-  int sp = 0;
-  stack[sp++] = 0;
-  while (sp > 0) {
-    const std::uint32_t code = stack[--sp];
-    if ((code & kLeafBit) != 0) {
-      const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
-      if (count == 0 && single_t(singles_[first], vec_ray, range) < t_max) return true;
-      for (std::uint32_t k = first; k < first + count; ++k) {
-        if (_mm_movemask_ps(_mm_cmplt_ps(hit_t4(blocks_[k], ray4.o, ray4.d, t_min, t_max4), t_max4)) != 0) {
-          return true;
+  return traverse::any1<false>(
+      bvh_.nodes.data(), box_ray, t_max,
+      [&](std::uint32_t code) {
+        const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+        if (count == 0 && single_t(singles_[first], vec_ray, range) < t_max) return true;
+        for (std::uint32_t k = first; k < first + count; ++k) {
+          if (_mm_movemask_ps(_mm_cmplt_ps(hit_t4(blocks_[k], ray4.o, ray4.d, t_min, t_max4), t_max4)) != 0) {
+            return true;
+          }
         }
-      }
-      continue;
-    }
-    const Bvh4Node& node = bvh_.nodes[code];
-    __m128 t_near4;
-    int mask = box_ray.test(node, t_min, t_max4, t_near4);
-    while (mask != 0) {
-      const int i = std::countr_zero(static_cast<unsigned>(mask));
-      mask &= mask - 1;
-      assert(sp < kTraversalStack);
-      stack[sp++] = node.child[i];
-      prefetch(node.child[i]);
-    }
-  }
-  return false;
+        return false;
+      },
+      [this](const Bvh4Node*, std::uint32_t code) { prefetch(code); });
 }
 
 }  // namespace rt
