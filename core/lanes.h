@@ -1,13 +1,15 @@
 #pragma once
-// The packet path's ray tests written once for any SIMD width: V is a lane
-// type (F4 here, SSE; F8 in world_avx2.cpp, AVX2) with IEEE single-precision
-// lane arithmetic. Each lane performs exactly the scalar tests' operations
-// of core/shapes.h in their order, so every width gives the same bits.
+// The ray tests written once for any lane width: V is a lane type (F1 and
+// F4 here, scalar and SSE; F8 in world_avx2.cpp, AVX2) with IEEE
+// single-precision lane arithmetic. Each lane performs exactly the scalar
+// tests' operations of core/shapes.h in their order, so every width gives
+// the same bits.
 // No FMA: rt_core is built with -ffp-contract=off and these are plain
 // multiplies and adds.
 
 #include <immintrin.h>
 
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 
@@ -73,6 +75,42 @@ struct F4 {
     const __m128i bit = _mm_setr_epi32(1, 2, 4, 8);
     return {_mm_castsi128_ps(_mm_cmpeq_epi32(_mm_and_si128(_mm_set1_epi32(m), bit), bit))};
   }
+};
+
+// One lane: the templates below at width 1, a scalar float. A mask is a
+// float whose bits are all ones or all zeros, as in the vector types, and
+// each operation is its SSE instruction's scalar form (min / max: the
+// second operand when either is NaN; sqrtss), so a width-1 lane gets the
+// bits of any lane of F4 or F8 (tests/core/shape_lanes_test.cpp).
+struct F1 {
+  float v;
+  static constexpr int kWidth = 1;
+  static F1 splat(float x) { return {x}; }
+  static F1 zero() { return {0.0f}; }
+  static F1 all_ones() { return bits(~0u); }
+  static F1 index(std::int32_t k) { return bits(static_cast<std::uint32_t>(k)); }
+  static F1 bits(std::uint32_t u) { return {std::bit_cast<float>(u)}; }
+  static F1 mask(bool b) { return bits(b ? ~0u : 0u); }
+  [[nodiscard]] std::uint32_t u() const { return std::bit_cast<std::uint32_t>(v); }
+  friend F1 operator+(F1 a, F1 b) { return {a.v + b.v}; }
+  friend F1 operator-(F1 a, F1 b) { return {a.v - b.v}; }
+  friend F1 operator*(F1 a, F1 b) { return {a.v * b.v}; }
+  friend F1 operator/(F1 a, F1 b) { return {a.v / b.v}; }
+  friend F1 operator&(F1 a, F1 b) { return bits(a.u() & b.u()); }
+  friend F1 operator|(F1 a, F1 b) { return bits(a.u() | b.u()); }
+  friend F1 operator^(F1 a, F1 b) { return bits(a.u() ^ b.u()); }
+  friend F1 andnot(F1 a, F1 b) { return bits(~a.u() & b.u()); }
+  friend F1 min(F1 a, F1 b) { return {a.v < b.v ? a.v : b.v}; }
+  friend F1 max(F1 a, F1 b) { return {a.v > b.v ? a.v : b.v}; }
+  friend F1 sqrt(F1 a) { return {_mm_cvtss_f32(_mm_sqrt_ss(_mm_set_ss(a.v)))}; }
+  friend F1 lt(F1 a, F1 b) { return mask(a.v < b.v); }
+  friend F1 eq(F1 a, F1 b) { return mask(a.v == b.v); }
+  friend F1 le(F1 a, F1 b) { return mask(a.v <= b.v); }
+  friend F1 gt(F1 a, F1 b) { return mask(a.v > b.v); }
+  friend F1 unordered(F1 a, F1 b) { return mask(a.v != a.v || b.v != b.v); }  // NOLINT(misc-redundant-expression)
+  friend int movemask(F1 a) { return static_cast<int>(a.u() >> 31); }
+  friend void store(float* p, F1 a) { *p = a.v; }
+  static F1 from_mask(int m) { return mask((m & 1) != 0); }
 };
 
 template <class V>
@@ -181,11 +219,16 @@ template <class V, class S>
   const V b = (osx * dsx + osy * dsy) + osz * dsz;
   const V c = ((osx * osx + osy * osy) + osz * osz) - V::splat(1.0f);
   const V disc = b * b - a * c;
+  const V miss = V::splat(__builtin_inff());
+  if constexpr (V::kWidth == 1) {
+    // The scalar early return, kept at width 1 where a branch costs less
+    // than the square root and two divisions (the same answer either way).
+    if (!(disc.v >= 0.0f)) return miss;
+  }
   const V s = sqrt(disc);
   const V nb = negate(b);
   const V t1 = (nb - s) / a;
   const V t2 = (nb + s) / a;
-  const V miss = V::splat(__builtin_inff());
   return select(surrounds(t1, t_min, t_max), t1, select(surrounds(t2, t_min, t_max), t2, miss));
 }
 

@@ -39,39 +39,28 @@ Ray4 broadcast(const Ray& r) {
   return out;
 }
 
-// A ray as the single-object SSE tests want it: the origin as a vector, the
-// direction's components each in every lane.
-struct VecRay {
-  __m128 o;
-  __m128 dx, dy, dz;
+// One ray at width 1, for the single-ray tests of one object (F1 lanes).
+struct Ray1 {
+  lanes::F1 o[3], d[3];
 
-  explicit VecRay(const Ray& r)
-      : o(_mm_setr_ps(r.origin.x, r.origin.y, r.origin.z, 0.0f)),
-        dx(_mm_set1_ps(r.direction.x)),
-        dy(_mm_set1_ps(r.direction.y)),
-        dz(_mm_set1_ps(r.direction.z)) {}
+  explicit Ray1(const Ray& r)
+      : o{{r.origin.x}, {r.origin.y}, {r.origin.z}}, d{{r.direction.x}, {r.direction.y}, {r.direction.z}} {}
 };
 
-// hit_t of an ellipsoid or a box in SSE registers, bit-identical to it. Prim
-// is 64 bytes of floats from to_local on, so every 4-float load below stays
-// inside it; the fourth lane of each is a neighbour and ignored.
-[[gnu::always_inline]] inline float bounded_t(const float* to_local, const float* position, const float* size,
-                                              bool ellipsoid, const VecRay& r, Interval range) {
-  using namespace shapes;
-  const Columns m{_mm_loadu_ps(to_local), _mm_loadu_ps(to_local + 3), _mm_loadu_ps(to_local + 6)};
-  const __m128 w = _mm_sub_ps(r.o, _mm_loadu_ps(position));
-  const __m128 o = rotate(m, detail::splat<0>(w), detail::splat<1>(w), detail::splat<2>(w));
-  const __m128 d = rotate(m, r.dx, r.dy, r.dz);
-  const __m128 sz = _mm_loadu_ps(size);
-  if (ellipsoid) return intersect_ellipsoid1(sz, o, d, range);
-  return intersect_box1(sz, o, _mm_div_ps(_mm_set1_ps(1.0f), d), range);
+// A Prim's numbers as the lane tests read them: to_local's columns are
+// m[c * 3 + r] already (glm::mat3 is column-major).
+template <class P>
+[[gnu::always_inline]] inline lanes::Broadcast<lanes::F1> one(const P& p) {
+  static_assert(sizeof(p.to_local) == 9 * sizeof(float));
+  return {lanes::ShapeRef{&p.to_local[0][0], &p.position.x, &p.size.x, p.shape()}};
 }
 
 }  // namespace
 
 // Planes are tested in world space: the normal was rotated once at build time.
 float World::plane_t(const Prim& p, const Ray& ray, Interval range) {
-  return shapes::intersect_plane(p.size, ray.origin - p.position, ray.direction, range);
+  const Ray1 r(ray);
+  return lanes::plane_lanes(one(p), r.o, r.d, lanes::F1{range.min}, lanes::F1{range.max}).v;
 }
 
 // The block's shape test with each object in its own lane (lanes::BlockLanes).
@@ -117,9 +106,11 @@ void World::make_hit(const Prim& p, const Ray& ray, float t, Hit& h) {
 }
 
 namespace {
-[[gnu::always_inline]] inline float single_t(const auto& p, const VecRay& r, Interval range) {
-  static_assert(sizeof(p) == 64 && offsetof(std::remove_cvref_t<decltype(p)>, to_local) == 0);
-  return bounded_t(&p.to_local[0][0], &p.position.x, &p.size.x, p.shape() == ShapeType::ellipsoid, r, range);
+// A one-object leaf's test (ellipsoid or box) at width 1.
+[[gnu::always_inline]] inline float single_t(const auto& p, const Ray1& r, Interval range) {
+  const lanes::F1 lo{range.min}, hi{range.max};
+  return (p.shape() == ShapeType::ellipsoid ? lanes::ellipsoid_lanes(one(p), r.o, r.d, lo, hi)
+                                            : lanes::box_lanes(one(p), r.o, r.d, lo, hi)).v;
 }
 }  // namespace
 
@@ -162,7 +153,7 @@ std::optional<Hit> World::intersect_objects(const Ray& ray, Interval range) cons
 
   if (!bvh_.nodes.empty()) {
     const BoxRay box_ray(ray);
-    const VecRay vec_ray(ray);
+    const Ray1 ray1(ray);
     const Ray4 ray4 = broadcast(ray);
     const __m128 t_min = _mm_set1_ps(range.min);
     // The triangle BVHs' walk with the exact slab test (Slack = false):
@@ -173,7 +164,7 @@ std::optional<Hit> World::intersect_objects(const Ray& ray, Interval range) cons
           const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
           if (count == 0) {
             const Prim& p = singles_[first];
-            accept(p, single_t(p, vec_ray, Interval{range.min, limit}));
+            accept(p, single_t(p, ray1, Interval{range.min, limit}));
           }
           for (std::uint32_t k = first; k < first + count; ++k) {
             const __m128 limit4 = _mm_set1_ps(limit);
@@ -307,14 +298,14 @@ bool World::occluded_objects(const Ray& ray, float t_max) const {
   if (bvh_.nodes.empty()) return false;
 
   const BoxRay box_ray(ray);
-  const VecRay vec_ray(ray);
+  const Ray1 ray1(ray);
   const Ray4 ray4 = broadcast(ray);
   const __m128 t_min = _mm_set1_ps(0.0f), t_max4 = _mm_set1_ps(t_max);
   return traverse::any1<false>(
       bvh_.nodes.data(), box_ray, t_max,
       [&](std::uint32_t code) {
         const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
-        if (count == 0 && single_t(singles_[first], vec_ray, range) < t_max) return true;
+        if (count == 0 && single_t(singles_[first], ray1, range) < t_max) return true;
         for (std::uint32_t k = first; k < first + count; ++k) {
           if (_mm_movemask_ps(_mm_cmplt_ps(hit_t4(blocks_[k], ray4.o, ray4.d, t_min, t_max4), t_max4)) != 0) {
             return true;

@@ -17,6 +17,7 @@ add_executable(rt_core_tests
   scene_mesh_test.cpp
   scene_roundtrip_test.cpp
   scene_text_test.cpp
+  shape_lanes_test.cpp
   tessellated_test.cpp
   triangle_test.cpp
 )
