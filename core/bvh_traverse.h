@@ -147,11 +147,11 @@ struct BoxLanes {
 
 // The lanes of `active` that meet child c's box within [t_min, t_max],
 // and their entry distances (BoxRay::test_slack's arithmetic per lane, or
-// test's without Slack: slab_lanes of core/slab.h).
+// test's without Slack: slab_child of core/slab.h).
 template <bool Slack = true, class V>
 [[gnu::always_inline]] inline V child_hit(const Bvh4Node& node, int c, const BoxLanes<V>& r, V t_min, V t_max,
                                           V& t_near) {
-  return slab_lanes<Slack>(&node.bounds[0][c], &node.bounds[1][c], 8, r.o, r.inv, t_min, t_max, t_near);
+  return slab_child<Slack>(node, c, r.o, r.inv, t_min, t_max, t_near);
 }
 
 // leaf(code, lanes) for every leaf, with the lanes of `active` that meet

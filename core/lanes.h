@@ -147,7 +147,7 @@ inline V clamped_reciprocal(V d) {
 template <class V>
 inline V box_mask(const PacketObject& b, const RayLanes<V>& r, V t_min, V t_max) {
   V t_near;
-  return slab_lanes<false>(b.lo, b.hi, 1, r.o, r.inv, t_min, t_max, t_near);
+  return slab_lanes<false>(b.lo, b.hi, r.o, r.inv, t_min, t_max, t_near);
 }
 
 // Where a shape test reads an object's numbers, as lanes; two kinds, so

@@ -7,7 +7,7 @@
 // (the exit distance scaled by kBoxSlack); the analytic object tree and the
 // packet path's object boxes use the exact form.
 
-#include <cstddef>
+#include "core/bvh.h"
 
 namespace rt {
 
@@ -32,22 +32,31 @@ template <bool Slack, class V>
   return le(t_near, t_far);
 }
 
-// One box for every lane's ray: lo[a * stride] .. hi[a * stride] on axis a,
-// o and inv the rays' origins and clamped reciprocal directions
+// One box for every lane's ray: lo[a] .. hi[a] on axis a, o and inv the
+// rays' origins and clamped reciprocal directions
 // (lanes::clamped_reciprocal). min / max of the two planes' distances pick
 // the entry and exit planes, since nothing here is NaN (inv is finite and
 // non-zero; an unused node slot's empty box is skipped by its caller).
 template <bool Slack, class V>
-[[gnu::always_inline]] inline V slab_lanes(const float* lo, const float* hi, std::size_t stride, const V* o,
-                                           const V* inv, V t_min, V t_max, V& t_near) {
+[[gnu::always_inline]] inline V slab_lanes(const float* lo, const float* hi, const V* o, const V* inv, V t_min,
+                                           V t_max, V& t_near) {
   V n[3], f[3];
-  for (std::size_t a = 0; a < 3; ++a) {
-    const V t0 = (V::splat(lo[a * stride]) - o[a]) * inv[a];
-    const V t1 = (V::splat(hi[a * stride]) - o[a]) * inv[a];
+  for (int a = 0; a < 3; ++a) {
+    const V t0 = (V::splat(lo[a]) - o[a]) * inv[a];
+    const V t1 = (V::splat(hi[a]) - o[a]) * inv[a];
     n[a] = min(t0, t1);
     f[a] = max(t0, t1);
   }
   return slab_meet<Slack>(n, f, t_min, t_max, t_near);
+}
+
+// slab_lanes of child slot c of a node (its bounds gathered per axis).
+template <bool Slack, class V>
+[[gnu::always_inline]] inline V slab_child(const Bvh4Node& node, int c, const V* o, const V* inv, V t_min, V t_max,
+                                           V& t_near) {
+  const float lo[3] = {node.bounds[0][c], node.bounds[2][c], node.bounds[4][c]};
+  const float hi[3] = {node.bounds[1][c], node.bounds[3][c], node.bounds[5][c]};
+  return slab_lanes<Slack>(lo, hi, o, inv, t_min, t_max, t_near);
 }
 
 }  // namespace rt
