@@ -1,19 +1,22 @@
 #pragma once
-// The packet path's ray tests written once for any SIMD width: V is a lane
-// type (F4 here, SSE; F8 in world_avx2.cpp, AVX2) with IEEE single-precision
-// lane arithmetic. Each lane performs exactly the scalar tests' operations
-// of core/shapes.h in their order, so every width gives the same bits.
+// The ray tests written once for any lane width: V is a lane type (F1 and
+// F4 here, scalar and SSE; F8 in world_avx2.cpp, AVX2) with IEEE
+// single-precision lane arithmetic. Each lane performs exactly the scalar
+// tests' operations of core/shapes.h in their order, so every width gives
+// the same bits.
 // No FMA: rt_core is built with -ffp-contract=off and these are plain
 // multiplies and adds.
 
 #include <immintrin.h>
 
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 
 #include "core/bvh.h"
 #include "core/ray.h"
 #include "core/scene.h"
+#include "core/slab.h"
 
 namespace rt::lanes {
 
@@ -74,6 +77,42 @@ struct F4 {
   }
 };
 
+// One lane: the templates below at width 1, a scalar float. A mask is a
+// float whose bits are all ones or all zeros, as in the vector types, and
+// each operation is its SSE instruction's scalar form (min / max: the
+// second operand when either is NaN; sqrtss), so a width-1 lane gets the
+// bits of any lane of F4 or F8 (tests/core/shape_lanes_test.cpp).
+struct F1 {
+  float v;
+  static constexpr int kWidth = 1;
+  static F1 splat(float x) { return {x}; }
+  static F1 zero() { return {0.0f}; }
+  static F1 all_ones() { return bits(~0u); }
+  static F1 index(std::int32_t k) { return bits(static_cast<std::uint32_t>(k)); }
+  static F1 bits(std::uint32_t u) { return {std::bit_cast<float>(u)}; }
+  static F1 mask(bool b) { return bits(b ? ~0u : 0u); }
+  [[nodiscard]] std::uint32_t u() const { return std::bit_cast<std::uint32_t>(v); }
+  friend F1 operator+(F1 a, F1 b) { return {a.v + b.v}; }
+  friend F1 operator-(F1 a, F1 b) { return {a.v - b.v}; }
+  friend F1 operator*(F1 a, F1 b) { return {a.v * b.v}; }
+  friend F1 operator/(F1 a, F1 b) { return {a.v / b.v}; }
+  friend F1 operator&(F1 a, F1 b) { return bits(a.u() & b.u()); }
+  friend F1 operator|(F1 a, F1 b) { return bits(a.u() | b.u()); }
+  friend F1 operator^(F1 a, F1 b) { return bits(a.u() ^ b.u()); }
+  friend F1 andnot(F1 a, F1 b) { return bits(~a.u() & b.u()); }
+  friend F1 min(F1 a, F1 b) { return {a.v < b.v ? a.v : b.v}; }
+  friend F1 max(F1 a, F1 b) { return {a.v > b.v ? a.v : b.v}; }
+  friend F1 sqrt(F1 a) { return {_mm_cvtss_f32(_mm_sqrt_ss(_mm_set_ss(a.v)))}; }
+  friend F1 lt(F1 a, F1 b) { return mask(a.v < b.v); }
+  friend F1 eq(F1 a, F1 b) { return mask(a.v == b.v); }
+  friend F1 le(F1 a, F1 b) { return mask(a.v <= b.v); }
+  friend F1 gt(F1 a, F1 b) { return mask(a.v > b.v); }
+  friend F1 unordered(F1 a, F1 b) { return mask(a.v != a.v || b.v != b.v); }  // NOLINT(misc-redundant-expression)
+  friend int movemask(F1 a) { return static_cast<int>(a.u() >> 31); }
+  friend void store(float* p, F1 a) { *p = a.v; }
+  static F1 from_mask(int m) { return mask((m & 1) != 0); }
+};
+
 template <class V>
 struct RayLanes {
   V o[3], d[3];
@@ -95,12 +134,6 @@ inline V surrounds(V t, V t_min, V t_max) {
   return lt(t_min, t) & lt(t, t_max);
 }
 
-// Row r of glm's mat3 * vec3: m[0][r] x + m[1][r] y + m[2][r] z, in that order.
-template <class V>
-inline V mat_row(const float* m, int r, V x, V y, V z) {
-  return (V::splat(m[r]) * x + V::splat(m[3 + r]) * y) + V::splat(m[6 + r]) * z;
-}
-
 // 1 / d clamped to +-1e30 keeping the sign (a zero component's inf too).
 template <class V>
 inline V clamped_reciprocal(V d) {
@@ -110,40 +143,61 @@ inline V clamped_reciprocal(V d) {
 }
 
 // The lanes (all bits set) whose ray meets the object's padded box within
-// [t_min, t_max]: the tree's slab test (min / max of the two planes pick the
-// sign-ordered ones, since nothing here is NaN).
+// [t_min, t_max]: the tree's slab test (core/slab.h, exact form).
 template <class V>
 inline V box_mask(const PacketObject& b, const RayLanes<V>& r, V t_min, V t_max) {
-  V n[3], f[3];
-  for (int a = 0; a < 3; ++a) {
-    const V t0 = (V::splat(b.lo[a]) - r.o[a]) * r.inv[a];
-    const V t1 = (V::splat(b.hi[a]) - r.o[a]) * r.inv[a];
-    n[a] = min(t0, t1);
-    f[a] = max(t0, t1);
-  }
-  const V t_near = max(max(n[0], n[1]), max(n[2], t_min));
-  const V t_far = min(min(f[0], f[1]), min(f[2], t_max));
-  return le(t_near, t_far);
+  V t_near;
+  return slab_lanes<false>(b.lo, b.hi, r.o, r.inv, t_min, t_max, t_near);
 }
 
+// Where a shape test reads an object's numbers, as lanes; two kinds, so
+// each test below is written once for both:
+// - Broadcast: one object in every lane (a packet of rays, a ray a lane),
+// - BlockLanes: one object a lane (Block4: up to four objects of one shape,
+//   SoA, against one ray broadcast to every lane; the object tree's leaves).
 template <class V>
-struct Vec3Lanes {
-  V x, y, z;
+struct Broadcast {
+  ShapeRef s;
+  [[gnu::always_inline]] V m(int i) const { return V::splat(s.m[i]); }
+  [[gnu::always_inline]] V position(int a) const { return V::splat(s.position[a]); }
+  [[gnu::always_inline]] V size(int a) const { return V::splat(s.size[a]); }
 };
 
-// The rays' origins relative to the object's position (world axes).
-template <class V>
-inline Vec3Lanes<V> offset(const ShapeRef& p, const RayLanes<V>& r) {
-  return {r.o[0] - V::splat(p.position[0]), r.o[1] - V::splat(p.position[1]), r.o[2] - V::splat(p.position[2])};
+// Up to four bounded objects of one shape, one a lane. m[c * 3 + r] holds
+// to_local[c][r]; an unused lane has NaN in position, which misses every ray.
+struct Block4 {
+  __m128 m[9];         // world -> object rotation
+  __m128 position[3];
+  __m128 size[3];      // ellipsoid: 1 / radii; box: half sizes
+};
+struct BlockLanes {
+  const Block4& b;
+  [[gnu::always_inline]] F4 m(int i) const { return F4{b.m[i]}; }
+  [[gnu::always_inline]] F4 position(int a) const { return F4{b.position[a]}; }
+  [[gnu::always_inline]] F4 size(int a) const { return F4{b.size[a]}; }
+};
+
+// Row r of glm's mat3 * vec3: m[0][r] x + m[1][r] y + m[2][r] z, in that order.
+template <class V, class S>
+[[gnu::always_inline]] inline V mat_row(const S& s, int r, V x, V y, V z) {
+  return (s.m(r) * x + s.m(3 + r) * y) + s.m(6 + r) * z;
 }
 
-// shapes::intersect_plane of World::plane_t: -dot(n, o - p) / dot(n, d).
-template <class V>
-inline V plane_t(const ShapeRef& p, const RayLanes<V>& r, V t_min, V t_max) {
-  const auto [wx, wy, wz] = offset(p, r);
-  const V nx = V::splat(p.size[0]), ny = V::splat(p.size[1]), nz = V::splat(p.size[2]);
+// The shape tests of rays o + t d (o, d: x, y, z lanes) against the
+// object(s) of S. Each lane performs the operations of core/shapes.h's
+// scalar tests in their order (glm's mat3 * vec3 is mat_row, its dot is
+// (x + y) + z), and lane arithmetic is IEEE single precision like the scalar
+// code, so every width and both sources give the same bits; the scalar
+// early returns become masks.
+
+// shapes::intersect_plane of World::plane_t: -dot(n, o - p) / dot(n, d),
+// the normal in world space (size).
+template <class V, class S>
+[[gnu::always_inline]] inline V plane_lanes(const S& p, const V* o, const V* d, V t_min, V t_max) {
+  const V wx = o[0] - p.position(0), wy = o[1] - p.position(1), wz = o[2] - p.position(2);
+  const V nx = p.size(0), ny = p.size(1), nz = p.size(2);
   const V n_o = (nx * wx + ny * wy) + nz * wz;
-  const V n_d = (nx * r.d[0] + ny * r.d[1]) + nz * r.d[2];
+  const V n_d = (nx * d[0] + ny * d[1]) + nz * d[2];
   const V t = negate(n_o) / n_d;
   return select(surrounds(t, t_min, t_max), t, V::splat(__builtin_inff()));
 }
@@ -151,25 +205,30 @@ inline V plane_t(const ShapeRef& p, const RayLanes<V>& r, V t_min, V t_max) {
 // shapes::intersect_ellipsoid after the rotation into object space; a
 // negative (or NaN) discriminant makes every root NaN, which no interval
 // surrounds: the scalar early return as a mask.
-template <class V>
-inline V ellipsoid_t(const ShapeRef& e, const RayLanes<V>& r, V t_min, V t_max) {
-  const auto [wx, wy, wz] = offset(e, r);
-  const V sx = V::splat(e.size[0]), sy = V::splat(e.size[1]), sz = V::splat(e.size[2]);
-  const V osx = mat_row(e.m, 0, wx, wy, wz) * sx;
-  const V osy = mat_row(e.m, 1, wx, wy, wz) * sy;
-  const V osz = mat_row(e.m, 2, wx, wy, wz) * sz;
-  const V dsx = mat_row(e.m, 0, r.d[0], r.d[1], r.d[2]) * sx;
-  const V dsy = mat_row(e.m, 1, r.d[0], r.d[1], r.d[2]) * sy;
-  const V dsz = mat_row(e.m, 2, r.d[0], r.d[1], r.d[2]) * sz;
+template <class V, class S>
+[[gnu::always_inline]] inline V ellipsoid_lanes(const S& e, const V* o, const V* d, V t_min, V t_max) {
+  const V wx = o[0] - e.position(0), wy = o[1] - e.position(1), wz = o[2] - e.position(2);
+  const V sx = e.size(0), sy = e.size(1), sz = e.size(2);
+  const V osx = mat_row(e, 0, wx, wy, wz) * sx;
+  const V osy = mat_row(e, 1, wx, wy, wz) * sy;
+  const V osz = mat_row(e, 2, wx, wy, wz) * sz;
+  const V dsx = mat_row(e, 0, d[0], d[1], d[2]) * sx;
+  const V dsy = mat_row(e, 1, d[0], d[1], d[2]) * sy;
+  const V dsz = mat_row(e, 2, d[0], d[1], d[2]) * sz;
   const V a = (dsx * dsx + dsy * dsy) + dsz * dsz;
   const V b = (osx * dsx + osy * dsy) + osz * dsz;
   const V c = ((osx * osx + osy * osy) + osz * osz) - V::splat(1.0f);
   const V disc = b * b - a * c;
+  const V miss = V::splat(__builtin_inff());
+  if constexpr (V::kWidth == 1) {
+    // The scalar early return, kept at width 1 where a branch costs less
+    // than the square root and two divisions (the same answer either way).
+    if (!(disc.v >= 0.0f)) return miss;
+  }
   const V s = sqrt(disc);
   const V nb = negate(b);
   const V t1 = (nb - s) / a;
   const V t2 = (nb + s) / a;
-  const V miss = V::splat(__builtin_inff());
   return select(surrounds(t1, t_min, t_max), t1, select(surrounds(t2, t_min, t_max), t2, miss));
 }
 
@@ -185,16 +244,16 @@ inline V fmin(V a, V b) {
 }
 
 // shapes::intersect_box after the rotation into object space.
-template <class V>
-inline V box_t(const ShapeRef& b, const RayLanes<V>& r, V t_min, V t_max) {
-  const auto [wx, wy, wz] = offset(b, r);
+template <class V, class S>
+[[gnu::always_inline]] inline V box_lanes(const S& b, const V* o, const V* d, V t_min, V t_max) {
+  const V wx = o[0] - b.position(0), wy = o[1] - b.position(1), wz = o[2] - b.position(2);
   V lo[3], hi[3];
   for (int k = 0; k < 3; ++k) {
-    const V o = mat_row(b.m, k, wx, wy, wz);
-    const V inv_d = V::splat(1.0f) / mat_row(b.m, k, r.d[0], r.d[1], r.d[2]);
-    const V s = V::splat(b.size[k]);
-    const V t1 = (negate(s) - o) * inv_d;
-    const V t2 = (s - o) * inv_d;
+    const V ok = mat_row(b, k, wx, wy, wz);
+    const V inv_d = V::splat(1.0f) / mat_row(b, k, d[0], d[1], d[2]);
+    const V s = b.size(k);
+    const V t1 = (negate(s) - ok) * inv_d;
+    const V t2 = (s - ok) * inv_d;
     lo[k] = min(t2, t1);  // glm::min(t1, t2) = t2 < t1 ? t2 : t1
     hi[k] = max(t2, t1);  // glm::max(t1, t2) = t1 < t2 ? t2 : t1
   }
@@ -203,6 +262,20 @@ inline V box_t(const ShapeRef& b, const RayLanes<V>& r, V t_min, V t_max) {
   const V miss = V::splat(__builtin_inff());
   const V t = select(surrounds(t_near, t_min, t_max), t_near, select(surrounds(t_far, t_min, t_max), t_far, miss));
   return select(gt(t_near, t_far), miss, t);
+}
+
+// One object against a packet of rays (a ray a lane).
+template <class V>
+inline V plane_t(const ShapeRef& p, const RayLanes<V>& r, V t_min, V t_max) {
+  return plane_lanes(Broadcast<V>{p}, r.o, r.d, t_min, t_max);
+}
+template <class V>
+inline V ellipsoid_t(const ShapeRef& e, const RayLanes<V>& r, V t_min, V t_max) {
+  return ellipsoid_lanes(Broadcast<V>{e}, r.o, r.d, t_min, t_max);
+}
+template <class V>
+inline V box_t(const ShapeRef& b, const RayLanes<V>& r, V t_min, V t_max) {
+  return box_lanes(Broadcast<V>{b}, r.o, r.d, t_min, t_max);
 }
 
 template <class V>

@@ -6,12 +6,12 @@
 
 #include <algorithm>
 #include <bit>
-#include <cassert>
 #include <cmath>
 #include <cstddef>
 #include <type_traits>
 
 #include "core/box_ray.h"
+#include "core/bvh_traverse.h"
 #include "core/shapes.h"
 
 namespace rt {
@@ -26,58 +26,50 @@ float next_up(float t) {
   return std::nextafter(t, std::numeric_limits<float>::infinity());
 }
 
-shapes::Ray4 broadcast(const Ray& r) {
-  shapes::Ray4 out;
+// One ray in every lane, for a block's four objects (World::hit_t4).
+struct Ray4 {
+  lanes::F4 o[3], d[3];
+};
+Ray4 broadcast(const Ray& r) {
+  Ray4 out;
   for (int a = 0; a < 3; ++a) {
-    out.o[a] = _mm_set1_ps(r.origin[a]);
-    out.d[a] = _mm_set1_ps(r.direction[a]);
+    out.o[a] = lanes::F4::splat(r.origin[a]);
+    out.d[a] = lanes::F4::splat(r.direction[a]);
   }
   return out;
 }
 
-// A ray as the single-object SSE tests want it: the origin as a vector, the
-// direction's components each in every lane.
-struct VecRay {
-  __m128 o;
-  __m128 dx, dy, dz;
+// One ray at width 1, for the single-ray tests of one object (F1 lanes).
+struct Ray1 {
+  lanes::F1 o[3], d[3];
 
-  explicit VecRay(const Ray& r)
-      : o(_mm_setr_ps(r.origin.x, r.origin.y, r.origin.z, 0.0f)),
-        dx(_mm_set1_ps(r.direction.x)),
-        dy(_mm_set1_ps(r.direction.y)),
-        dz(_mm_set1_ps(r.direction.z)) {}
+  explicit Ray1(const Ray& r)
+      : o{{r.origin.x}, {r.origin.y}, {r.origin.z}}, d{{r.direction.x}, {r.direction.y}, {r.direction.z}} {}
 };
 
-// hit_t of an ellipsoid or a box in SSE registers, bit-identical to it. Prim
-// is 64 bytes of floats from to_local on, so every 4-float load below stays
-// inside it; the fourth lane of each is a neighbour and ignored.
-[[gnu::always_inline]] inline float bounded_t(const float* to_local, const float* position, const float* size,
-                                              bool ellipsoid, const VecRay& r, Interval range) {
-  using namespace shapes;
-  const Columns m{_mm_loadu_ps(to_local), _mm_loadu_ps(to_local + 3), _mm_loadu_ps(to_local + 6)};
-  const __m128 w = _mm_sub_ps(r.o, _mm_loadu_ps(position));
-  const __m128 o = rotate(m, detail::splat<0>(w), detail::splat<1>(w), detail::splat<2>(w));
-  const __m128 d = rotate(m, r.dx, r.dy, r.dz);
-  const __m128 sz = _mm_loadu_ps(size);
-  if (ellipsoid) return intersect_ellipsoid1(sz, o, d, range);
-  return intersect_box1(sz, o, _mm_div_ps(_mm_set1_ps(1.0f), d), range);
+// A Prim's numbers as the lane tests read them: to_local's columns are
+// m[c * 3 + r] already (glm::mat3 is column-major).
+template <class P>
+[[gnu::always_inline]] inline lanes::Broadcast<lanes::F1> one(const P& p) {
+  static_assert(sizeof(p.to_local) == 9 * sizeof(float));
+  return {lanes::ShapeRef{&p.to_local[0][0], &p.position.x, &p.size.x, p.shape()}};
 }
-
-struct StackEntry {
-  std::uint32_t code;
-  float t_near;
-};
 
 }  // namespace
 
 // Planes are tested in world space: the normal was rotated once at build time.
 float World::plane_t(const Prim& p, const Ray& ray, Interval range) {
-  return shapes::intersect_plane(p.size, ray.origin - p.position, ray.direction, range);
+  const Ray1 r(ray);
+  return lanes::plane_lanes(one(p), r.o, r.d, lanes::F1{range.min}, lanes::F1{range.max}).v;
 }
 
-[[gnu::always_inline]] inline __m128 World::hit_t4(const Block& b, const shapes::Ray4& ray, __m128 t_min, __m128 t_max) {
-  return b.shape == ShapeType::ellipsoid ? shapes::intersect_ellipsoid4(b.lanes, ray, t_min, t_max)
-                                         : shapes::intersect_box4(b.lanes, ray, t_min, t_max);
+// The block's shape test with each object in its own lane (lanes::BlockLanes).
+[[gnu::always_inline]] inline __m128 World::hit_t4(const Block& b, const lanes::F4* o, const lanes::F4* d,
+                                                   __m128 t_min, __m128 t_max) {
+  const lanes::BlockLanes objects{b.lanes};
+  const lanes::F4 lo{t_min}, hi{t_max};
+  return (b.shape == ShapeType::ellipsoid ? lanes::ellipsoid_lanes(objects, o, d, lo, hi)
+                                          : lanes::box_lanes(objects, o, d, lo, hi)).v;
 }
 
 // Written into `h` field by field rather than returned: a Hit assembled in a
@@ -125,9 +117,11 @@ namespace {
 }
 
 namespace {
-[[gnu::always_inline]] inline float single_t(const auto& p, const VecRay& r, Interval range) {
-  static_assert(sizeof(p) == 64 && offsetof(std::remove_cvref_t<decltype(p)>, to_local) == 0);
-  return bounded_t(&p.to_local[0][0], &p.position.x, &p.size.x, p.shape() == ShapeType::ellipsoid, r, range);
+// A one-object leaf's test (ellipsoid or box) at width 1.
+[[gnu::always_inline]] inline float single_t(const auto& p, const Ray1& r, Interval range) {
+  const lanes::F1 lo{range.min}, hi{range.max};
+  return (p.shape() == ShapeType::ellipsoid ? lanes::ellipsoid_lanes(one(p), r.o, r.d, lo, hi)
+                                            : lanes::box_lanes(one(p), r.o, r.d, lo, hi)).v;
 }
 }  // namespace
 
@@ -170,77 +164,34 @@ std::optional<Hit> World::intersect_objects(const Ray& ray, Interval range) cons
 
   if (!bvh_.nodes.empty()) {
     const BoxRay box_ray(ray);
-    const VecRay vec_ray(ray);
+    const Ray1 ray1(ray);
+    const Ray4 ray4 = broadcast(ray);
     const __m128 t_min = _mm_set1_ps(range.min);
-    StackEntry stack[kTraversalStack];
-    int sp = 0;
-    // The next subtree that may still hold a hit no farther than best_t into
-    // `code`; false when none is left.
-    auto pop_nearer = [&](std::uint32_t& code) {
-      while (sp > 0) {
-        const StackEntry& e = stack[--sp];
-        if (e.t_near <= best_t) {
-          code = e.code;
-          return true;
-        }
-      }
-      return false;
-    };
-    std::uint32_t code = 0;
-    for (;;) {
-      if ((code & kLeafBit) != 0) {
-        const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
-        if (count == 0) {
-          const Prim& p = singles_[first];
-          accept(p, single_t(p, vec_ray, Interval{range.min, limit}));
-        }
-        for (std::uint32_t k = first; k < first + count; ++k) {
-          const __m128 limit4 = _mm_set1_ps(limit);
-          const __m128 t4 = hit_t4(blocks_[k], broadcast(ray), t_min, limit4);
-          int mask = _mm_movemask_ps(_mm_cmplt_ps(t4, limit4));
-          if (mask == 0) continue;
-          alignas(16) float t[4];
-          _mm_store_ps(t, t4);
-          while (mask != 0) {
-            const int l = std::countr_zero(static_cast<unsigned>(mask));
-            mask &= mask - 1;
-            accept(prims_[k * kLanes + l], t[l]);
+    // The triangle BVHs' walk with the exact slab test (Slack = false):
+    // best_t narrows the rest of it after every leaf.
+    traverse::nearest1<false>(
+        bvh_.nodes.data(), box_ray, range.min, best_t,
+        [&](std::uint32_t code) {
+          const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+          if (count == 0) {
+            const Prim& p = singles_[first];
+            accept(p, single_t(p, ray1, Interval{range.min, limit}));
           }
-        }
-      } else {
-        const Bvh4Node& node = bvh_.nodes[code];
-        __m128 t_near4;
-        int mask = box_ray.test(node, t_min, _mm_set1_ps(best_t), t_near4);
-        if (mask != 0) {
-          if ((mask & (mask - 1)) == 0) {  // one child: no ordering, no stack
-            code = node.child[std::countr_zero(static_cast<unsigned>(mask))];
-            continue;
-          }
-          alignas(16) float t_near[4];
-          _mm_store_ps(t_near, t_near4);
-          // Push the children far to near and continue with the nearest.
-          StackEntry hits[4];
-          int n = 0;
-          while (mask != 0) {
-            const int i = std::countr_zero(static_cast<unsigned>(mask));
-            mask &= mask - 1;
-            StackEntry e{node.child[i], t_near[i]};
-            prefetch(e.code);
-            int j = n++;
-            while (j > 0 && hits[j - 1].t_near < e.t_near) {
-              hits[j] = hits[j - 1];
-              --j;
+          for (std::uint32_t k = first; k < first + count; ++k) {
+            const __m128 limit4 = _mm_set1_ps(limit);
+            const __m128 t4 = hit_t4(blocks_[k], ray4.o, ray4.d, t_min, limit4);
+            int mask = _mm_movemask_ps(_mm_cmplt_ps(t4, limit4));
+            if (mask == 0) continue;
+            alignas(16) float t[4];
+            _mm_store_ps(t, t4);
+            while (mask != 0) {
+              const int l = std::countr_zero(static_cast<unsigned>(mask));
+              mask &= mask - 1;
+              accept(prims_[k * kLanes + l], t[l]);
             }
-            hits[j] = e;
           }
-          assert(sp + n - 1 <= kTraversalStack);
-          for (int i = 0; i < n - 1; ++i) stack[sp++] = hits[i];
-          code = hits[n - 1].code;
-          continue;
-        }
-      }
-      if (!pop_nearer(code)) break;
-    }
+        },
+        [this](const Bvh4Node*, std::uint32_t code) { prefetch(code); });
   }
 
   if (best == nullptr) return std::nullopt;
@@ -358,35 +309,22 @@ bool World::occluded_objects(const Ray& ray, float t_max) const {
   if (bvh_.nodes.empty()) return false;
 
   const BoxRay box_ray(ray);
-  const VecRay vec_ray(ray);
+  const Ray1 ray1(ray);
+  const Ray4 ray4 = broadcast(ray);
   const __m128 t_min = _mm_set1_ps(0.0f), t_max4 = _mm_set1_ps(t_max);
-  std::uint32_t stack[kTraversalStack];
-  int sp = 0;
-  stack[sp++] = 0;
-  while (sp > 0) {
-    const std::uint32_t code = stack[--sp];
-    if ((code & kLeafBit) != 0) {
-      const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
-      if (count == 0 && single_t(singles_[first], vec_ray, range) < t_max) return true;
-      for (std::uint32_t k = first; k < first + count; ++k) {
-        if (_mm_movemask_ps(_mm_cmplt_ps(hit_t4(blocks_[k], broadcast(ray), t_min, t_max4), t_max4)) != 0) {
-          return true;
+  return traverse::any1<false>(
+      bvh_.nodes.data(), box_ray, t_max,
+      [&](std::uint32_t code) {
+        const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+        if (count == 0 && single_t(singles_[first], ray1, range) < t_max) return true;
+        for (std::uint32_t k = first; k < first + count; ++k) {
+          if (_mm_movemask_ps(_mm_cmplt_ps(hit_t4(blocks_[k], ray4.o, ray4.d, t_min, t_max4), t_max4)) != 0) {
+            return true;
+          }
         }
-      }
-      continue;
-    }
-    const Bvh4Node& node = bvh_.nodes[code];
-    __m128 t_near4;
-    int mask = box_ray.test(node, t_min, t_max4, t_near4);
-    while (mask != 0) {
-      const int i = std::countr_zero(static_cast<unsigned>(mask));
-      mask &= mask - 1;
-      assert(sp < kTraversalStack);
-      stack[sp++] = node.child[i];
-      prefetch(node.child[i]);
-    }
-  }
-  return false;
+        return false;
+      },
+      [this](const Bvh4Node*, std::uint32_t code) { prefetch(code); });
 }
 
 }  // namespace rt
