@@ -7,6 +7,7 @@
 // in world_avx2.cpp only; tests/core/property_test.cpp's Packets tests
 // hold it to the tree's answers. Seeded; a few thousand rays.
 
+#include <bit>
 #include <cstdint>
 #include <cstring>
 #include <random>
@@ -26,11 +27,7 @@ namespace {
 using lanes::F1;
 using lanes::F4;
 
-std::uint32_t bits(float f) {
-  std::uint32_t u;
-  std::memcpy(&u, &f, 4);
-  return u;
-}
+std::uint32_t bits(float f) { return std::bit_cast<std::uint32_t>(f); }
 
 struct Object {
   ShapeType shape;

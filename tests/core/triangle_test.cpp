@@ -3,6 +3,7 @@
 // by one, instancing, zero-area triangles, smooth normals, inside/outside,
 // ties, and the BVH's invariants. Seeded, a few thousand rays each.
 
+#include <bit>
 #include <cstring>
 #include <memory>
 #include <optional>
@@ -29,11 +30,7 @@ using test::cube;
 using test::icosphere;
 using test::mesh_object;
 
-std::uint32_t bits(float f) {
-  std::uint32_t u;
-  std::memcpy(&u, &f, 4);
-  return u;
-}
+std::uint32_t bits(float f) { return std::bit_cast<std::uint32_t>(f); }
 
 Scene mesh_scene(const Mesh& m, std::vector<Object> objects) {
   Scene s;
