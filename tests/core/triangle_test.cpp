@@ -372,7 +372,9 @@ TEST(Triangles, bvh_leaves_cover_each_triangle_once_inside_their_boxes) {
           ++seen[prim];
           for (int k = 0; k < 3; ++k) {
             const std::uint32_t v = m.indices[3 * prim + static_cast<std::size_t>(k)];
-            if (bvh.records() != nullptr) EXPECT_EQ(bvh.records()[r].v[k], v);
+            if (bvh.records() != nullptr) {
+              EXPECT_EQ(bvh.records()[r].v[k], v);
+            }
             if (bvh.blocks() != nullptr) {
               for (int a = 0; a < 3; ++a) EXPECT_EQ(bvh.blocks()[r / 4].v[k * 3 + a][r % 4], m.positions[v][a]);
             }
@@ -394,7 +396,9 @@ TEST(Triangles, bvh_leaves_cover_each_triangle_once_inside_their_boxes) {
   // The memory bound of issue 11 for this mesh: Mesh + BVH per triangle.
   const double per_triangle =
       static_cast<double>(bvh.bytes() + m.positions.size() * 12 + m.indices.size() * 4) / static_cast<double>(m.triangle_count());
-  if (layout == TriangleBvh::Layout::indexed) EXPECT_LE(per_triangle, 64.0);
+  if (layout == TriangleBvh::Layout::indexed) {
+    EXPECT_LE(per_triangle, 64.0);
+  }
   }
 }
 
