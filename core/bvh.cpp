@@ -7,16 +7,6 @@
 
 namespace rt {
 
-void Aabb::grow(const Aabb& b) {
-  lo = glm::min(lo, b.lo);
-  hi = glm::max(hi, b.hi);
-}
-
-void Aabb::grow(const glm::vec3& p) {
-  lo = glm::min(lo, p);
-  hi = glm::max(hi, p);
-}
-
 float Aabb::half_area() const {
   const glm::vec3 e = hi - lo;
   if (!(e.x >= 0.0f && e.y >= 0.0f && e.z >= 0.0f)) return 0.0f;
@@ -107,18 +97,34 @@ class Builder {
     float best_cost = leaf_cost(count);
     int best_axis = -1, best_bin = 0;
     const float parent_area = box.half_area();
+    // One pass over the primitives bins them on all three axes (the bins are
+    // min/max and counts: the same whatever the order, so the same tree as
+    // a pass per axis, with a third of the indirect loads).
+    float axis_lo[3], axis_scale[3];
+    bool splittable[3];
     for (int axis = 0; axis < 3; ++axis) {
-      const float lo = centers.lo[axis], extent = centers.hi[axis] - lo;
-      if (!(extent > 0.0f)) continue;
-      const float scale = static_cast<float>(kBins) / extent;
-      std::array<Aabb, kBins> bin_box{};
-      std::array<std::uint32_t, kBins> bin_count{};
-      for (std::uint32_t i = first; i < first + count; ++i) {
-        const std::uint32_t o = order_[i];
-        const int b = std::min(kBins - 1, static_cast<int>((centers_[o][axis] - lo) * scale));
-        bin_box[b].grow(boxes_[o]);
-        ++bin_count[b];
+      axis_lo[axis] = centers.lo[axis];
+      const float extent = centers.hi[axis] - axis_lo[axis];
+      splittable[axis] = extent > 0.0f;
+      axis_scale[axis] = splittable[axis] ? static_cast<float>(kBins) / extent : 0.0f;
+    }
+    std::array<std::array<Aabb, kBins>, 3> bins{};
+    std::array<std::array<std::uint32_t, kBins>, 3> bin_counts{};
+    for (std::uint32_t i = first; i < first + count; ++i) {
+      const std::uint32_t o = order_[i];
+      const glm::vec3& c = centers_[o];
+      const Aabb& b_box = boxes_[o];
+      for (int axis = 0; axis < 3; ++axis) {
+        if (!splittable[axis]) continue;
+        const int b = std::min(kBins - 1, static_cast<int>((c[axis] - axis_lo[axis]) * axis_scale[axis]));
+        bins[static_cast<std::size_t>(axis)][static_cast<std::size_t>(b)].grow(b_box);
+        ++bin_counts[static_cast<std::size_t>(axis)][static_cast<std::size_t>(b)];
       }
+    }
+    for (int axis = 0; axis < 3; ++axis) {
+      if (!splittable[axis]) continue;
+      const std::array<Aabb, kBins>& bin_box = bins[static_cast<std::size_t>(axis)];
+      const std::array<std::uint32_t, kBins>& bin_count = bin_counts[static_cast<std::size_t>(axis)];
       // Sweep from the right, then from the left, costing each of the kBins - 1 planes.
       std::array<float, kBins> right_cost{};
       Aabb acc;

@@ -10,6 +10,7 @@
 #include <span>
 #include <vector>
 
+#include <glm/common.hpp>
 #include <glm/vec3.hpp>
 
 namespace rt {
@@ -18,8 +19,16 @@ struct Aabb {
   glm::vec3 lo{std::numeric_limits<float>::infinity()};
   glm::vec3 hi{-std::numeric_limits<float>::infinity()};
 
-  void grow(const Aabb& b);
-  void grow(const glm::vec3& p);
+  // Inline: the SAH build calls it once per primitive per axis and level,
+  // and out of line the call was a third of a 1M-triangle build.
+  void grow(const Aabb& b) {
+    lo = glm::min(lo, b.lo);
+    hi = glm::max(hi, b.hi);
+  }
+  void grow(const glm::vec3& p) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
   [[nodiscard]] glm::vec3 center() const { return (lo + hi) * 0.5f; }
   // Half the surface area (the SAH only compares areas); 0 for an empty box.
   [[nodiscard]] float half_area() const;
