@@ -49,19 +49,10 @@ struct BoxRay {
   }
 
   // Entry distances of the four children, and the mask of those the ray
-  // meets inside [t_min, t_max].
-  int test(const Bvh4Node& n, __m128 t_min, __m128 t_max, __m128& t_near) const {
-    return test_children<false>(n, t_min, t_max, t_near);
-  }
-
-  // test() with the exit distance (t_max included) scaled by kBoxSlack: the
-  // triangle BVHs' conservative test (see kBoxSlack).
-  int test_slack(const Bvh4Node& n, __m128 t_min, __m128 t_max, __m128& t_near) const {
-    return test_children<true>(n, t_min, t_max, t_near);
-  }
-
-  // Both of them: the sign-ordered rows give each axis's entry and exit
-  // planes, then slab_meet (core/slab.h) as for every other box test.
+  // meets inside [t_min, t_max] (Slack: the exit distance, t_max included,
+  // scaled by kBoxSlack, the triangle BVHs' conservative test). The
+  // sign-ordered rows give each axis's entry and exit planes, then
+  // slab_meet (core/slab.h) as for every other box test.
   template <bool Slack>
   [[gnu::always_inline]] int test_children(const Bvh4Node& n, __m128 t_min, __m128 t_max, __m128& t_near) const {
     using lanes::F4;

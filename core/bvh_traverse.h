@@ -146,7 +146,7 @@ struct BoxLanes {
 };
 
 // The lanes of `active` that meet child c's box within [t_min, t_max],
-// and their entry distances (BoxRay::test_slack's arithmetic per lane, or
+// and their entry distances (BoxRay::test_children<true>'s arithmetic per lane, or
 // test's without Slack: slab_child of core/slab.h).
 template <bool Slack = true, class V>
 [[gnu::always_inline]] inline V child_hit(const Bvh4Node& node, int c, const BoxLanes<V>& r, V t_min, V t_max,

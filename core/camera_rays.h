@@ -28,12 +28,12 @@ class CameraRays {
 
   // u, v in [0, 1): where in the pixel (u = 0 its left edge, v = 0 its top).
   [[nodiscard]] Ray at(int px, int py, float u, float v) const {
-    const float x = (2.0f * (static_cast<float>(px) + u) * inv_w_ - 1.0f) * tan_x_;
-    const float y = -(2.0f * (static_cast<float>(py) + v) * inv_h_ - 1.0f) * tan_y_;
-    return Ray{cam_.position, glm::normalize(x * cam_.right + y * cam_.up + cam_.forward)};
+    Ray r;
+    write(px, py, u, v, r);
+    return r;
   }
 
-  // at(px, py, u, v) written into `out` field by field: a Ray built in a
+  // The ray at(px, py, u, v) returns, written into `out` field by field: a Ray built in a
   // temporary and copied into a batch becomes 8- and 16-byte reloads of
   // 4-byte stores, which stall store forwarding on every camera ray.
   void write(int px, int py, float u, float v, Ray& out) const {
