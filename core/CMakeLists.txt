@@ -5,6 +5,7 @@ add_library(rt_core STATIC
   channel_table.cpp
   image.cpp
   flip.cpp
+  frame_pool.cpp
   image_compare.cpp
   image_io.cpp
   flat_integrator.cpp

@@ -1,6 +1,7 @@
 #pragma once
 // Framebuffers: linear HDR radiance and the 8-bit image made from it.
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <new>
@@ -8,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/frame_pool.h"
 #include "core/scene.h"
 
 namespace rt {
@@ -15,7 +17,11 @@ namespace rt {
 // An allocator whose value-initialisation leaves a float as it is, so that
 // resize(n) does not zero a framebuffer the render overwrites anyway (25 MB
 // at 1920x1080, zeroed on one thread before the render threads start);
-// resize(n, value) and assign still fill.
+// resize(n, value) and assign still fill. A buffer of a megabyte or more
+// comes from, and goes back to, core/frame_pool.h: the next render of the
+// same size reuses its pages instead of faulting in fresh ones. So a buffer
+// resized without a value holds whatever its last user left (not zeros):
+// write every element before reading it.
 template <class T>
 struct DefaultInitAllocator : std::allocator<T> {
   template <class U>
@@ -23,6 +29,19 @@ struct DefaultInitAllocator : std::allocator<T> {
     using other = DefaultInitAllocator<U>;
   };
   using std::allocator<T>::allocator;
+  [[nodiscard]] T* allocate(std::size_t n) {
+    if (n >= frame_pool::kMinBytes / sizeof(T) && n <= SIZE_MAX / sizeof(T)) {
+      return static_cast<T*>(frame_pool::acquire(n * sizeof(T)));
+    }
+    return std::allocator<T>::allocate(n);
+  }
+  void deallocate(T* p, std::size_t n) noexcept {
+    if (n >= frame_pool::kMinBytes / sizeof(T) && n <= SIZE_MAX / sizeof(T)) {
+      frame_pool::release(p, n * sizeof(T));
+      return;
+    }
+    std::allocator<T>::deallocate(p, n);
+  }
   template <class U>
   void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
     ::new (static_cast<void*>(p)) U;

@@ -11,7 +11,6 @@
 #include <vector>
 
 #include "core/camera_rays.h"
-#include "core/huge_pages.h"
 #include "core/pass_schedule.h"
 #include "core/pixel_variance.h"
 #include "core/radiance_integrator.h"
@@ -27,12 +26,11 @@ struct TileGrid {
 };
 
 // Sizes `rgb` to n floats, left unwritten: every pixel is written by its
-// tile (a cancelled render's image is never used), so the pages are first
-// touched by the render threads, in parallel, and in huge pages.
+// tile (a cancelled render's image is never used). A framebuffer comes from
+// core/frame_pool.h: a previous render's pages, or fresh huge pages first
+// touched by the render threads, in parallel.
 void allocate_framebuffer(FloatBuffer& rgb, std::size_t n) {
   rgb.clear();
-  rgb.reserve(n);
-  advise_huge_pages(rgb.data(), n * sizeof(float));
   rgb.resize(n);
 }
 

@@ -4,6 +4,7 @@ add_executable(rt_core_tests
   analytic_test.cpp
   flip_test.cpp
   flip_nvidia_test.cpp
+  frame_pool_test.cpp
   channel_table_test.cpp
   golden_test.cpp
   identity_test.cpp
@@ -57,11 +58,14 @@ target_compile_definitions(rt_path_tests PRIVATE
 gtest_discover_tests(rt_path_tests PROPERTIES TIMEOUT 300 LABELS "core;path")
 
 # rt-triangle-bench: the triangle BVH's build and trace against Embree's
-# native triangles (tests/core/triangle_bench.cpp; run by hand, not a test).
-add_executable(rt-triangle-bench triangle_bench.cpp)
-target_link_libraries(rt-triangle-bench PRIVATE rt_core rt_warnings)
-find_package(embree 3 QUIET)
-if(embree_FOUND)
-  target_link_libraries(rt-triangle-bench PRIVATE embree)
-  target_compile_definitions(rt-triangle-bench PRIVATE RT_BENCH_EMBREE=1)
+# native triangles (tests/core/triangle_bench.cpp; run by hand, not a test,
+# so with rt-bench only: the sanitizer builds leave both out).
+if(RT_BENCH)
+  add_executable(rt-triangle-bench triangle_bench.cpp)
+  target_link_libraries(rt-triangle-bench PRIVATE rt_core rt_warnings)
+  find_package(embree 3 QUIET)
+  if(embree_FOUND)
+    target_link_libraries(rt-triangle-bench PRIVATE embree)
+    target_compile_definitions(rt-triangle-bench PRIVATE RT_BENCH_EMBREE=1)
+  endif()
 endif()
