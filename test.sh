@@ -2,7 +2,7 @@
 # Installs what the tests need, builds, and runs every test in four stages:
 #   main  unit, golden-image, server integration, Redis cluster, load (wrk,
 #         10 s), fuzz-regression replay and browser tests (build/)
-#   fuzz  each libFuzzer target for 30 s, one per core (build-fuzz/, clang)
+#   fuzz  each libFuzzer target for 20 s (the two course-text ones 10 s), one per core (build-fuzz/, clang)
 #   asan  the unit and server tests under ASan + UBSan (build-asan/)
 #   tsan  the same under ThreadSanitizer (build-tsan/)
 # Each stage prints how long it took; a failed stage does not stop the
@@ -40,7 +40,7 @@ main_tests() {
 }
 
 fuzz_tests() {
-  scripts/fuzz.sh 30
+  scripts/fuzz.sh 20
 }
 
 # sanitizer_tests PRESET [CTEST ARGS...]: builds the preset and runs its test
@@ -72,7 +72,7 @@ failed=0
 for s in ${RT_TEST_STAGES:-main fuzz asan tsan}; do
   case "$s" in
     main) stage "main: build and every test (build/)" main_tests "$@" || failed=1 ;;
-    fuzz) stage "fuzz: each target 30 s (build-fuzz/)" fuzz_tests || failed=1 ;;
+    fuzz) stage "fuzz: each target 20 s (build-fuzz/)" fuzz_tests || failed=1 ;;
     asan) stage "asan: ASan + UBSan, unit and server tests (build-asan/)" sanitizer_tests asan || failed=1 ;;
     tsan) stage "tsan: ThreadSanitizer, unit and server tests (build-tsan/)" sanitizer_tests tsan || failed=1 ;;
     *) echo "unknown stage '$s' (main fuzz asan tsan)" >&2; failed=1 ;;

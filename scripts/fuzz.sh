@@ -9,7 +9,8 @@
 # once fixed: the CTest tests fuzz.replay.* replay that folder in every build).
 # The corpus grows across runs in build-fuzz/corpus/TARGET/.
 #
-#   scripts/fuzz.sh              # 30 s each, as ./test.sh runs it
+#   scripts/fuzz.sh              # 30 s each
+#   scripts/fuzz.sh 20           # as ./test.sh runs it
 #   scripts/fuzz.sh 3600 http    # an hour on the HTTP request path
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
