@@ -2,6 +2,11 @@
 
 #include <algorithm>
 #include <array>
+#include <cstddef>
+#include <limits>
+
+#include <xmmintrin.h>
+#include <emmintrin.h>
 
 #include <glm/common.hpp>
 
@@ -36,23 +41,51 @@ struct BinaryNode {
   [[nodiscard]] bool leaf() const { return left < 0; }
 };
 
+// SSE views of a BuildRef's box: lanes x, y, z and a zeroed fourth lane.
+// min/max keep the operand order of Aabb::grow (glm::min(a, b) is
+// b < a ? b : a, as _mm_min_ps(b, a)), so the bounds are its floats.
+inline __m128 ref_lo(const BuildRef& r) {
+  return _mm_and_ps(_mm_load_ps(r.lo), _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1)));
+}
+inline __m128 ref_hi(const BuildRef& r) { return _mm_load_ps(r.hi); }  // spare == 0
+inline Aabb to_aabb(__m128 lo, __m128 hi) {
+  alignas(16) float l[4], h[4];
+  _mm_store_ps(l, lo);
+  _mm_store_ps(h, hi);
+  return Aabb{{l[0], l[1], l[2]}, {h[0], h[1], h[2]}};
+}
+
+// out[b] = Aabb::half_area() of the box whose hi - lo is extent[b] (lanes
+// x, y, z), four at a time: the same products and sums in the same order,
+// and 0 where an extent is negative or NaN (an empty box).
+inline void half_areas(const __m128 (&extent)[kBins], float (&out)[kBins]) {
+  static_assert(kBins % 4 == 0);
+  const __m128 zero = _mm_setzero_ps();
+  for (int g = 0; g < kBins; g += 4) {
+    __m128 x = extent[g], y = extent[g + 1], z = extent[g + 2], w = extent[g + 3];
+    _MM_TRANSPOSE4_PS(x, y, z, w);
+    const __m128 area = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, y), _mm_mul_ps(y, z)), _mm_mul_ps(z, x));
+    const __m128 ok = _mm_and_ps(_mm_and_ps(_mm_cmpge_ps(x, zero), _mm_cmpge_ps(y, zero)), _mm_cmpge_ps(z, zero));
+    _mm_storeu_ps(out + g, _mm_and_ps(area, ok));
+  }
+}
+
 class Builder {
  public:
-  Builder(std::span<const Aabb> boxes, int lanes) : boxes_(boxes), lanes_(static_cast<std::uint32_t>(lanes)) {
-    centers_.reserve(boxes.size());
-    for (const Aabb& b : boxes) centers_.push_back(b.center());
-    order_.resize(boxes.size());
-    for (std::uint32_t i = 0; i < order_.size(); ++i) order_[i] = i;
-    nodes_.reserve(2 * boxes.size());
+  Builder(std::span<BuildRef> refs, int lanes) : refs_(refs), lanes_(static_cast<std::uint32_t>(lanes)) {
+    while ((1u << lanes_shift_) < lanes_) ++lanes_shift_;
+    if ((1u << lanes_shift_) != lanes_) lanes_shift_ = -1;
+    nodes_.reserve(2 * refs.size());
   }
 
   Bvh4 run() {
     Bvh4 out;
-    if (boxes_.empty()) return out;
-    build(0, static_cast<std::uint32_t>(boxes_.size()), 0);
+    if (refs_.empty()) return out;
+    build(0, static_cast<std::uint32_t>(refs_.size()), 0);
     out.nodes.reserve(nodes_.size() / 2 + 1);
     collapse(0, out, 1);
-    out.order = std::move(order_);
+    out.order.resize(refs_.size());
+    for (std::size_t i = 0; i < refs_.size(); ++i) out.order[i] = refs_[i].index;
     return out;
   }
 
@@ -62,13 +95,20 @@ class Builder {
     return static_cast<int>(nodes_.size() - 1);
   }
 
-  // Builds the subtree of order_[first, first + count) and returns its index.
+  // Builds the subtree of refs_[first, first + count) and returns its index.
   int build(std::uint32_t first, std::uint32_t count, int depth) {
-    Aabb box, centers;
+    const __m128 inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+    const __m128 half = _mm_set1_ps(0.5f);
+    __m128 box_lo = inf, box_hi = _mm_sub_ps(_mm_setzero_ps(), inf), c_lo = box_lo, c_hi = box_hi;
     for (std::uint32_t i = first; i < first + count; ++i) {
-      box.grow(boxes_[order_[i]]);
-      centers.grow(centers_[order_[i]]);
+      const __m128 lo = ref_lo(refs_[i]), hi = ref_hi(refs_[i]);
+      const __m128 c = _mm_mul_ps(_mm_add_ps(lo, hi), half);
+      box_lo = _mm_min_ps(lo, box_lo);
+      box_hi = _mm_max_ps(hi, box_hi);
+      c_lo = _mm_min_ps(c, c_lo);
+      c_hi = _mm_max_ps(c, c_hi);
     }
+    const Aabb box = to_aabb(box_lo, box_hi), centers = to_aabb(c_lo, c_hi);
     if (count == 1) return make_leaf(box, first, count);
 
     std::uint32_t mid = 0;
@@ -79,8 +119,8 @@ class Builder {
       const glm::vec3 e = centers.hi - centers.lo;
       const int axis = e.x >= e.y && e.x >= e.z ? 0 : (e.y >= e.z ? 1 : 2);
       mid = first + count / 2;
-      std::nth_element(order_.begin() + first, order_.begin() + mid, order_.begin() + first + count,
-                       [&](std::uint32_t a, std::uint32_t b) { return centers_[a][axis] < centers_[b][axis]; });
+      std::nth_element(refs_.begin() + first, refs_.begin() + mid, refs_.begin() + first + count,
+                       [&](const BuildRef& a, const BuildRef& b) { return a.center(axis) < b.center(axis); });
     }
     const int self = static_cast<int>(nodes_.size());
     nodes_.push_back(BinaryNode{box, -1, -1, first, count});
@@ -97,10 +137,10 @@ class Builder {
     float best_cost = leaf_cost(count);
     int best_axis = -1, best_bin = 0;
     const float parent_area = box.half_area();
-    // One pass over the primitives bins them on all three axes (the bins are
-    // min/max and counts: the same whatever the order, so the same tree as
-    // a pass per axis, with a third of the indirect loads).
-    float axis_lo[3], axis_scale[3];
+    // One pass over the primitives bins them on all three axes at once (an
+    // axis that cannot be split bins everything into bin 0 and is skipped
+    // below). The bins are min/max and counts: the same whatever the order.
+    alignas(16) float axis_lo[4] = {}, axis_scale[4] = {};
     bool splittable[3];
     for (int axis = 0; axis < 3; ++axis) {
       axis_lo[axis] = centers.lo[axis];
@@ -108,40 +148,67 @@ class Builder {
       splittable[axis] = extent > 0.0f;
       axis_scale[axis] = splittable[axis] ? static_cast<float>(kBins) / extent : 0.0f;
     }
-    std::array<std::array<Aabb, kBins>, 3> bins{};
-    std::array<std::array<std::uint32_t, kBins>, 3> bin_counts{};
-    for (std::uint32_t i = first; i < first + count; ++i) {
-      const std::uint32_t o = order_[i];
-      const glm::vec3& c = centers_[o];
-      const Aabb& b_box = boxes_[o];
-      for (int axis = 0; axis < 3; ++axis) {
-        if (!splittable[axis]) continue;
-        const int b = std::min(kBins - 1, static_cast<int>((c[axis] - axis_lo[axis]) * axis_scale[axis]));
-        bins[static_cast<std::size_t>(axis)][static_cast<std::size_t>(b)].grow(b_box);
-        ++bin_counts[static_cast<std::size_t>(axis)][static_cast<std::size_t>(b)];
+    const __m128 lo4 = _mm_load_ps(axis_lo), scale4 = _mm_load_ps(axis_scale);
+    const __m128 half = _mm_set1_ps(0.5f), last_bin = _mm_set1_ps(static_cast<float>(kBins - 1));
+    const __m128 inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+    const __m128 minus_inf = _mm_sub_ps(_mm_setzero_ps(), inf);
+    __m128 bin_lo[3][kBins], bin_hi[3][kBins];
+    std::uint32_t bin_counts[3][kBins] = {};
+    for (int axis = 0; axis < 3; ++axis) {
+      for (int b = 0; b < kBins; ++b) {
+        bin_lo[axis][b] = inf;
+        bin_hi[axis][b] = minus_inf;
       }
     }
+    for (std::uint32_t i = first; i < first + count; ++i) {
+      const __m128 lo = ref_lo(refs_[i]), hi = ref_hi(refs_[i]);
+      const __m128 c = _mm_mul_ps(_mm_add_ps(lo, hi), half);
+      // The bin of static_cast<int>((c - lo) * scale) capped at the last:
+      // capping before the truncation gives the same bin (and maps a NaN to
+      // the last bin rather than out of range).
+      const __m128 f = _mm_max_ps(_mm_min_ps(_mm_mul_ps(_mm_sub_ps(c, lo4), scale4), last_bin), _mm_setzero_ps());
+      alignas(16) std::int32_t bin[4];
+      _mm_store_si128(reinterpret_cast<__m128i*>(bin), _mm_cvttps_epi32(f));
+      for (int axis = 0; axis < 3; ++axis) {
+        const int b = bin[axis];
+        bin_lo[axis][b] = _mm_min_ps(lo, bin_lo[axis][b]);
+        bin_hi[axis][b] = _mm_max_ps(hi, bin_hi[axis][b]);
+        ++bin_counts[axis][b];
+      }
+    }
+    const float area_scale = std::max(parent_area, 1e-30f);
     for (int axis = 0; axis < 3; ++axis) {
       if (!splittable[axis]) continue;
-      const std::array<Aabb, kBins>& bin_box = bins[static_cast<std::size_t>(axis)];
-      const std::array<std::uint32_t, kBins>& bin_count = bin_counts[static_cast<std::size_t>(axis)];
-      // Sweep from the right, then from the left, costing each of the kBins - 1 planes.
-      std::array<float, kBins> right_cost{};
-      Aabb acc;
+      // left_*[b]: bins 0..b; right_*[b]: bins b..kBins-1. The boxes grow in
+      // the order of Aabb::grow over the bins, so the areas are those of
+      // half_area() on the same boxes.
+      alignas(16) float left_area[kBins], right_area[kBins];
+      std::uint32_t left_n[kBins], right_n[kBins];
+      __m128 extent[kBins];
+      __m128 acc_lo = inf, acc_hi = minus_inf;
       std::uint32_t n = 0;
-      for (int b = kBins - 1; b > 0; --b) {
-        acc.grow(bin_box[b]);
-        n += bin_count[b];
-        right_cost[b] = acc.half_area() * leaf_cost(n);
+      for (int b = 0; b < kBins; ++b) {
+        acc_lo = _mm_min_ps(bin_lo[axis][b], acc_lo);
+        acc_hi = _mm_max_ps(bin_hi[axis][b], acc_hi);
+        extent[b] = _mm_sub_ps(acc_hi, acc_lo);
+        left_n[b] = n += bin_counts[axis][b];
       }
-      acc = Aabb{};
+      half_areas(extent, left_area);
+      acc_lo = inf;
+      acc_hi = minus_inf;
       n = 0;
+      for (int b = kBins - 1; b >= 0; --b) {
+        acc_lo = _mm_min_ps(bin_lo[axis][b], acc_lo);
+        acc_hi = _mm_max_ps(bin_hi[axis][b], acc_hi);
+        extent[b] = _mm_sub_ps(acc_hi, acc_lo);
+        right_n[b] = n += bin_counts[axis][b];
+      }
+      half_areas(extent, right_area);
+      // The plane after bin b, for each of the kBins - 1 planes.
       for (int b = 0; b < kBins - 1; ++b) {
-        acc.grow(bin_box[b]);
-        n += bin_count[b];
-        if (n == 0 || n == count) continue;
-        const float cost =
-            kTraversalCost + (acc.half_area() * leaf_cost(n) + right_cost[b + 1]) / std::max(parent_area, 1e-30f);
+        if (left_n[b] == 0 || left_n[b] == count) continue;
+        const float cost = kTraversalCost + (left_area[b] * leaf_cost(left_n[b]) +
+                                             right_area[b + 1] * leaf_cost(right_n[b + 1])) / area_scale;
         if (cost < best_cost) {
           best_cost = cost;
           best_axis = axis;
@@ -152,10 +219,10 @@ class Builder {
     if (best_axis < 0) return 0;
     const float lo = centers.lo[best_axis];
     const float scale = static_cast<float>(kBins) / (centers.hi[best_axis] - lo);
-    const auto it = std::partition(order_.begin() + first, order_.begin() + first + count, [&](std::uint32_t o) {
-      return std::min(kBins - 1, static_cast<int>((centers_[o][best_axis] - lo) * scale)) <= best_bin;
+    const auto it = std::partition(refs_.begin() + first, refs_.begin() + first + count, [&](const BuildRef& r) {
+      return std::min(kBins - 1, static_cast<int>((r.center(best_axis) - lo) * scale)) <= best_bin;
     });
-    return static_cast<std::uint32_t>(it - order_.begin());
+    return static_cast<std::uint32_t>(it - refs_.begin());
   }
 
   static std::uint32_t leaf_code(const BinaryNode& n) {
@@ -212,18 +279,26 @@ class Builder {
 
   // The cost of testing n primitives in a leaf.
   [[nodiscard]] float leaf_cost(std::uint32_t n) const {
-    return kPrimitiveCost * static_cast<float>((n + lanes_ - 1) / lanes_);
+    // A shift for the usual power-of-two lanes: the sweep calls this ~90
+    // times a node, and a division by a runtime value is slow.
+    const std::uint32_t groups = lanes_shift_ >= 0 ? (n + lanes_ - 1) >> lanes_shift_ : (n + lanes_ - 1) / lanes_;
+    return kPrimitiveCost * static_cast<float>(groups);
   }
 
-  std::span<const Aabb> boxes_;
+  std::span<BuildRef> refs_;
   std::uint32_t lanes_;
-  std::vector<glm::vec3> centers_;
-  std::vector<std::uint32_t> order_;
+  int lanes_shift_ = 0;  // lanes_ == 1 << lanes_shift_, or -1 if lanes_ is no power of two
   std::vector<BinaryNode> nodes_;
 };
 
 }  // namespace
 
-Bvh4 Bvh4::build(std::span<const Aabb> boxes, int lanes) { return Builder(boxes, std::max(1, lanes)).run(); }
+Bvh4 Bvh4::build(std::span<const Aabb> boxes, int lanes) {
+  std::vector<BuildRef> refs(boxes.size());
+  for (std::size_t i = 0; i < boxes.size(); ++i) refs[i] = BuildRef::of(boxes[i], static_cast<std::uint32_t>(i));
+  return build(refs, lanes);
+}
+
+Bvh4 Bvh4::build(std::span<BuildRef> refs, int lanes) { return Builder(refs, std::max(1, lanes)).run(); }
 
 }  // namespace rt

@@ -57,6 +57,26 @@ inline constexpr int kMaxLeafSize = 8;  // fits the 4-bit count field
 // push is asserted in debug and sanitizer builds.
 inline constexpr int kTraversalStack = 256;
 
+// What the builder sorts: one primitive's box and its index, 32 bytes (lo
+// and hi fill an SSE register each, the index and a spare zero word in
+// their fourth lanes). The build partitions an array of these in place, so
+// binning a node streams its primitives instead of gathering them through
+// an index array.
+struct alignas(16) BuildRef {
+  float lo[3];
+  std::uint32_t index;
+  float hi[3];
+  std::uint32_t spare;  // 0, so that lo + hi is a plain 0 in the fourth lane
+
+  [[nodiscard]] static BuildRef of(const Aabb& box, std::uint32_t index) {
+    return BuildRef{{box.lo.x, box.lo.y, box.lo.z}, index, {box.hi.x, box.hi.y, box.hi.z}, 0};
+  }
+  [[nodiscard]] Aabb box() const { return Aabb{{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}}; }
+  // The same float as Aabb::center()[axis] of box().
+  [[nodiscard]] float center(int axis) const { return (lo[axis] + hi[axis]) * 0.5f; }
+};
+static_assert(sizeof(BuildRef) == 32);
+
 struct Bvh4 {
   std::vector<Bvh4Node> nodes;      // nodes[0] is the root; empty when there are no boxes
   std::vector<std::uint32_t> order;  // leaf slot -> index into the boxes given to build
@@ -69,6 +89,9 @@ struct Bvh4 {
   // `lanes`: how many primitives a leaf test covers at once, for the SAH's
   // leaf cost.
   [[nodiscard]] static Bvh4 build(std::span<const Aabb> boxes, int lanes = 1);
+  // The same tree over refs (the boxes of build() with index i at refs[i]),
+  // which it reorders into leaf order: order[slot] is refs[slot].index.
+  [[nodiscard]] static Bvh4 build(std::span<BuildRef> refs, int lanes = 1);
 };
 
 }  // namespace rt

@@ -24,31 +24,35 @@ namespace {
 // costs a leaf by its groups of four.
 constexpr int kLeafLanes = 4;
 
-// The triangle indices [0, n) cut into 4 quarters by two rounds of median
-// splits on the centres' longest axis (std::nth_element: the same cut for
-// the same input, whatever the thread count).
-std::vector<std::uint32_t> quarter_split(std::span<const Aabb> boxes, std::size_t cut[5]) {
-  std::vector<std::uint32_t> ids(boxes.size());
-  for (std::uint32_t i = 0; i < ids.size(); ++i) ids[i] = i;
+// Cuts refs in place into 4 quarters by two rounds of median splits on the
+// centres' longest axis (std::nth_element, ties by index: the same cut for
+// the same input), the second round's two splits on two threads when there
+// are: they touch disjoint ranges, so the cut is the same for any count.
+void quarter_split(std::span<BuildRef> refs, std::size_t cut[5], unsigned threads) {
   auto split = [&](std::size_t lo, std::size_t hi) {
     Aabb c;
-    for (std::size_t i = lo; i < hi; ++i) c.grow(boxes[ids[i]].center());
+    for (std::size_t i = lo; i < hi; ++i) c.grow(glm::vec3{refs[i].center(0), refs[i].center(1), refs[i].center(2)});
     const glm::vec3 e = c.hi - c.lo;
     const int axis = e.x >= e.y && e.x >= e.z ? 0 : (e.y >= e.z ? 1 : 2);
     const std::size_t mid = lo + (hi - lo) / 2;
-    std::nth_element(ids.begin() + static_cast<std::ptrdiff_t>(lo), ids.begin() + static_cast<std::ptrdiff_t>(mid),
-                     ids.begin() + static_cast<std::ptrdiff_t>(hi), [&](std::uint32_t a, std::uint32_t b) {
-                       const float ca = boxes[a].center()[axis], cb = boxes[b].center()[axis];
-                       return ca < cb || (ca == cb && a < b);
+    std::nth_element(refs.begin() + static_cast<std::ptrdiff_t>(lo), refs.begin() + static_cast<std::ptrdiff_t>(mid),
+                     refs.begin() + static_cast<std::ptrdiff_t>(hi), [axis](const BuildRef& a, const BuildRef& b) {
+                       const float ca = a.center(axis), cb = b.center(axis);
+                       return ca < cb || (ca == cb && a.index < b.index);
                      });
     return mid;
   };
   cut[0] = 0;
-  cut[4] = ids.size();
-  cut[2] = split(0, ids.size());
-  cut[1] = split(0, cut[2]);
-  cut[3] = split(cut[2], ids.size());
-  return ids;
+  cut[4] = refs.size();
+  cut[2] = split(0, refs.size());
+  if (threads > 1) {
+    std::thread left([&] { cut[1] = split(0, cut[2]); });
+    cut[3] = split(cut[2], refs.size());
+    left.join();
+  } else {
+    cut[1] = split(0, cut[2]);
+    cut[3] = split(cut[2], refs.size());
+  }
 }
 
 }  // namespace
@@ -58,18 +62,18 @@ std::vector<std::uint32_t> quarter_split(std::span<const Aabb> boxes, std::size_
 // same tree for any thread count; the top two levels are median splits
 // rather than SAH ones, which for a mesh of many small triangles costs
 // little). Smaller meshes: one SAH build.
-Bvh4 TriangleBvh::build_tree(std::span<const Aabb> boxes) {
-  if (boxes.size() < kParallelMin) return Bvh4::build(boxes, kLeafLanes);
+Bvh4 TriangleBvh::build_tree(std::span<BuildRef> refs) {
+  if (refs.size() < kParallelMin) return Bvh4::build(refs, kLeafLanes);
+  const unsigned threads = std::min(4u, std::max(1u, std::thread::hardware_concurrency()));
   std::size_t cut[5];
-  const std::vector<std::uint32_t> ids = quarter_split(boxes, cut);
+  quarter_split(refs, cut, threads);
   Bvh4 part[4];
+  Aabb part_box[4];
   auto build_part = [&](int q) {
-    std::vector<Aabb> sub;
-    sub.reserve(cut[q + 1] - cut[q]);
-    for (std::size_t i = cut[q]; i < cut[q + 1]; ++i) sub.push_back(boxes[ids[i]]);
+    const std::span<BuildRef> sub = refs.subspan(cut[q], cut[q + 1] - cut[q]);
+    for (const BuildRef& r : sub) part_box[q].grow(r.box());
     part[q] = Bvh4::build(sub, kLeafLanes);
   };
-  const unsigned threads = std::min(4u, std::max(1u, std::thread::hardware_concurrency()));
   {
     std::vector<std::thread> pool;
     std::atomic<int> next{0};
@@ -85,7 +89,7 @@ Bvh4 TriangleBvh::build_tree(std::span<const Aabb> boxes) {
   for (const Bvh4& p : part) nodes += p.nodes.size();
   out.nodes.reserve(nodes);
   out.nodes.emplace_back();
-  out.order.resize(boxes.size());
+  out.order.resize(refs.size());
   for (int q = 0; q < 4; ++q) {
     const auto node_base = static_cast<std::uint32_t>(out.nodes.size());
     const auto slot_base = static_cast<std::uint32_t>(cut[q]);
@@ -96,12 +100,10 @@ Bvh4 TriangleBvh::build_tree(std::span<const Aabb> boxes) {
       }
       out.nodes.push_back(n);
     }
-    for (std::size_t i = 0; i < part[q].order.size(); ++i) out.order[cut[q] + i] = ids[cut[q] + part[q].order[i]];
-    Aabb box;
-    for (std::size_t i = cut[q]; i < cut[q + 1]; ++i) box.grow(boxes[ids[i]]);
+    std::copy(part[q].order.begin(), part[q].order.end(), out.order.begin() + static_cast<std::ptrdiff_t>(cut[q]));
     for (int a = 0; a < 3; ++a) {
-      out.nodes[0].bounds[a * 2][q] = box.lo[a];
-      out.nodes[0].bounds[a * 2 + 1][q] = box.hi[a];
+      out.nodes[0].bounds[a * 2][q] = part_box[q].lo[a];
+      out.nodes[0].bounds[a * 2 + 1][q] = part_box[q].hi[a];
     }
     out.nodes[0].child[q] = node_base;
     out.depth = std::max(out.depth, part[q].depth + 1);
@@ -112,9 +114,10 @@ Bvh4 TriangleBvh::build_tree(std::span<const Aabb> boxes) {
 TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count, const std::uint32_t* indices,
                          std::size_t triangle_count, Layout layout)
     : positions_(positions) {
-  std::vector<Aabb> boxes;
+  // refs[i]: the box of triangle kept[i], with index i.
+  std::vector<BuildRef> refs;
   std::vector<std::uint32_t> kept;
-  boxes.reserve(triangle_count);
+  refs.reserve(triangle_count);
   kept.reserve(triangle_count);
   for (std::size_t i = 0; i < triangle_count; ++i) {
     if (indices[3 * i] >= position_count || indices[3 * i + 1] >= position_count ||
@@ -130,10 +133,10 @@ TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count,
     box.grow(b);
     box.grow(c);
     bounds_.grow(box);
-    boxes.push_back(box);
+    refs.push_back(BuildRef::of(box, static_cast<std::uint32_t>(kept.size())));
     kept.push_back(static_cast<std::uint32_t>(i));
   }
-  tree_ = build_tree(boxes);
+  tree_ = build_tree(refs);
   assert(tree_.stack_needed() <= kTraversalStack);
   if (layout == Layout::automatic) layout = kept.size() <= kCopyLimit ? Layout::copied : Layout::indexed;
   if (layout == Layout::indexed) {

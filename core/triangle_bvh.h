@@ -75,7 +75,8 @@ class TriangleBvh {
   [[nodiscard]] std::size_t bytes() const;
 
  private:
-  [[nodiscard]] static Bvh4 build_tree(std::span<const Aabb> boxes);
+  // Reorders refs (see Bvh4::build).
+  [[nodiscard]] static Bvh4 build_tree(std::span<BuildRef> refs);
 
   const glm::vec3* positions_;
   Bvh4 tree_;
