@@ -84,8 +84,6 @@ class Builder {
     build(0, static_cast<std::uint32_t>(refs_.size()), 0);
     out.nodes.reserve(nodes_.size() / 2 + 1);
     collapse(0, out, 1);
-    out.order.resize(refs_.size());
-    for (std::size_t i = 0; i < refs_.size(); ++i) out.order[i] = refs_[i].index;
     return out;
   }
 
@@ -152,16 +150,24 @@ class Builder {
     const __m128 half = _mm_set1_ps(0.5f), last_bin = _mm_set1_ps(static_cast<float>(kBins - 1));
     const __m128 inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
     const __m128 minus_inf = _mm_sub_ps(_mm_setzero_ps(), inf);
-    __m128 bin_lo[3][kBins], bin_hi[3][kBins];
-    std::uint32_t bin_counts[3][kBins] = {};
-    for (int axis = 0; axis < 3; ++axis) {
-      for (int b = 0; b < kBins; ++b) {
-        bin_lo[axis][b] = inf;
-        bin_hi[axis][b] = minus_inf;
+    // Two sets of bins, for even and odd primitives, merged before the
+    // sweep: neighbours in the array often fall into the same bins, and with
+    // one set each min/max would wait for the store of the one before. (The
+    // merge can only change which of -0 and +0 a bound keeps, which changes
+    // no area.) Small nodes use one set: their merge would cost more.
+    const int sets = count >= 32 ? 2 : 1;
+    __m128 bin_lo[2][3][kBins], bin_hi[2][3][kBins];
+    std::uint32_t bin_counts[2][3][kBins] = {};
+    for (int set = 0; set < sets; ++set) {
+      for (int axis = 0; axis < 3; ++axis) {
+        for (int b = 0; b < kBins; ++b) {
+          bin_lo[set][axis][b] = inf;
+          bin_hi[set][axis][b] = minus_inf;
+        }
       }
     }
-    for (std::uint32_t i = first; i < first + count; ++i) {
-      const __m128 lo = ref_lo(refs_[i]), hi = ref_hi(refs_[i]);
+    auto bin_one = [&](const BuildRef& r, int set) {
+      const __m128 lo = ref_lo(r), hi = ref_hi(r);
       const __m128 c = _mm_mul_ps(_mm_add_ps(lo, hi), half);
       // The bin of static_cast<int>((c - lo) * scale) capped at the last:
       // capping before the truncation gives the same bin (and maps a NaN to
@@ -171,9 +177,27 @@ class Builder {
       _mm_store_si128(reinterpret_cast<__m128i*>(bin), _mm_cvttps_epi32(f));
       for (int axis = 0; axis < 3; ++axis) {
         const int b = bin[axis];
-        bin_lo[axis][b] = _mm_min_ps(lo, bin_lo[axis][b]);
-        bin_hi[axis][b] = _mm_max_ps(hi, bin_hi[axis][b]);
-        ++bin_counts[axis][b];
+        bin_lo[set][axis][b] = _mm_min_ps(lo, bin_lo[set][axis][b]);
+        bin_hi[set][axis][b] = _mm_max_ps(hi, bin_hi[set][axis][b]);
+        ++bin_counts[set][axis][b];
+      }
+    };
+    std::uint32_t i = first;
+    const std::uint32_t end = first + count;
+    if (sets == 2) {
+      for (; i + 1 < end; i += 2) {
+        bin_one(refs_[i], 0);
+        bin_one(refs_[i + 1], 1);
+      }
+    }
+    for (; i < end; ++i) bin_one(refs_[i], 0);
+    if (sets == 2) {
+      for (int axis = 0; axis < 3; ++axis) {
+        for (int b = 0; b < kBins; ++b) {
+          bin_lo[0][axis][b] = _mm_min_ps(bin_lo[1][axis][b], bin_lo[0][axis][b]);
+          bin_hi[0][axis][b] = _mm_max_ps(bin_hi[1][axis][b], bin_hi[0][axis][b]);
+          bin_counts[0][axis][b] += bin_counts[1][axis][b];
+        }
       }
     }
     const float area_scale = std::max(parent_area, 1e-30f);
@@ -188,20 +212,20 @@ class Builder {
       __m128 acc_lo = inf, acc_hi = minus_inf;
       std::uint32_t n = 0;
       for (int b = 0; b < kBins; ++b) {
-        acc_lo = _mm_min_ps(bin_lo[axis][b], acc_lo);
-        acc_hi = _mm_max_ps(bin_hi[axis][b], acc_hi);
+        acc_lo = _mm_min_ps(bin_lo[0][axis][b], acc_lo);
+        acc_hi = _mm_max_ps(bin_hi[0][axis][b], acc_hi);
         extent[b] = _mm_sub_ps(acc_hi, acc_lo);
-        left_n[b] = n += bin_counts[axis][b];
+        left_n[b] = n += bin_counts[0][axis][b];
       }
       half_areas(extent, left_area);
       acc_lo = inf;
       acc_hi = minus_inf;
       n = 0;
       for (int b = kBins - 1; b >= 0; --b) {
-        acc_lo = _mm_min_ps(bin_lo[axis][b], acc_lo);
-        acc_hi = _mm_max_ps(bin_hi[axis][b], acc_hi);
+        acc_lo = _mm_min_ps(bin_lo[0][axis][b], acc_lo);
+        acc_hi = _mm_max_ps(bin_hi[0][axis][b], acc_hi);
         extent[b] = _mm_sub_ps(acc_hi, acc_lo);
-        right_n[b] = n += bin_counts[axis][b];
+        right_n[b] = n += bin_counts[0][axis][b];
       }
       half_areas(extent, right_area);
       // The plane after bin b, for each of the kBins - 1 planes.
@@ -296,7 +320,10 @@ class Builder {
 Bvh4 Bvh4::build(std::span<const Aabb> boxes, int lanes) {
   std::vector<BuildRef> refs(boxes.size());
   for (std::size_t i = 0; i < boxes.size(); ++i) refs[i] = BuildRef::of(boxes[i], static_cast<std::uint32_t>(i));
-  return build(refs, lanes);
+  Bvh4 out = build(refs, lanes);
+  out.order.resize(refs.size());
+  for (std::size_t i = 0; i < refs.size(); ++i) out.order[i] = refs[i].index;
+  return out;
 }
 
 Bvh4 Bvh4::build(std::span<BuildRef> refs, int lanes) { return Builder(refs, std::max(1, lanes)).run(); }

@@ -79,7 +79,7 @@ static_assert(sizeof(BuildRef) == 32);
 
 struct Bvh4 {
   std::vector<Bvh4Node> nodes;      // nodes[0] is the root; empty when there are no boxes
-  std::vector<std::uint32_t> order;  // leaf slot -> index into the boxes given to build
+  std::vector<std::uint32_t> order;  // leaf slot -> index into the boxes given to build (empty: see below)
   int depth = 0;                     // 4-wide levels from the root to the deepest node (0: no nodes)
 
   // Entries a depth-first traversal can hold at once: each level leaves at
@@ -90,7 +90,8 @@ struct Bvh4 {
   // leaf cost.
   [[nodiscard]] static Bvh4 build(std::span<const Aabb> boxes, int lanes = 1);
   // The same tree over refs (the boxes of build() with index i at refs[i]),
-  // which it reorders into leaf order: order[slot] is refs[slot].index.
+  // which it reorders into leaf order: leaf slot i is refs[i], and `order`
+  // stays empty (refs[slot].index is what it would hold).
   [[nodiscard]] static Bvh4 build(std::span<BuildRef> refs, int lanes = 1);
 };
 

@@ -6,6 +6,7 @@
 #include <span>
 #include <thread>
 #include <cmath>
+#include <memory>
 #include <utility>
 
 #include <glm/geometric.hpp>
@@ -89,7 +90,6 @@ Bvh4 TriangleBvh::build_tree(std::span<BuildRef> refs) {
   for (const Bvh4& p : part) nodes += p.nodes.size();
   out.nodes.reserve(nodes);
   out.nodes.emplace_back();
-  out.order.resize(refs.size());
   for (int q = 0; q < 4; ++q) {
     const auto node_base = static_cast<std::uint32_t>(out.nodes.size());
     const auto slot_base = static_cast<std::uint32_t>(cut[q]);
@@ -100,7 +100,6 @@ Bvh4 TriangleBvh::build_tree(std::span<BuildRef> refs) {
       }
       out.nodes.push_back(n);
     }
-    std::copy(part[q].order.begin(), part[q].order.end(), out.order.begin() + static_cast<std::ptrdiff_t>(cut[q]));
     for (int a = 0; a < 3; ++a) {
       out.nodes[0].bounds[a * 2][q] = part_box[q].lo[a];
       out.nodes[0].bounds[a * 2 + 1][q] = part_box[q].hi[a];
@@ -114,35 +113,57 @@ Bvh4 TriangleBvh::build_tree(std::span<BuildRef> refs) {
 TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count, const std::uint32_t* indices,
                          std::size_t triangle_count, Layout layout)
     : positions_(positions) {
-  // refs[i]: the box of triangle kept[i], with index i.
-  std::vector<BuildRef> refs;
-  std::vector<std::uint32_t> kept;
-  refs.reserve(triangle_count);
-  kept.reserve(triangle_count);
-  for (std::size_t i = 0; i < triangle_count; ++i) {
-    if (indices[3 * i] >= position_count || indices[3 * i + 1] >= position_count ||
-        indices[3 * i + 2] >= position_count) {
-      continue;
+  // The boxes of the kept triangles in mesh order, indexed by triangle, in
+  // two halves on two threads when there are (each half compacted at its
+  // own start, then the second moved down behind the first: the same array
+  // for any thread count). No value-initialisation: every kept slot is
+  // written, and the pages are first touched by the thread that fills them.
+  const std::unique_ptr<BuildRef[]> ref_store(new BuildRef[triangle_count]);
+  const std::size_t half = triangle_count / 2;
+  std::size_t kept[2] = {0, 0};
+  Aabb half_bounds[2];
+  auto fill = [&](int h) {
+    const std::size_t begin = h == 0 ? 0 : half, end = h == 0 ? half : triangle_count;
+    std::size_t n = begin;
+    for (std::size_t i = begin; i < end; ++i) {
+      if (indices[3 * i] >= position_count || indices[3 * i + 1] >= position_count ||
+          indices[3 * i + 2] >= position_count) {
+        continue;
+      }
+      const glm::vec3& a = positions[indices[3 * i]];
+      const glm::vec3& b = positions[indices[3 * i + 1]];
+      const glm::vec3& c = positions[indices[3 * i + 2]];
+      if (!triangle_has_area(a, b, c)) continue;
+      Aabb box;
+      box.grow(a);
+      box.grow(b);
+      box.grow(c);
+      half_bounds[h].grow(box);
+      ref_store[n++] = BuildRef::of(box, static_cast<std::uint32_t>(i));
     }
-    const glm::vec3& a = positions[indices[3 * i]];
-    const glm::vec3& b = positions[indices[3 * i + 1]];
-    const glm::vec3& c = positions[indices[3 * i + 2]];
-    if (!triangle_has_area(a, b, c)) continue;
-    Aabb box;
-    box.grow(a);
-    box.grow(b);
-    box.grow(c);
-    bounds_.grow(box);
-    refs.push_back(BuildRef::of(box, static_cast<std::uint32_t>(kept.size())));
-    kept.push_back(static_cast<std::uint32_t>(i));
+    kept[h] = n - begin;
+  };
+  if (triangle_count >= kParallelMin && std::thread::hardware_concurrency() > 1) {
+    std::thread second(fill, 1);
+    fill(0);
+    second.join();
+  } else {
+    fill(0);
+    fill(1);
   }
+  if (kept[0] < half) std::copy(&ref_store[half], &ref_store[half] + kept[1], &ref_store[kept[0]]);
+  // Growing by the first half's box then the second's keeps the bounds the
+  // one pass in order would (on ties, min/max keep the earlier value).
+  bounds_.grow(half_bounds[0]);
+  bounds_.grow(half_bounds[1]);
+  const std::span<BuildRef> refs(ref_store.get(), kept[0] + kept[1]);
   tree_ = build_tree(refs);
   assert(tree_.stack_needed() <= kTraversalStack);
-  if (layout == Layout::automatic) layout = kept.size() <= kCopyLimit ? Layout::copied : Layout::indexed;
+  if (layout == Layout::automatic) layout = refs.size() <= kCopyLimit ? Layout::copied : Layout::indexed;
   if (layout == Layout::indexed) {
-    records_.resize(kept.size());
-    for (std::size_t slot = 0; slot < kept.size(); ++slot) {
-      const std::uint32_t t = kept[tree_.order[slot]];
+    records_.resize(refs.size());
+    for (std::size_t slot = 0; slot < refs.size(); ++slot) {
+      const std::uint32_t t = refs[slot].index;
       records_[slot] = TriangleRecord{{indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]}, t};
     }
   } else {
@@ -165,7 +186,7 @@ TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count,
     for (const auto& [code, slot0] : moves) {
       const std::uint32_t first = *code & kFirstMask, count = (*code & ~kLeafBit) >> kCountShift;
       for (std::uint32_t i = 0; i < count; ++i) {
-        const std::uint32_t t = kept[tree_.order[first + i]];
+        const std::uint32_t t = refs[first + i].index;
         const std::size_t slot = slot0 + i;
         TriangleBlock& b = blocks_[slot / 4];
         const std::size_t lane = slot % 4;
@@ -179,7 +200,6 @@ TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count,
       *code = kLeafBit | count << kCountShift | static_cast<std::uint32_t>(slot0);
     }
   }
-  tree_.order = {};  // the records carry the triangle index
   tree_.nodes.shrink_to_fit();
 }
 
