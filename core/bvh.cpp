@@ -58,7 +58,7 @@ inline Aabb to_aabb(__m128 lo, __m128 hi) {
 // out[b] = Aabb::half_area() of the box whose hi - lo is extent[b] (lanes
 // x, y, z), four at a time: the same products and sums in the same order,
 // and 0 where an extent is negative or NaN (an empty box).
-inline void half_areas(const __m128 (&extent)[kBins], float (&out)[kBins]) {
+inline void half_areas(const __m128 (&extent)[kBins], float* out) {
   static_assert(kBins % 4 == 0);
   const __m128 zero = _mm_setzero_ps();
   for (int g = 0; g < kBins; g += 4) {
@@ -206,7 +206,7 @@ class Builder {
       // left_*[b]: bins 0..b; right_*[b]: bins b..kBins-1. The boxes grow in
       // the order of Aabb::grow over the bins, so the areas are those of
       // half_area() on the same boxes.
-      alignas(16) float left_area[kBins], right_area[kBins];
+      alignas(16) float left_area[kBins], right_area[kBins + 1];
       std::uint32_t left_n[kBins], right_n[kBins];
       __m128 extent[kBins];
       __m128 acc_lo = inf, acc_hi = minus_inf;
@@ -228,13 +228,26 @@ class Builder {
         right_n[b] = n += bin_counts[0][axis][b];
       }
       half_areas(extent, right_area);
-      // The plane after bin b, for each of the kBins - 1 planes.
+      // The plane after bin b, for each of the kBins - 1 planes: the costs
+      // four at a time (the same operations in the same order as one at a
+      // time), then the scan for the cheapest in plane order.
+      alignas(16) float left_leaf[kBins], right_leaf[kBins + 1], cost[kBins];
+      for (int b = 0; b < kBins; ++b) {
+        left_leaf[b] = leaf_cost(left_n[b]);
+        right_leaf[b] = leaf_cost(right_n[b]);
+      }
+      right_leaf[kBins] = 0.0f;
+      right_area[kBins] = 0.0f;
+      const __m128 traversal = _mm_set1_ps(kTraversalCost), scale = _mm_set1_ps(area_scale);
+      for (int b = 0; b < kBins; b += 4) {
+        const __m128 left = _mm_mul_ps(_mm_load_ps(left_area + b), _mm_load_ps(left_leaf + b));
+        const __m128 right = _mm_mul_ps(_mm_loadu_ps(right_area + b + 1), _mm_loadu_ps(right_leaf + b + 1));
+        _mm_store_ps(cost + b, _mm_add_ps(traversal, _mm_div_ps(_mm_add_ps(left, right), scale)));
+      }
       for (int b = 0; b < kBins - 1; ++b) {
         if (left_n[b] == 0 || left_n[b] == count) continue;
-        const float cost = kTraversalCost + (left_area[b] * leaf_cost(left_n[b]) +
-                                             right_area[b + 1] * leaf_cost(right_n[b + 1])) / area_scale;
-        if (cost < best_cost) {
-          best_cost = cost;
+        if (cost[b] < best_cost) {
+          best_cost = cost[b];
           best_axis = axis;
           best_bin = b;
         }
