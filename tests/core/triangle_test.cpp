@@ -3,6 +3,7 @@
 // by one, instancing, zero-area triangles, smooth normals, inside/outside,
 // ties, and the BVH's invariants. Seeded, a few thousand rays each.
 
+#include <algorithm>
 #include <bit>
 #include <cstring>
 #include <memory>
@@ -400,6 +401,43 @@ TEST(Triangles, bvh_leaves_cover_each_triangle_once_inside_their_boxes) {
     EXPECT_LE(per_triangle, 64.0);
   }
   }
+}
+
+// Past kParallelMin the boxes are computed in two halves and the second
+// moved down behind the first: with zero-area and out-of-range triangles
+// left out of both halves, every other triangle is still in exactly one
+// leaf, and the mesh box is theirs.
+TEST(Triangles, a_large_mesh_keeps_each_triangle_with_area_once) {
+  Mesh m = icosphere(6);
+  const std::size_t n = m.triangle_count();
+  ASSERT_GE(n, TriangleBvh::kParallelMin);
+  std::vector<bool> dropped(n, false);
+  for (std::size_t t = 0; t < n; t += t < n / 2 ? 7 : 101) {
+    dropped[t] = true;
+    if (t % 2 == 0) {
+      m.indices[3 * t + 1] = m.indices[3 * t];  // zero area
+    } else {
+      m.indices[3 * t + 2] = static_cast<std::uint32_t>(m.positions.size());  // out of range
+    }
+  }
+  const TriangleBvh bvh(m.positions.data(), m.positions.size(), m.indices.data(), n, TriangleBvh::Layout::indexed);
+  std::vector<int> seen(n, 0);
+  for (std::size_t i = 0; i < bvh.node_count(); ++i) {
+    for (const std::uint32_t code : bvh.nodes()[i].child) {
+      if ((code & kLeafBit) == 0) continue;
+      const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
+      for (std::uint32_t r = first; r < first + count; ++r) ++seen[bvh.prim(r)];
+    }
+  }
+  Aabb kept;
+  for (std::size_t t = 0; t < n; ++t) {
+    ASSERT_EQ(seen[t], dropped[t] ? 0 : 1) << "triangle " << t;
+    if (dropped[t]) continue;
+    for (int k = 0; k < 3; ++k) kept.grow(m.positions[m.indices[3 * t + static_cast<std::size_t>(k)]]);
+  }
+  EXPECT_EQ(bvh.record_count(), static_cast<std::size_t>(std::count(seen.begin(), seen.end(), 1)));
+  EXPECT_EQ(bvh.bounds().lo, kept.lo);
+  EXPECT_EQ(bvh.bounds().hi, kept.hi);
 }
 
 // Nearest hits on a mesh past kParallelMin (the joined subtrees) against a
