@@ -207,7 +207,7 @@ class Builder {
       // the order of Aabb::grow over the bins, so the areas are those of
       // half_area() on the same boxes.
       alignas(16) float left_area[kBins], right_area[kBins + 1];
-      std::uint32_t left_n[kBins], right_n[kBins];
+      alignas(16) std::uint32_t left_n[kBins], right_n[kBins];
       __m128 extent[kBins];
       __m128 acc_lo = inf, acc_hi = minus_inf;
       std::uint32_t n = 0;
@@ -232,9 +232,23 @@ class Builder {
       // four at a time (the same operations in the same order as one at a
       // time), then the scan for the cheapest in plane order.
       alignas(16) float left_leaf[kBins], right_leaf[kBins + 1], cost[kBins];
-      for (int b = 0; b < kBins; ++b) {
-        left_leaf[b] = leaf_cost(left_n[b]);
-        right_leaf[b] = leaf_cost(right_n[b]);
+      if (lanes_shift_ >= 0) {
+        // leaf_cost() four at a time: the same groups (counts < 2^31, so the
+        // signed conversion is the unsigned one) times the same factor.
+        const __m128i round_up = _mm_set1_epi32(static_cast<int>(lanes_ - 1));
+        const __m128i shift = _mm_cvtsi32_si128(lanes_shift_);
+        const __m128 per_group = _mm_set1_ps(kPrimitiveCost);
+        for (int b = 0; b < kBins; b += 4) {
+          const __m128i l = _mm_load_si128(reinterpret_cast<const __m128i*>(left_n + b));
+          const __m128i r = _mm_load_si128(reinterpret_cast<const __m128i*>(right_n + b));
+          _mm_store_ps(left_leaf + b, _mm_mul_ps(per_group, _mm_cvtepi32_ps(_mm_srl_epi32(_mm_add_epi32(l, round_up), shift))));
+          _mm_store_ps(right_leaf + b, _mm_mul_ps(per_group, _mm_cvtepi32_ps(_mm_srl_epi32(_mm_add_epi32(r, round_up), shift))));
+        }
+      } else {
+        for (int b = 0; b < kBins; ++b) {
+          left_leaf[b] = leaf_cost(left_n[b]);
+          right_leaf[b] = leaf_cost(right_n[b]);
+        }
       }
       right_leaf[kBins] = 0.0f;
       right_area[kBins] = 0.0f;
