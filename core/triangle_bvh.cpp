@@ -6,6 +6,7 @@
 #include <span>
 #include <thread>
 #include <cmath>
+#include <memory>
 #include <utility>
 
 #include <glm/geometric.hpp>
@@ -24,31 +25,35 @@ namespace {
 // costs a leaf by its groups of four.
 constexpr int kLeafLanes = 4;
 
-// The triangle indices [0, n) cut into 4 quarters by two rounds of median
-// splits on the centres' longest axis (std::nth_element: the same cut for
-// the same input, whatever the thread count).
-std::vector<std::uint32_t> quarter_split(std::span<const Aabb> boxes, std::size_t cut[5]) {
-  std::vector<std::uint32_t> ids(boxes.size());
-  for (std::uint32_t i = 0; i < ids.size(); ++i) ids[i] = i;
+// Cuts refs in place into 4 quarters by two rounds of median splits on the
+// centres' longest axis (std::nth_element, ties by index: the same cut for
+// the same input), the second round's two splits on two threads when there
+// are: they touch disjoint ranges, so the cut is the same for any count.
+void quarter_split(std::span<BuildRef> refs, std::size_t cut[5], unsigned threads) {
   auto split = [&](std::size_t lo, std::size_t hi) {
     Aabb c;
-    for (std::size_t i = lo; i < hi; ++i) c.grow(boxes[ids[i]].center());
+    for (std::size_t i = lo; i < hi; ++i) c.grow(glm::vec3{refs[i].center(0), refs[i].center(1), refs[i].center(2)});
     const glm::vec3 e = c.hi - c.lo;
     const int axis = e.x >= e.y && e.x >= e.z ? 0 : (e.y >= e.z ? 1 : 2);
     const std::size_t mid = lo + (hi - lo) / 2;
-    std::nth_element(ids.begin() + static_cast<std::ptrdiff_t>(lo), ids.begin() + static_cast<std::ptrdiff_t>(mid),
-                     ids.begin() + static_cast<std::ptrdiff_t>(hi), [&](std::uint32_t a, std::uint32_t b) {
-                       const float ca = boxes[a].center()[axis], cb = boxes[b].center()[axis];
-                       return ca < cb || (ca == cb && a < b);
+    std::nth_element(refs.begin() + static_cast<std::ptrdiff_t>(lo), refs.begin() + static_cast<std::ptrdiff_t>(mid),
+                     refs.begin() + static_cast<std::ptrdiff_t>(hi), [axis](const BuildRef& a, const BuildRef& b) {
+                       const float ca = a.center(axis), cb = b.center(axis);
+                       return ca < cb || (ca == cb && a.index < b.index);
                      });
     return mid;
   };
   cut[0] = 0;
-  cut[4] = ids.size();
-  cut[2] = split(0, ids.size());
-  cut[1] = split(0, cut[2]);
-  cut[3] = split(cut[2], ids.size());
-  return ids;
+  cut[4] = refs.size();
+  cut[2] = split(0, refs.size());
+  if (threads > 1) {
+    std::thread left([&] { cut[1] = split(0, cut[2]); });
+    cut[3] = split(cut[2], refs.size());
+    left.join();
+  } else {
+    cut[1] = split(0, cut[2]);
+    cut[3] = split(cut[2], refs.size());
+  }
 }
 
 }  // namespace
@@ -58,18 +63,18 @@ std::vector<std::uint32_t> quarter_split(std::span<const Aabb> boxes, std::size_
 // same tree for any thread count; the top two levels are median splits
 // rather than SAH ones, which for a mesh of many small triangles costs
 // little). Smaller meshes: one SAH build.
-Bvh4 TriangleBvh::build_tree(std::span<const Aabb> boxes) {
-  if (boxes.size() < kParallelMin) return Bvh4::build(boxes, kLeafLanes);
+Bvh4 TriangleBvh::build_tree(std::span<BuildRef> refs) {
+  if (refs.size() < kParallelMin) return Bvh4::build(refs, kLeafLanes);
+  const unsigned threads = std::min(4u, std::max(1u, std::thread::hardware_concurrency()));
   std::size_t cut[5];
-  const std::vector<std::uint32_t> ids = quarter_split(boxes, cut);
+  quarter_split(refs, cut, threads);
   Bvh4 part[4];
+  Aabb part_box[4];
   auto build_part = [&](int q) {
-    std::vector<Aabb> sub;
-    sub.reserve(cut[q + 1] - cut[q]);
-    for (std::size_t i = cut[q]; i < cut[q + 1]; ++i) sub.push_back(boxes[ids[i]]);
+    const std::span<BuildRef> sub = refs.subspan(cut[q], cut[q + 1] - cut[q]);
+    for (const BuildRef& r : sub) part_box[q].grow(r.box());
     part[q] = Bvh4::build(sub, kLeafLanes);
   };
-  const unsigned threads = std::min(4u, std::max(1u, std::thread::hardware_concurrency()));
   {
     std::vector<std::thread> pool;
     std::atomic<int> next{0};
@@ -85,7 +90,6 @@ Bvh4 TriangleBvh::build_tree(std::span<const Aabb> boxes) {
   for (const Bvh4& p : part) nodes += p.nodes.size();
   out.nodes.reserve(nodes);
   out.nodes.emplace_back();
-  out.order.resize(boxes.size());
   for (int q = 0; q < 4; ++q) {
     const auto node_base = static_cast<std::uint32_t>(out.nodes.size());
     const auto slot_base = static_cast<std::uint32_t>(cut[q]);
@@ -96,12 +100,9 @@ Bvh4 TriangleBvh::build_tree(std::span<const Aabb> boxes) {
       }
       out.nodes.push_back(n);
     }
-    for (std::size_t i = 0; i < part[q].order.size(); ++i) out.order[cut[q] + i] = ids[cut[q] + part[q].order[i]];
-    Aabb box;
-    for (std::size_t i = cut[q]; i < cut[q + 1]; ++i) box.grow(boxes[ids[i]]);
     for (int a = 0; a < 3; ++a) {
-      out.nodes[0].bounds[a * 2][q] = box.lo[a];
-      out.nodes[0].bounds[a * 2 + 1][q] = box.hi[a];
+      out.nodes[0].bounds[a * 2][q] = part_box[q].lo[a];
+      out.nodes[0].bounds[a * 2 + 1][q] = part_box[q].hi[a];
     }
     out.nodes[0].child[q] = node_base;
     out.depth = std::max(out.depth, part[q].depth + 1);
@@ -112,34 +113,57 @@ Bvh4 TriangleBvh::build_tree(std::span<const Aabb> boxes) {
 TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count, const std::uint32_t* indices,
                          std::size_t triangle_count, Layout layout)
     : positions_(positions) {
-  std::vector<Aabb> boxes;
-  std::vector<std::uint32_t> kept;
-  boxes.reserve(triangle_count);
-  kept.reserve(triangle_count);
-  for (std::size_t i = 0; i < triangle_count; ++i) {
-    if (indices[3 * i] >= position_count || indices[3 * i + 1] >= position_count ||
-        indices[3 * i + 2] >= position_count) {
-      continue;
+  // The boxes of the kept triangles in mesh order, indexed by triangle, in
+  // two halves on two threads when there are (each half compacted at its
+  // own start, then the second moved down behind the first: the same array
+  // for any thread count). No value-initialisation: every kept slot is
+  // written, and the pages are first touched by the thread that fills them.
+  const std::unique_ptr<BuildRef[]> ref_store(new BuildRef[triangle_count]);
+  const std::size_t half = triangle_count / 2;
+  std::size_t kept[2] = {0, 0};
+  Aabb half_bounds[2];
+  auto fill = [&](int h) {
+    const std::size_t begin = h == 0 ? 0 : half, end = h == 0 ? half : triangle_count;
+    std::size_t n = begin;
+    for (std::size_t i = begin; i < end; ++i) {
+      if (indices[3 * i] >= position_count || indices[3 * i + 1] >= position_count ||
+          indices[3 * i + 2] >= position_count) {
+        continue;
+      }
+      const glm::vec3& a = positions[indices[3 * i]];
+      const glm::vec3& b = positions[indices[3 * i + 1]];
+      const glm::vec3& c = positions[indices[3 * i + 2]];
+      if (!triangle_has_area(a, b, c)) continue;
+      Aabb box;
+      box.grow(a);
+      box.grow(b);
+      box.grow(c);
+      half_bounds[h].grow(box);
+      ref_store[n++] = BuildRef::of(box, static_cast<std::uint32_t>(i));
     }
-    const glm::vec3& a = positions[indices[3 * i]];
-    const glm::vec3& b = positions[indices[3 * i + 1]];
-    const glm::vec3& c = positions[indices[3 * i + 2]];
-    if (!triangle_has_area(a, b, c)) continue;
-    Aabb box;
-    box.grow(a);
-    box.grow(b);
-    box.grow(c);
-    bounds_.grow(box);
-    boxes.push_back(box);
-    kept.push_back(static_cast<std::uint32_t>(i));
+    kept[h] = n - begin;
+  };
+  if (triangle_count >= kParallelMin && std::thread::hardware_concurrency() > 1) {
+    std::thread second(fill, 1);
+    fill(0);
+    second.join();
+  } else {
+    fill(0);
+    fill(1);
   }
-  tree_ = build_tree(boxes);
+  if (kept[0] < half) std::copy(&ref_store[half], &ref_store[half] + kept[1], &ref_store[kept[0]]);
+  // Growing by the first half's box then the second's keeps the bounds the
+  // one pass in order would (on ties, min/max keep the earlier value).
+  bounds_.grow(half_bounds[0]);
+  bounds_.grow(half_bounds[1]);
+  const std::span<BuildRef> refs(ref_store.get(), kept[0] + kept[1]);
+  tree_ = build_tree(refs);
   assert(tree_.stack_needed() <= kTraversalStack);
-  if (layout == Layout::automatic) layout = kept.size() <= kCopyLimit ? Layout::copied : Layout::indexed;
+  if (layout == Layout::automatic) layout = refs.size() <= kCopyLimit ? Layout::copied : Layout::indexed;
   if (layout == Layout::indexed) {
-    records_.resize(kept.size());
-    for (std::size_t slot = 0; slot < kept.size(); ++slot) {
-      const std::uint32_t t = kept[tree_.order[slot]];
+    records_.resize(refs.size());
+    for (std::size_t slot = 0; slot < refs.size(); ++slot) {
+      const std::uint32_t t = refs[slot].index;
       records_[slot] = TriangleRecord{{indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]}, t};
     }
   } else {
@@ -162,7 +186,7 @@ TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count,
     for (const auto& [code, slot0] : moves) {
       const std::uint32_t first = *code & kFirstMask, count = (*code & ~kLeafBit) >> kCountShift;
       for (std::uint32_t i = 0; i < count; ++i) {
-        const std::uint32_t t = kept[tree_.order[first + i]];
+        const std::uint32_t t = refs[first + i].index;
         const std::size_t slot = slot0 + i;
         TriangleBlock& b = blocks_[slot / 4];
         const std::size_t lane = slot % 4;
@@ -176,7 +200,6 @@ TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count,
       *code = kLeafBit | count << kCountShift | static_cast<std::uint32_t>(slot0);
     }
   }
-  tree_.order = {};  // the records carry the triangle index
   tree_.nodes.shrink_to_fit();
 }
 
