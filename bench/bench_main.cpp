@@ -3,7 +3,12 @@
 // RESULT line each, then a table. Implementations:
 //   ours           the full renderer (rt::render), 1 thread and all threads
 //                  (the only row of the path-traced practice3_* scenes)
-//   ours-trace     World::intersect/occluded over the frame's recorded rays
+//   ours-trace     World::trace_n/occluded_n over the frame's recorded rays:
+//                  per nearest ray t, object and primitive, the same answer
+//                  the embree-trace rows time (rtcIntersect's t, primID,
+//                  geomID); building the shading Hit from it (normal,
+//                  point, barycentrics, World::complete_hit) is renderer
+//                  work, in the ours rows
 //   embree-trace   the same rays through rtcIntersect1/rtcOccluded1
 //   embree-trace8  the same rays in packets through rtcIntersect8/rtcOccluded8
 //   embree-trace16 the same in packets of 16 (only where Embree runs them

@@ -8,12 +8,15 @@ namespace rt::bench {
 
 // The rays go to World's batch queries 64 at a time, as the integrator asks
 // them (copied out of the recorded set inside the timed part, as the Embree
-// tracers fill their ray structures).
+// tracers fill their ray structures). Nearest rays go through trace_n: t,
+// object and primitive, what rtcIntersect answers; building the shading
+// Hit from them (World::complete_hit) is the renderer's work, timed in its
+// rows, not here.
 void trace_ours(const World& world, const RaySet& rays, TraceAnswers& out) {
   constexpr std::size_t kChunk = 64;
   std::array<Ray, kChunk> batch;
   std::array<float, kChunk> t_max;
-  std::array<std::optional<Hit>, kChunk> hits;
+  std::array<HitRecord, kChunk> hits;
   std::array<bool, kChunk> blocked;
   for (std::size_t i = 0; i < rays.nearest.size(); i += kChunk) {
     const std::size_t n = std::min(kChunk, rays.nearest.size() - i);
@@ -24,17 +27,23 @@ void trace_ours(const World& world, const RaySet& rays, TraceAnswers& out) {
       default_range = default_range && r.t_min == Interval{}.min && r.t_max == Interval{}.max;
     }
     if (default_range) {
-      world.intersect_n(batch.data(), static_cast<int>(n), hits.data());
-    } else {
+      world.trace_n(batch.data(), static_cast<int>(n), hits.data());
       for (std::size_t k = 0; k < n; ++k) {
-        const TraceRay& r = rays.nearest[i + k];
-        hits[k] = world.intersect(r.ray, Interval{r.t_min, r.t_max});
+        const HitRecord& h = hits[k];
+        out.object[i + k] = h.hit() ? h.object : kMissed;
+        out.primitive[i + k] = h.hit() ? h.primitive : 0;
+        out.t[i + k] = h.hit() ? h.t : 0.0f;
       }
+      continue;
     }
+    // The recorder's nearest rays all have the default range; a ray set
+    // that does not goes through the single-ray query with its range.
     for (std::size_t k = 0; k < n; ++k) {
-      out.object[i + k] = hits[k] ? hits[k]->object : kMissed;
-      out.primitive[i + k] = hits[k] ? hits[k]->primitive : 0;
-      out.t[i + k] = hits[k] ? hits[k]->t : 0.0f;
+      const TraceRay& r = rays.nearest[i + k];
+      const std::optional<Hit> h = world.intersect(r.ray, Interval{r.t_min, r.t_max});
+      out.object[i + k] = h ? h->object : kMissed;
+      out.primitive[i + k] = h ? h->primitive : 0;
+      out.t[i + k] = h ? h->t : 0.0f;
     }
   }
   for (std::size_t i = 0; i < rays.shadow.size(); i += kChunk) {

@@ -26,6 +26,24 @@
 
 namespace rt {
 
+// What a nearest-hit query finds before the shading Hit is built: the
+// ray's t and which object and primitive, as Embree's rtcIntersect returns
+// them (World::trace_n), plus what World::complete_hit needs to build the
+// Hit (normal, point, barycentrics) from it. 20 bytes.
+struct HitRecord {
+  static constexpr std::uint32_t kNone = 0xffffffffu;  // `object` when nothing was hit
+  float t = __builtin_inff();        // +inf when nothing was hit
+  std::uint32_t object = kNone;      // index into Scene::objects
+  std::uint32_t primitive = 0;       // as Hit::primitive
+  // The World's triangle instance hit (>= 0), or -1: an analytic object (or nothing).
+  std::int32_t instance = -1;
+  // The instance's triangle (its mesh index), or the analytic object's
+  // record in the World (an internal code, meaningful only to complete_hit).
+  std::uint32_t record = 0;
+
+  [[nodiscard]] bool hit() const { return object != kNone; }
+};
+
 class World {
  public:
   // How queries run: `best` traces a small scene in packets as wide as the
@@ -52,6 +70,14 @@ class World {
   // through the tree 8 at a time with AVX2, else one by one.
   void intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const;
   void occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const;
+  // The lean form of intersect_n: out[i] is what intersect(rays[i]) would
+  // find (the same t, object and primitive to the bit), without building
+  // the shading Hit; intersect_n is trace_n then complete_hit of each hit.
+  void trace_n(const Ray* rays, int n, HitRecord* out) const;
+  // The Hit of a record that hit (record.hit()) of trace_n or
+  // intersect's ray `ray`: the same bits intersect(ray) returns. Written
+  // into `h` field by field (every field), e.g. into an optional's emplace().
+  void complete_hit(const HitRecord& record, const Ray& ray, Hit& h) const;
   // Rays per packet: 8 or 4 on the packet path (a single ray is a packet of
   // one), 1 when every query goes through the tree.
   [[nodiscard]] int packet_width() const { return packet_objects_.empty() ? 1 : wide_ ? 8 : 4; }
@@ -120,40 +146,35 @@ class World {
                                       __m128 t_max);
   // n <= 4 rays against every object (SSE): nearest hits into out[0..n),
   // or the mask of blocked lanes.
-  void packet_nearest(const Ray* rays, int n, std::optional<Hit>* out) const;
+  void packet_nearest(const Ray* rays, int n, HitRecord* out) const;
   [[nodiscard]] int packet_occluded(const Ray* rays, const float* t_max, int n) const;
   static void make_hit(const Prim& p, const Ray& ray, float t, Hit& h);
   // out[l] for lanes l < n from a packet test's nearest t[l] and hit code
-  // k[l] (< 0: nothing hit; else prim_of(k[l]) is the object).
-  template <class PrimOf>
-  static void write_hits(const float* t, const std::int32_t* k, const Ray* rays, int n, std::optional<Hit>* out,
-                         PrimOf&& prim_of);
+  // k[l] (< 0: nothing hit; else analytic_prim(k[l]) is the object).
+  void write_records(const float* t, const std::int32_t* k, int n, HitRecord* out) const;
+  // The Prim an analytic HitRecord::record names: on the packet path an
+  // index into ordered_, else a tree code (lanes::kKindShift: singles_,
+  // prims_ or planes_).
+  [[nodiscard]] const Prim& analytic_prim(std::uint32_t code) const;
   // A Prim as the packet tests read it, with its padded box (empty for planes).
   [[nodiscard]] static lanes::PacketObject packet_object(const Prim& p, const Aabb& box);
   void prefetch(std::uint32_t code) const;
 
   // The analytic objects' queries (world_queries.cpp); the public ones add
   // the triangles' (world_triangles.cpp).
-  [[nodiscard]] std::optional<Hit> intersect_objects(const Ray& ray, Interval range) const;
+  [[nodiscard]] HitRecord trace_objects(const Ray& ray, Interval range) const;
   [[nodiscard]] bool occluded_objects(const Ray& ray, float t_max) const;
-  void intersect_objects_n(const Ray* rays, int n, std::optional<Hit>* out) const;
+  void trace_objects_n(const Ray* rays, int n, HitRecord* out) const;
   void occluded_objects_n(const Ray* rays, const float* t_max, int n, bool* blocked) const;
 
-  // Triangles (world_meshes.cpp builds, world_triangles.cpp queries). The
-  // best hit so far of one ray: instance < 0 while it is an analytic
-  // object's (object, primitive 0) or none (object = UINT32_MAX).
-  struct TriangleBest {
-    float t;
-    std::uint32_t object;
-    std::uint32_t primitive;
-    std::int32_t instance;
-    std::uint32_t record;  // the instance's triangle (its mesh index)
-  };
+  // Triangles (world_meshes.cpp builds, world_triangles.cpp queries).
+  // `best` is the best hit so far of one ray (an analytic object's, or none
+  // with best.t the range's end), replaced by a nearer triangle's.
   void prepare_triangles(TriangleBvh::Layout layout);
-  void triangles_nearest(const Ray& ray, float t_min, float t_max, TriangleBest& best) const;
+  void triangles_nearest(const Ray& ray, float t_min, float t_max, HitRecord& best) const;
   [[nodiscard]] bool triangles_occluded(const Ray& ray, float t_max) const;
-  // `hit` (the analytic objects' answer) replaced by a nearer triangle's.
-  void nearest_single(const Ray& ray, std::optional<Hit>& hit) const;
+  // `best` (the analytic objects' answer) replaced by a nearer triangle's.
+  void nearest_single(const Ray& ray, HitRecord& best) const;
   void make_triangle_hit(const MeshInstance& mi, std::uint32_t prim, const Ray& ray, float t, Hit& h) const;
 
   const Scene& scene_;

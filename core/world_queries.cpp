@@ -84,7 +84,7 @@ namespace {
 }
 }  // namespace
 
-// Inlined into its two callers (both here), so the stores of the Hit that
+// Inlined into its callers (complete_hit, intersect_n), so the stores of the Hit that
 // emplace() default-constructs and this overwrites can be dropped.
 [[gnu::always_inline]] inline void World::make_hit(const Prim& p, const Ray& ray, float t, Hit& h) {
   // The world normal is transpose(to_local) times the local one: transposing
@@ -138,9 +138,29 @@ inline void World::prefetch(std::uint32_t code) const {
   }
 }
 
-std::optional<Hit> World::intersect_objects(const Ray& ray, Interval range) const {
+namespace {
+// HitRecord::record of an analytic object: kind << lanes::kKindShift |
+// index, the tree walks' codes (singles_ 0, prims_ 1, planes_ 2) and
+// ordered_ for the packet path's.
+constexpr std::uint32_t kKindMask = (1u << lanes::kKindShift) - 1;
+constexpr std::uint32_t kKindBlock = 1u << lanes::kKindShift;
+constexpr std::uint32_t kKindPlane = 2u << lanes::kKindShift;
+constexpr std::uint32_t kKindOrdered = 3u << lanes::kKindShift;
+}  // namespace
+
+const World::Prim& World::analytic_prim(std::uint32_t code) const {
+  const std::size_t index = code & kKindMask;
+  switch (code >> lanes::kKindShift) {
+    case 0: return singles_[index];
+    case 1: return prims_[index];
+    case 2: return planes_[index];
+    default: return ordered_[index];
+  }
+}
+
+HitRecord World::trace_objects(const Ray& ray, Interval range) const {
   if (packets() && range.min == Interval{}.min && range.max == Interval{}.max) {
-    std::optional<Hit> hit;
+    HitRecord hit;
     packet_nearest(&ray, 1, &hit);
     return hit;
   }
@@ -151,16 +171,21 @@ std::optional<Hit> World::intersect_objects(const Ray& ray, Interval range) cons
   // any hit, limit = range.max and best_index = 0 reject t == range.max.
   float best_t = range.max, limit = range.max;
   std::uint32_t best_index = 0;
-  const Prim* best = nullptr;
-  auto accept = [&](const Prim& p, float t) {
+  std::uint32_t best_code = 0;
+  bool found = false;
+  auto accept = [&](const Prim& p, float t, std::uint32_t code) {
     if (t < best_t || (t == best_t && p.index() < best_index)) {
       best_t = t;
       limit = next_up(t);
       best_index = p.index();
-      best = &p;
+      best_code = code;
+      found = true;
     }
   };
-  for (const Prim& p : planes_) accept(p, plane_t(p, ray, Interval{range.min, limit}));
+  for (std::size_t k = 0; k < planes_.size(); ++k) {
+    const Prim& p = planes_[k];
+    accept(p, plane_t(p, ray, Interval{range.min, limit}), kKindPlane | static_cast<std::uint32_t>(k));
+  }
 
   if (!bvh_.nodes.empty()) {
     const BoxRay box_ray(ray);
@@ -175,7 +200,7 @@ std::optional<Hit> World::intersect_objects(const Ray& ray, Interval range) cons
           const std::uint32_t first = code & kFirstMask, count = (code & ~kLeafBit) >> kCountShift;
           if (count == 0) {
             const Prim& p = singles_[first];
-            accept(p, single_t(p, ray1, Interval{range.min, limit}));
+            accept(p, single_t(p, ray1, Interval{range.min, limit}), first);
           }
           for (std::uint32_t k = first; k < first + count; ++k) {
             const __m128 limit4 = _mm_set1_ps(limit);
@@ -187,27 +212,55 @@ std::optional<Hit> World::intersect_objects(const Ray& ray, Interval range) cons
             while (mask != 0) {
               const int l = std::countr_zero(static_cast<unsigned>(mask));
               mask &= mask - 1;
-              accept(prims_[k * kLanes + l], t[l]);
+              const std::uint32_t slot = k * kLanes + static_cast<std::uint32_t>(l);
+              accept(prims_[slot], t[l], kKindBlock | slot);
             }
           }
         },
         [this](const Bvh4Node*, std::uint32_t code) { prefetch(code); });
   }
 
-  if (best == nullptr) return std::nullopt;
-  std::optional<Hit> hit(std::in_place);
-  make_hit(*best, ray, best_t, *hit);
-  return hit;
+  if (!found) return HitRecord{};
+  return HitRecord{best_t, best_index, 0, -1, best_code};
 }
 
-template <class PrimOf>
-void World::write_hits(const float* t, const std::int32_t* k, const Ray* rays, int n, std::optional<Hit>* out,
-                       PrimOf&& prim_of) {
+void World::write_records(const float* t, const std::int32_t* k, int n, HitRecord* out) const {
   for (int l = 0; l < n; ++l) {
     if (k[l] < 0) {
-      out[l] = std::nullopt;
+      out[l] = HitRecord{};
     } else {
-      make_hit(prim_of(k[l]), rays[l], t[l], out[l].emplace());
+      const auto code = static_cast<std::uint32_t>(k[l]);
+      out[l] = HitRecord{t[l], analytic_prim(code).index(), 0, -1, code};
+    }
+  }
+}
+
+void World::complete_hit(const HitRecord& record, const Ray& ray, Hit& h) const {
+  if (record.instance >= 0) {
+    make_triangle_hit(instances_[static_cast<std::size_t>(record.instance)], record.record, ray, record.t, h);
+  } else {
+    make_hit(analytic_prim(record.record), ray, record.t, h);
+  }
+}
+
+// trace_n a chunk at a time (a multiple of 8, so the packets are those one
+// call would make), then each hit's Hit.
+void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
+  constexpr int kChunk = 64;
+  HitRecord records[kChunk];
+  for (int i = 0; i < n; i += kChunk) {
+    const int m = std::min(kChunk, n - i);
+    trace_n(rays + i, m, records);
+    for (int l = 0; l < m; ++l) {
+      const HitRecord& r = records[l];
+      if (!r.hit()) {
+        out[i + l].reset();
+      } else if (r.instance >= 0) {
+        make_triangle_hit(instances_[static_cast<std::size_t>(r.instance)], r.record, rays[i + l], r.t,
+                          out[i + l].emplace());
+      } else {
+        make_hit(analytic_prim(r.record), rays[i + l], r.t, out[i + l].emplace());  // complete_hit, inlined
+      }
     }
   }
 }
@@ -221,7 +274,16 @@ void write_blocked(int mask, int n, bool* blocked) {
 
 }  // namespace
 
-void World::packet_nearest(const Ray* rays, int n, std::optional<Hit>* out) const {
+namespace {
+// A packet test's ordered_ indices k[l] (< 0: no hit) as analytic record codes.
+void ordered_codes(std::int32_t* k, int n) {
+  for (int l = 0; l < n; ++l) {
+    if (k[l] >= 0) k[l] = static_cast<std::int32_t>(kKindOrdered | static_cast<std::uint32_t>(k[l]));
+  }
+}
+}  // namespace
+
+void World::packet_nearest(const Ray* rays, int n, HitRecord* out) const {
   const lanes::RayLanes<lanes::F4> r = lanes::gather4(rays, n);
   lanes::F4 best_t, best_k;
   lanes::nearest(packet_objects_.data(), packet_objects_.size(), r, best_t, best_k);
@@ -229,7 +291,8 @@ void World::packet_nearest(const Ray* rays, int n, std::optional<Hit>* out) cons
   alignas(16) std::int32_t k[4];
   _mm_store_ps(t, best_t.v);
   _mm_store_si128(reinterpret_cast<__m128i*>(k), _mm_castps_si128(best_k.v));
-  write_hits(t, k, rays, n, out, [&](std::int32_t i) -> const Prim& { return ordered_[static_cast<std::size_t>(i)]; });
+  ordered_codes(k, n);
+  write_records(t, k, n, out);
 }
 
 int World::packet_occluded(const Ray* rays, const float* t_max, int n) const {
@@ -243,32 +306,27 @@ int World::packet_occluded(const Ray* rays, const float* t_max, int n) const {
 // With 8-wide packets, a tail of up to 4 rays goes to the SSE packet (small
 // scenes) or ray by ray (the tree: a packet of fewer rays than that costs
 // more than their single traversals).
-void World::intersect_objects_n(const Ray* rays, int n, std::optional<Hit>* out) const {
+void World::trace_objects_n(const Ray* rays, int n, HitRecord* out) const {
   alignas(32) float t[8];
   alignas(32) std::int32_t k[8];
   int i = 0;
   if (!packets()) {
     if (tree_wide_) {
-      auto prim_of = [&](std::int32_t code) -> const Prim& {
-        const auto index = static_cast<std::size_t>(code & ((1 << lanes::kKindShift) - 1));
-        const int kind = code >> lanes::kKindShift;
-        return kind == 0 ? singles_[index] : kind == 1 ? prims_[index] : planes_[index];
-      };
       for (; n - i >= 4; i += 8) {
         const int m = std::min(8, n - i);
-        lanes::tree_nearest8(tree_view_, rays + i, m, t, k);
-        write_hits(t, k, rays + i, m, out + i, prim_of);
+        lanes::tree_nearest8(tree_view_, rays + i, m, t, k);  // k: the tree codes analytic_prim reads
+        write_records(t, k, m, out + i);
       }
     }
-    for (; i < n; ++i) out[i] = intersect_objects(rays[i], Interval{});
+    for (; i < n; ++i) out[i] = trace_objects(rays[i], Interval{});
     return;
   }
   if (wide_) {
-    auto prim_of = [&](std::int32_t index) -> const Prim& { return ordered_[static_cast<std::size_t>(index)]; };
     for (; n - i > 4; i += 8) {
       const int m = std::min(8, n - i);
       lanes::nearest8(packet_objects_.data(), packet_objects_.size(), rays + i, m, t, k);
-      write_hits(t, k, rays + i, m, out + i, prim_of);
+      ordered_codes(k, m);
+      write_records(t, k, m, out + i);
     }
   }
   for (; i < n; i += 4) packet_nearest(rays + i, std::min(4, n - i), out + i);

@@ -22,8 +22,6 @@ namespace {
 
 using lanes::F4;
 
-constexpr std::uint32_t kNoObject = std::numeric_limits<std::uint32_t>::max();
-
 // A vec3 into an SSE register without reading past it (x, y by one 8-byte
 // load, z by a 4-byte one): the positions array may end right after it.
 // The 8 bytes go through memcpy: a vec3 is only 4-byte aligned, and
@@ -120,7 +118,7 @@ bool coherent(const Ray* rays, int m) {
 
 }  // namespace
 
-void World::triangles_nearest(const Ray& ray, float t_min, float t_max, TriangleBest& best) const {
+void World::triangles_nearest(const Ray& ray, float t_min, float t_max, HitRecord& best) const {
   const BoxRay top(ray);
   const F4 t_min4 = F4::splat(t_min), t_max4 = F4::splat(t_max);
   traverse::nearest1(instance_tree_.nodes.data(), top, t_min, best.t, [&](std::uint32_t code) {
@@ -145,7 +143,7 @@ void World::triangles_nearest(const Ray& ray, float t_min, float t_max, Triangle
             const std::uint32_t object = mi.group ? mi.object + prim : mi.object;
             const std::uint32_t primitive = mi.group ? 0u : prim;
             if (beats(ts[l], object, primitive, best.t, best.object, best.primitive)) {
-              best = TriangleBest{ts[l], object, primitive, static_cast<std::int32_t>(k), prim};
+              best = HitRecord{ts[l], object, primitive, static_cast<std::int32_t>(k), prim};
             }
           }
           return false;
@@ -239,13 +237,14 @@ void World::make_triangle_hit(const MeshInstance& mi, std::uint32_t prim, const 
 }
 
 std::optional<Hit> World::intersect(const Ray& ray, Interval range) const {
-  std::optional<Hit> hit = intersect_objects(ray, range);
-  if (instances_.empty()) return hit;
-  TriangleBest best{hit ? hit->t : range.max, hit ? hit->object : kNoObject, 0, -1, 0};
-  triangles_nearest(ray, range.min, range.max, best);
-  if (best.instance >= 0) {
-    make_triangle_hit(instances_[static_cast<std::size_t>(best.instance)], best.record, ray, best.t, hit.emplace());
+  HitRecord best = trace_objects(ray, range);
+  if (!instances_.empty()) {
+    if (!best.hit()) best.t = range.max;
+    triangles_nearest(ray, range.min, range.max, best);
   }
+  if (!best.hit()) return std::nullopt;
+  std::optional<Hit> hit(std::in_place);
+  complete_hit(best, ray, *hit);
   return hit;
 }
 
@@ -254,8 +253,8 @@ bool World::occluded(const Ray& ray, float t_max) const {
   return !instances_.empty() && triangles_occluded(ray, t_max);
 }
 
-void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
-  intersect_objects_n(rays, n, out);
+void World::trace_n(const Ray* rays, int n, HitRecord* out) const {
+  trace_objects_n(rays, n, out);
   if (instances_.empty()) return;
   int i = 0;
   if (triangle_packets_) {
@@ -266,12 +265,14 @@ void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
         for (int l = 0; l < m; ++l) nearest_single(rays[i + l], out[i + l]);
         continue;
       }
+      // The packet's best so far (the analytic objects' hits; a miss is
+      // t = +inf, object kNone) in lanes; lanes past m repeat the last ray's.
       alignas(32) float t[8];
       alignas(32) std::int32_t object[8], primitive[8], instance[8], record[8];
       for (int l = 0; l < 8; ++l) {
-        const std::optional<Hit>& h = out[i + std::min(l, m - 1)];
-        t[l] = h ? h->t : std::numeric_limits<float>::infinity();
-        object[l] = h ? static_cast<std::int32_t>(h->object) : -1;
+        const HitRecord& h = out[i + std::min(l, m - 1)];
+        t[l] = h.t;
+        object[l] = static_cast<std::int32_t>(h.object);
         primitive[l] = 0;
         instance[l] = -1;
         record[l] = 0;
@@ -288,25 +289,23 @@ void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
         best.record = F4::zero();
         tri::nearest_packet(triangle_view_, r, F4::from_mask((1 << m) - 1), best);
         store(t, best.t);
+        _mm_store_si128(reinterpret_cast<__m128i*>(object), _mm_castps_si128(best.object.v));
+        _mm_store_si128(reinterpret_cast<__m128i*>(primitive), _mm_castps_si128(best.primitive.v));
         _mm_store_si128(reinterpret_cast<__m128i*>(instance), _mm_castps_si128(best.instance.v));
         _mm_store_si128(reinterpret_cast<__m128i*>(record), _mm_castps_si128(best.record.v));
       }
       for (int l = 0; l < m; ++l) {
-        if (instance[l] < 0) continue;
-        make_triangle_hit(instances_[static_cast<std::size_t>(instance[l])], static_cast<std::uint32_t>(record[l]),
-                          rays[i + l], t[l], out[i + l].emplace());
+        if (instance[l] < 0) continue;  // no triangle beat the analytic answer
+        out[i + l] = HitRecord{t[l], static_cast<std::uint32_t>(object[l]), static_cast<std::uint32_t>(primitive[l]),
+                               instance[l], static_cast<std::uint32_t>(record[l])};
       }
     }
   }
   for (; i < n; ++i) nearest_single(rays[i], out[i]);
 }
 
-void World::nearest_single(const Ray& ray, std::optional<Hit>& hit) const {
-  TriangleBest best{hit ? hit->t : Interval{}.max, hit ? hit->object : kNoObject, 0, -1, 0};
-  triangles_nearest(ray, Interval{}.min, Interval{}.max, best);
-  if (best.instance >= 0) {
-    make_triangle_hit(instances_[static_cast<std::size_t>(best.instance)], best.record, ray, best.t, hit.emplace());
-  }
+void World::nearest_single(const Ray& ray, HitRecord& best) const {
+  triangles_nearest(ray, Interval{}.min, Interval{}.max, best);  // a miss's t is +inf = Interval{}.max
 }
 
 void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const {

@@ -20,6 +20,7 @@ add_executable(rt_core_tests
   scene_text_test.cpp
   shape_lanes_test.cpp
   tessellated_test.cpp
+  trace_record_test.cpp
   triangle_test.cpp
 )
 target_link_libraries(rt_core_tests PRIVATE GTest::gtest_main rt_core rt_scene_codecs rt_warnings)
