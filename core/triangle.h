@@ -180,6 +180,24 @@ template <class V, class R>
   return lanes::select(hit, t, V::splat(__builtin_inff()));
 }
 
+// triangle_t for the lanes of `live` (the others get +inf) into `t`, or
+// false with `t` untouched when no lane of `live` meets the triangle: a
+// packet's leaf triangle that every ray passes skips the division and the
+// caller's acceptance. The lanes that do go on get triangle_t's bits.
+template <class V, class R>
+[[gnu::always_inline]] inline bool triangle_t_any(const R& r, const Vertices<V>& tri, V t_min, V t_max, V live,
+                                                  V& t) {
+  const Edges<V> e = edges(r, tri);
+  const V zero = V::zero();
+  const V same_sign = (le(zero, e.u) & le(zero, e.v) & le(zero, e.w)) | (le(e.u, zero) & le(e.v, zero) & le(e.w, zero));
+  const V nonzero = lt(zero, e.det) | lt(e.det, zero);
+  const V inside = same_sign & nonzero & live;
+  if (movemask(inside) == 0) return false;
+  const V tt = e.t_scaled / e.det;
+  t = lanes::select(inside & lanes::surrounds(tt, t_min, t_max), tt, V::splat(__builtin_inff()));
+  return true;
+}
+
 // Barycentrics (b1, b2) of b and c where triangle_t hit.
 template <class V, class R>
 [[gnu::always_inline]] inline void barycentrics(const R& r, const Vertices<V>& tri, V& b1, V& b2) {

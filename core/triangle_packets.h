@@ -97,19 +97,21 @@ template <class V>
   }
 }
 
-// The lanes' rays in the instance's object space.
+// The lanes' rays in the instance's object space, and which lanes' local z
+// axis is world x (z0) or y (z1), as RayPerLane::make decides.
 template <class V>
 struct InstanceRays {
   traverse::BoxLanes<V> box;
   V o[3], d[3];
-  RayPerLane<V> tri;
+  int z0, z1;
 };
 
 // fn(ray) with the fastest kernel ray the lanes of `live` allow: RayFixed
-// when they agree on the dominant axis, else RayPerLane.
+// when they agree on the dominant axis, else RayPerLane. Only that one is
+// built (its divisions are a good part of entering an instance).
 template <class V, class Fn>
 [[gnu::always_inline]] inline void with_lane_ray(const InstanceRays<V>& ir, V live, Fn&& fn) {
-  const int all = movemask(live), z0 = movemask(ir.tri.z0) & all, z1 = movemask(ir.tri.z1) & all;
+  const int all = movemask(live), z0 = ir.z0 & all, z1 = ir.z1 & all;
   if (z0 == all) {
     fn(RayFixed<V, 0>::lanes(ir.o, ir.d));
   } else if (z1 == all) {
@@ -117,7 +119,7 @@ template <class V, class Fn>
   } else if ((z0 | z1) == 0) {
     fn(RayFixed<V, 2>::lanes(ir.o, ir.d));
   } else {
-    fn(ir.tri);
+    fn(RayPerLane<V>::make(ir.o, ir.d));
   }
 }
 
@@ -139,7 +141,12 @@ template <class V>
     out.o[a] = o[a];
     out.d[a] = d[a];
   }
-  out.tri = RayPerLane<V>::make(o, d);
+  // RayPerLane::make's masks.
+  const V abs_mask = V::splat(-0.0f);
+  const V ax = andnot(abs_mask, d[0]), ay = andnot(abs_mask, d[1]), az = andnot(abs_mask, d[2]);
+  const V z0 = le(ay, ax) & le(az, ax);
+  out.z0 = movemask(z0);
+  out.z1 = movemask(andnot(z0, le(az, ay)));
   return out;
 }
 
@@ -160,7 +167,8 @@ inline void nearest_packet(const TriangleView& w, const lanes::RayLanes<V>& r, V
           prefetch_leaf<V>(mi, f, n);
           for (std::uint32_t j = f; j < f + n; ++j) {
             std::uint32_t prim;
-            const V t = triangle_t(tr, broadcast<V>(mi, j, prim), zero, inf);
+            V t;
+            if (!triangle_t_any(tr, broadcast<V>(mi, j, prim), zero, inf, lanes_in, t)) continue;
             const std::uint32_t object = mi.group ? mi.object + prim : mi.object;
             const std::uint32_t primitive = mi.group ? 0u : prim;
             accept(best, t, object, primitive, static_cast<std::int32_t>(k), prim, lanes_in);
@@ -188,7 +196,8 @@ inline int occluded_packet(const TriangleView& w, const lanes::RayLanes<V>& r, V
           prefetch_leaf<V>(mi, f, n);
           for (std::uint32_t j = f; j < f + n; ++j) {
             std::uint32_t prim;
-            const V t = triangle_t(tr, broadcast<V>(mi, j, prim), zero, t_max);
+            V t;
+            if (!triangle_t_any(tr, broadcast<V>(mi, j, prim), zero, t_max, lanes_in, t)) continue;
             blocked |= movemask(lt(t, t_max) & lanes_in);
             if ((blocked & all) == all) return;
           }
