@@ -21,6 +21,7 @@ add_library(rt_core STATIC
   whitted_integrator.cpp
   world.cpp
   world_avx2.cpp
+  world_avx512.cpp
   world_queries.cpp
   world_records.cpp
   world_tree.cpp
@@ -31,6 +32,8 @@ add_library(rt_core STATIC
 # Only this file may use AVX2 (World calls it after checking the CPU); the
 # rest of the core stays baseline x86-64.
 set_source_files_properties(world_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
+# Likewise AVX-512 (F, DQ) for the 16-wide triangle packets only.
+set_source_files_properties(world_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512dq")
 target_include_directories(rt_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rt_core
   PUBLIC glm::glm Threads::Threads

@@ -377,6 +377,9 @@ inline constexpr int kKindShift = 28;
 
 // Whether this CPU runs the AVX2 packets below (checked once per World).
 [[nodiscard]] bool avx2_available();
+// Whether it runs the AVX-512 (F and DQ) triangle packets of
+// core/world_avx512.cpp (lanes::triangles_nearest16, core/triangle_packets.h).
+[[nodiscard]] bool avx512_available();
 
 // The same for packets of n <= 8 rays (core/world_avx2.cpp, built with
 // -mavx2; call only where avx2_available()): t[l] and k[l] as nearest()

@@ -221,5 +221,11 @@ void triangles_nearest8(const TriangleView& w, const Ray* rays, int n, float* t,
                         std::int32_t* primitive, std::int32_t* instance, std::int32_t* record);
 [[nodiscard]] int triangles_occluded8(const TriangleView& w, const Ray* rays, const float* t_max, int n,
                                       int blocked);
+// The same for n <= 16 rays, arrays of 16 (core/world_avx512.cpp, built
+// with -mavx512f -mavx512dq; call only where avx512_available()).
+void triangles_nearest16(const TriangleView& w, const Ray* rays, int n, float* t, std::int32_t* object,
+                         std::int32_t* primitive, std::int32_t* instance, std::int32_t* record);
+[[nodiscard]] int triangles_occluded16(const TriangleView& w, const Ray* rays, const float* t_max, int n,
+                                       int blocked);
 
 }  // namespace rt::lanes

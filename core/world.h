@@ -47,10 +47,11 @@ struct HitRecord {
 class World {
  public:
   // How queries run: `best` traces a small scene in packets as wide as the
-  // CPU allows (8 rays with AVX2, else 4) and a large one through the tree;
-  // `packets4` keeps packets to SSE's 4; `tree` sends every ray through the
-  // tree (what tests compare the packet paths with).
-  enum class Mode : std::uint8_t { best, packets4, tree };
+  // CPU allows (8 rays with AVX2, else 4; triangles 16 with AVX-512) and a
+  // large one through the tree; `packets8` keeps packets to AVX2's 8 and
+  // `packets4` to SSE's 4; `tree` sends every ray through the tree (what
+  // tests compare the packet paths with).
+  enum class Mode : std::uint8_t { best, packets4, tree, packets8 };
   // `layout`: how the triangle BVHs' leaves hold their triangles (a knob
   // for tests and benchmarks; see TriangleBvh::Layout).
   explicit World(const Scene& scene, Mode mode = Mode::best,
@@ -85,6 +86,11 @@ class World {
   // Whether the *_n queries of a large scene send 8 rays at a time through
   // the tree (AVX2) rather than one by one.
   [[nodiscard]] bool tree_packets() const { return tree_wide_; }
+  // Rays per packet of the *_n queries' triangle walks: 16 (AVX-512), 8
+  // (AVX2), 4, or 1 when every query goes through the tree.
+  [[nodiscard]] int triangle_packet_width() const {
+    return !triangle_packets_ ? 1 : triangle_wide16_ ? 16 : triangle_wide_ ? 8 : 4;
+  }
 
   // Bytes of what the World built for triangles (BVH nodes, leaf triangle
   // records, the world-space meshes of triangle objects, the instances and
@@ -202,6 +208,7 @@ class World {
   TriangleView triangle_view_;
   bool triangle_packets_ = false;  // *_n trace triangles in packets
   bool triangle_wide_ = false;     // ... of 8 (AVX2), else 4
+  bool triangle_wide16_ = false;   // ... of 16 (AVX-512) where 9 or more rays are coherent
   std::size_t triangle_bytes_ = 0;
 };
 

@@ -259,17 +259,22 @@ void World::trace_n(const Ray* rays, int n, HitRecord* out) const {
   int i = 0;
   if (triangle_packets_) {
     const int width = triangle_wide_ ? 8 : 4;
-    for (; n - i >= 2; i += width) {
-      const int m = std::min(width, n - i);
-      if (!coherent(rays + i, m)) {
+    while (n - i >= 2) {
+      // 16-wide where 9 or more coherent rays fill the packet; else 8 (or
+      // 4) at a time, as without AVX-512.
+      int m = std::min(16, n - i);
+      const bool wide16 = triangle_wide16_ && m > 8 && coherent(rays + i, m);
+      if (!wide16) m = std::min(width, n - i);
+      if (!wide16 && !coherent(rays + i, m)) {
         for (int l = 0; l < m; ++l) nearest_single(rays[i + l], out[i + l]);
+        i += m;
         continue;
       }
       // The packet's best so far (the analytic objects' hits; a miss is
       // t = +inf, object kNone) in lanes; lanes past m repeat the last ray's.
-      alignas(32) float t[8];
-      alignas(32) std::int32_t object[8], primitive[8], instance[8], record[8];
-      for (int l = 0; l < 8; ++l) {
+      alignas(64) float t[16];
+      alignas(64) std::int32_t object[16], primitive[16], instance[16], record[16];
+      for (int l = 0; l < 16; ++l) {
         const HitRecord& h = out[i + std::min(l, m - 1)];
         t[l] = h.t;
         object[l] = static_cast<std::int32_t>(h.object);
@@ -277,7 +282,9 @@ void World::trace_n(const Ray* rays, int n, HitRecord* out) const {
         instance[l] = -1;
         record[l] = 0;
       }
-      if (triangle_wide_) {
+      if (wide16) {
+        lanes::triangles_nearest16(triangle_view_, rays + i, m, t, object, primitive, instance, record);
+      } else if (triangle_wide_) {
         lanes::triangles_nearest8(triangle_view_, rays + i, m, t, object, primitive, instance, record);
       } else {
         const lanes::RayLanes<F4> r = lanes::gather4(rays + i, m);
@@ -299,6 +306,7 @@ void World::trace_n(const Ray* rays, int n, HitRecord* out) const {
         out[i + l] = HitRecord{t[l], static_cast<std::uint32_t>(object[l]), static_cast<std::uint32_t>(primitive[l]),
                                instance[l], static_cast<std::uint32_t>(record[l])};
       }
+      i += m;
     }
   }
   for (; i < n; ++i) nearest_single(rays[i], out[i]);
@@ -314,27 +322,35 @@ void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked
   int i = 0;
   if (triangle_packets_) {
     const int width = triangle_wide_ ? 8 : 4;
-    for (; n - i >= 2; i += width) {
-      const int m = std::min(width, n - i);
+    while (n - i >= 2) {
+      // As trace_n: 16 coherent rays (9 or more) a packet, else 8 or 4.
+      int m = std::min(16, n - i);
+      const bool wide16 = triangle_wide16_ && m > 8 && coherent(rays + i, m);
+      if (!wide16) m = std::min(width, n - i);
+      const int first = i;
+      i += m;
       int done = 0;
-      for (int l = 0; l < m; ++l) done |= blocked[i + l] ? 1 << l : 0;
+      for (int l = 0; l < m; ++l) done |= blocked[first + l] ? 1 << l : 0;
       const int all = (1 << m) - 1;
       if (done == all) continue;
-      if (!coherent(rays + i, m)) {
+      if (!wide16 && !coherent(rays + first, m)) {
         for (int l = 0; l < m; ++l) {
-          if (!blocked[i + l]) blocked[i + l] = triangles_occluded(rays[i + l], t_max[i + l]);
+          if (!blocked[first + l]) blocked[first + l] = triangles_occluded(rays[first + l], t_max[first + l]);
         }
         continue;
       }
       int mask;
-      if (triangle_wide_) {
-        mask = lanes::triangles_occluded8(triangle_view_, rays + i, t_max + i, m, done);
+      if (wide16) {
+        mask = lanes::triangles_occluded16(triangle_view_, rays + first, t_max + first, m, done);
+      } else if (triangle_wide_) {
+        mask = lanes::triangles_occluded8(triangle_view_, rays + first, t_max + first, m, done);
       } else {
         alignas(16) float limit[4];
-        for (int l = 0; l < 4; ++l) limit[l] = t_max[i + std::min(l, m - 1)];
-        mask = tri::occluded_packet(triangle_view_, lanes::gather4(rays + i, m), F4{_mm_load_ps(limit)}, all, done);
+        for (int l = 0; l < 4; ++l) limit[l] = t_max[first + std::min(l, m - 1)];
+        mask = tri::occluded_packet(triangle_view_, lanes::gather4(rays + first, m), F4{_mm_load_ps(limit)}, all,
+                                    done);
       }
-      for (int l = 0; l < m; ++l) blocked[i + l] = ((mask >> l) & 1) != 0;
+      for (int l = 0; l < m; ++l) blocked[first + l] = ((mask >> l) & 1) != 0;
     }
   }
   for (; i < n; ++i) {

@@ -1,6 +1,6 @@
 // World::trace_n and complete_hit (the lean nearest-hit query and the
-// shading Hit built from its answer): on every query path (packets of 8 and
-// 4, the tree; analytic objects on the packet path and in the tree; mesh
+// shading Hit built from its answer): on every query path (packets of 16
+// where the CPU has AVX-512, 8 and 4, the tree; analytic objects on the packet path and in the tree; mesh
 // instances, transformed and smooth-shaded; triangle objects) a record is
 // the single-ray intersect's t, object and primitive to the bit, and
 // complete_hit rebuilds intersect's whole Hit, also for batches of every
@@ -112,9 +112,15 @@ TEST(PacketTraceRecords, records_are_the_single_ray_answers_and_complete_to_its_
     const Scene scene = scene_with(analytic);
     const std::vector<Ray> rays = rays_for(static_cast<std::uint32_t>(analytic), 1200);
     const World reference(scene, World::Mode::tree);
-    for (const World::Mode mode : {World::Mode::best, World::Mode::packets4, World::Mode::tree}) {
+    for (const World::Mode mode : {World::Mode::best, World::Mode::packets8, World::Mode::packets4, World::Mode::tree}) {
       const World world(scene, mode);
       EXPECT_EQ(world.packets(), analytic == 2 && mode != World::Mode::tree);
+      const int width = mode == World::Mode::tree       ? 1
+                        : mode == World::Mode::packets4 ? 4
+                        : !lanes::avx2_available()      ? 4
+                        : mode == World::Mode::best && lanes::avx512_available() ? 16
+                                                                                 : 8;
+      EXPECT_EQ(world.triangle_packet_width(), width);
       // Batches of every length from 1 to 19 (packet tails), then all at once.
       std::vector<HitRecord> records(rays.size());
       std::size_t at = 0;
