@@ -5,6 +5,7 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <cassert>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -104,7 +105,9 @@ template <class Fn>
 // only then does a packet beat its rays one by one (measured on random rays
 // through a 328k-triangle sphere: 8-ray packets 1.6x slower than single
 // rays; docs/PERFORMANCE.md).
-bool coherent(const Ray* rays, int m) {
+// The rule ray by ray (what the SSE form below computes, checked against
+// it in debug builds).
+[[maybe_unused]] bool coherent_scalar(const Ray* rays, int m) {
   auto key = [](const Ray& r) {
     return (std::signbit(r.direction.x) ? 1 : 0) | (std::signbit(r.direction.y) ? 2 : 0) |
            (std::signbit(r.direction.z) ? 4 : 0) | tri::dominant_axis(r.direction.x, r.direction.y, r.direction.z) << 3;
@@ -114,6 +117,40 @@ bool coherent(const Ray* rays, int m) {
     if (key(rays[l]) != k) return false;
   }
   return true;
+}
+
+// Four rays at a time (lanes past m repeat ray m - 1): five lane masks, the
+// direction's three sign bits (std::signbit's) and whether the dominant
+// axis is x or y (tri::dominant_axis's rule, as RayPerLane::make computes
+// it), a nibble each of `key`; the rays agree when every nibble is 0 or
+// 0xf and every group's key is the first's.
+bool coherent(const Ray* rays, int m) {
+  int first = -1;
+  for (int b = 0; b < m; b += 4) {
+    __m128 r[4];
+    for (int l = 0; l < 4; ++l) r[l] = _mm_loadu_ps(&rays[b + std::min(l, m - 1 - b)].origin.z);  // oz, dx, dy, dz
+    _MM_TRANSPOSE4_PS(r[0], r[1], r[2], r[3]);
+    const __m128 sign = _mm_set1_ps(-0.0f);
+    const __m128 ax = _mm_andnot_ps(sign, r[1]), ay = _mm_andnot_ps(sign, r[2]), az = _mm_andnot_ps(sign, r[3]);
+    const __m128 z0 = _mm_and_ps(_mm_cmple_ps(ay, ax), _mm_cmple_ps(az, ax));
+    const __m128 z1 = _mm_andnot_ps(z0, _mm_cmple_ps(az, ay));
+    const int key = _mm_movemask_ps(r[1]) | _mm_movemask_ps(r[2]) << 4 | _mm_movemask_ps(r[3]) << 8 |
+                    _mm_movemask_ps(z0) << 12 | _mm_movemask_ps(z1) << 16;
+    if (first < 0) {
+      if ((key & 0x11111) * 0xf != key) return false;
+      first = key;
+    } else if (key != first) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Debug builds: the SSE form against the scalar rule.
+[[gnu::always_inline]] inline bool coherent_checked(const Ray* rays, int m) {
+  const bool c = coherent(rays, m);
+  assert(c == coherent_scalar(rays, m));
+  return c;
 }
 
 }  // namespace
@@ -263,9 +300,9 @@ void World::trace_n(const Ray* rays, int n, HitRecord* out) const {
       // 16-wide where 9 or more coherent rays fill the packet; else 8 (or
       // 4) at a time, as without AVX-512.
       int m = std::min(16, n - i);
-      const bool wide16 = triangle_wide16_ && m > 8 && coherent(rays + i, m);
+      const bool wide16 = triangle_wide16_ && m > 8 && coherent_checked(rays + i, m);
       if (!wide16) m = std::min(width, n - i);
-      if (!wide16 && !coherent(rays + i, m)) {
+      if (!wide16 && !coherent_checked(rays + i, m)) {
         for (int l = 0; l < m; ++l) nearest_single(rays[i + l], out[i + l]);
         i += m;
         continue;
@@ -325,7 +362,7 @@ void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked
     while (n - i >= 2) {
       // As trace_n: 16 coherent rays (9 or more) a packet, else 8 or 4.
       int m = std::min(16, n - i);
-      const bool wide16 = triangle_wide16_ && m > 8 && coherent(rays + i, m);
+      const bool wide16 = triangle_wide16_ && m > 8 && coherent_checked(rays + i, m);
       if (!wide16) m = std::min(width, n - i);
       const int first = i;
       i += m;
@@ -333,7 +370,7 @@ void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked
       for (int l = 0; l < m; ++l) done |= blocked[first + l] ? 1 << l : 0;
       const int all = (1 << m) - 1;
       if (done == all) continue;
-      if (!wide16 && !coherent(rays + first, m)) {
+      if (!wide16 && !coherent_checked(rays + first, m)) {
         for (int l = 0; l < m; ++l) {
           if (!blocked[first + l]) blocked[first + l] = triangles_occluded(rays[first + l], t_max[first + l]);
         }
