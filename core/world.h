@@ -150,14 +150,17 @@ class World {
   // The four lanes' nearest t (+inf for a miss or an unused lane).
   [[nodiscard]] static __m128 hit_t4(const Block& b, const lanes::F4* o, const lanes::F4* d, __m128 t_min,
                                       __m128 t_max);
-  // n <= 4 rays against every object (SSE): nearest hits into out[0..n),
-  // or the mask of blocked lanes.
-  void packet_nearest(const Ray* rays, int n, HitRecord* out) const;
+  // n <= 4 rays against every object (SSE): the nearest t[l] and ordered_
+  // index k[l] (< 0: no hit) of lanes l < 4, or the mask of blocked lanes.
+  void packet_nearest(const Ray* rays, int n, float* t, std::int32_t* k) const;
   [[nodiscard]] int packet_occluded(const Ray* rays, const float* t_max, int n) const;
   static void make_hit(const Prim& p, const Ray& ray, float t, Hit& h);
-  // out[l] for lanes l < n from a packet test's nearest t[l] and hit code
-  // k[l] (< 0: nothing hit; else analytic_prim(k[l]) is the object).
-  void write_records(const float* t, const std::int32_t* k, int n, HitRecord* out) const;
+  // The analytic objects' nearest hits of rays [0, n): on_hit(l, t, code,
+  // prim) for ray l meeting one (code: its HitRecord::record; prim:
+  // analytic_prim(code)), on_miss(l) for the others. What trace_objects_n
+  // writes records with, and intersect_n of a scene without triangles Hits.
+  template <class OnHit, class OnMiss>
+  void objects_n(const Ray* rays, int n, OnHit&& on_hit, OnMiss&& on_miss) const;
   // The Prim an analytic HitRecord::record names: on the packet path an
   // index into ordered_, else a tree code (lanes::kKindShift: singles_,
   // prims_ or planes_).

@@ -160,9 +160,12 @@ const World::Prim& World::analytic_prim(std::uint32_t code) const {
 
 HitRecord World::trace_objects(const Ray& ray, Interval range) const {
   if (packets() && range.min == Interval{}.min && range.max == Interval{}.max) {
-    HitRecord hit;
-    packet_nearest(&ray, 1, &hit);
-    return hit;
+    alignas(16) float t[4];
+    alignas(16) std::int32_t k[4];
+    packet_nearest(&ray, 1, t, k);
+    if (k[0] < 0) return HitRecord{};
+    const auto index = static_cast<std::uint32_t>(k[0]);
+    return HitRecord{t[0], ordered_[index].index(), 0, -1, kKindOrdered | index};
   }
   // The best hit so far is (best_t, best_index); `limit` = next_up(best_t) is
   // passed to the shapes so that an equal t still comes back and the lower
@@ -224,17 +227,6 @@ HitRecord World::trace_objects(const Ray& ray, Interval range) const {
   return HitRecord{best_t, best_index, 0, -1, best_code};
 }
 
-void World::write_records(const float* t, const std::int32_t* k, int n, HitRecord* out) const {
-  for (int l = 0; l < n; ++l) {
-    if (k[l] < 0) {
-      out[l] = HitRecord{};
-    } else {
-      const auto code = static_cast<std::uint32_t>(k[l]);
-      out[l] = HitRecord{t[l], analytic_prim(code).index(), 0, -1, code};
-    }
-  }
-}
-
 void World::complete_hit(const HitRecord& record, const Ray& ray, Hit& h) const {
   if (record.instance >= 0) {
     make_triangle_hit(instances_[static_cast<std::size_t>(record.instance)], record.record, ray, record.t, h);
@@ -244,8 +236,20 @@ void World::complete_hit(const HitRecord& record, const Ray& ray, Hit& h) const 
 }
 
 // trace_n a chunk at a time (a multiple of 8, so the packets are those one
-// call would make), then each hit's Hit.
+// call would make), then each hit's Hit. Without triangles there is nothing
+// to merge into records: the analytic objects' Hits are made directly (one
+// pass, the Prim read once; records cost ~9% more instructions on a
+// practice2 render).
 void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
+  if (instances_.empty()) {
+    objects_n(
+        rays, n,
+        [&](int l, float t, std::uint32_t, const Prim& p) __attribute__((always_inline)) {
+          make_hit(p, rays[l], t, out[l].emplace());
+        },
+        [&](int l) __attribute__((always_inline)) { out[l] = std::nullopt; });
+    return;
+  }
   constexpr int kChunk = 64;
   HitRecord records[kChunk];
   for (int i = 0; i < n; i += kChunk) {
@@ -274,25 +278,12 @@ void write_blocked(int mask, int n, bool* blocked) {
 
 }  // namespace
 
-namespace {
-// A packet test's ordered_ indices k[l] (< 0: no hit) as analytic record codes.
-void ordered_codes(std::int32_t* k, int n) {
-  for (int l = 0; l < n; ++l) {
-    if (k[l] >= 0) k[l] = static_cast<std::int32_t>(kKindOrdered | static_cast<std::uint32_t>(k[l]));
-  }
-}
-}  // namespace
-
-void World::packet_nearest(const Ray* rays, int n, HitRecord* out) const {
+void World::packet_nearest(const Ray* rays, int n, float* t, std::int32_t* k) const {
   const lanes::RayLanes<lanes::F4> r = lanes::gather4(rays, n);
   lanes::F4 best_t, best_k;
   lanes::nearest(packet_objects_.data(), packet_objects_.size(), r, best_t, best_k);
-  alignas(16) float t[4];
-  alignas(16) std::int32_t k[4];
   _mm_store_ps(t, best_t.v);
   _mm_store_si128(reinterpret_cast<__m128i*>(k), _mm_castps_si128(best_k.v));
-  ordered_codes(k, n);
-  write_records(t, k, n, out);
 }
 
 int World::packet_occluded(const Ray* rays, const float* t_max, int n) const {
@@ -306,30 +297,68 @@ int World::packet_occluded(const Ray* rays, const float* t_max, int n) const {
 // With 8-wide packets, a tail of up to 4 rays goes to the SSE packet (small
 // scenes) or ray by ray (the tree: a packet of fewer rays than that costs
 // more than their single traversals).
-void World::trace_objects_n(const Ray* rays, int n, HitRecord* out) const {
+template <class OnHit, class OnMiss>
+[[gnu::always_inline]] inline void World::objects_n(const Ray* rays, int n, OnHit&& on_hit, OnMiss&& on_miss) const {
   alignas(32) float t[8];
   alignas(32) std::int32_t k[8];
+  // Lanes [0, m) of a packet test's t and k (< 0: no hit; else kind | k is
+  // the record code, prim_of(k) its Prim) for rays base + l.
+  auto emit = [&](int base, int m, std::uint32_t kind, auto&& prim_of) __attribute__((always_inline)) {
+    for (int l = 0; l < m; ++l) {
+      if (k[l] < 0) {
+        on_miss(base + l);
+      } else {
+        const auto index = static_cast<std::uint32_t>(k[l]);
+        on_hit(base + l, t[l], kind | index, prim_of(index));
+      }
+    }
+  };
   int i = 0;
   if (!packets()) {
     if (tree_wide_) {
+      auto prim_of = [&](std::uint32_t code) -> const Prim& {  // analytic_prim of a tree code
+        const std::size_t index = code & kKindMask;
+        const std::uint32_t kind = code >> lanes::kKindShift;
+        return kind == 0 ? singles_[index] : kind == 1 ? prims_[index] : planes_[index];
+      };
       for (; n - i >= 4; i += 8) {
         const int m = std::min(8, n - i);
-        lanes::tree_nearest8(tree_view_, rays + i, m, t, k);  // k: the tree codes analytic_prim reads
-        write_records(t, k, m, out + i);
+        lanes::tree_nearest8(tree_view_, rays + i, m, t, k);  // k: the tree codes
+        emit(i, m, 0u, prim_of);
       }
     }
-    for (; i < n; ++i) out[i] = trace_objects(rays[i], Interval{});
+    for (; i < n; ++i) {
+      const HitRecord r = trace_objects(rays[i], Interval{});
+      if (r.hit()) {
+        on_hit(i, r.t, r.record, analytic_prim(r.record));
+      } else {
+        on_miss(i);
+      }
+    }
     return;
   }
+  auto ordered = [&](std::uint32_t index) -> const Prim& { return ordered_[index]; };
   if (wide_) {
     for (; n - i > 4; i += 8) {
       const int m = std::min(8, n - i);
       lanes::nearest8(packet_objects_.data(), packet_objects_.size(), rays + i, m, t, k);
-      ordered_codes(k, m);
-      write_records(t, k, m, out + i);
+      emit(i, m, kKindOrdered, ordered);
     }
   }
-  for (; i < n; i += 4) packet_nearest(rays + i, std::min(4, n - i), out + i);
+  for (; i < n; i += 4) {
+    const int m = std::min(4, n - i);
+    packet_nearest(rays + i, m, t, k);
+    emit(i, m, kKindOrdered, ordered);
+  }
+}
+
+void World::trace_objects_n(const Ray* rays, int n, HitRecord* out) const {
+  objects_n(
+      rays, n,
+      [&](int l, float t, std::uint32_t code, const Prim& p) __attribute__((always_inline)) {
+        out[l] = HitRecord{t, p.index(), 0, -1, code};
+      },
+      [&](int l) __attribute__((always_inline)) { out[l] = HitRecord{}; });
 }
 
 void World::occluded_objects_n(const Ray* rays, const float* t_max, int n, bool* blocked) const {
