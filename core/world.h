@@ -174,6 +174,9 @@ class World {
   [[nodiscard]] HitRecord trace_objects(const Ray& ray, Interval range) const;
   [[nodiscard]] bool occluded_objects(const Ray& ray, float t_max) const;
   void trace_objects_n(const Ray* rays, int n, HitRecord* out) const;
+  // No analytic object at all (a scene of meshes and triangles): the batch
+  // queries skip the object walks (their ray gathers, the records' misses).
+  [[nodiscard]] bool no_objects() const { return !packets() && planes_.empty() && bvh_.nodes.empty(); }
   void occluded_objects_n(const Ray* rays, const float* t_max, int n, bool* blocked) const;
 
   // Triangles (world_meshes.cpp builds, world_triangles.cpp queries).

@@ -314,6 +314,10 @@ template <class OnHit, class OnMiss>
     }
   };
   int i = 0;
+  if (no_objects()) {
+    for (; i < n; ++i) on_miss(i);
+    return;
+  }
   if (!packets()) {
     if (tree_wide_) {
       auto prim_of = [&](std::uint32_t code) -> const Prim& {  // analytic_prim of a tree code
@@ -363,6 +367,10 @@ void World::trace_objects_n(const Ray* rays, int n, HitRecord* out) const {
 
 void World::occluded_objects_n(const Ray* rays, const float* t_max, int n, bool* blocked) const {
   int i = 0;
+  if (no_objects()) {
+    std::fill(blocked, blocked + n, false);
+    return;
+  }
   if (!packets()) {
     if (tree_wide_) {
       for (; n - i >= 4; i += 8) {

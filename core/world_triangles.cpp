@@ -311,7 +311,7 @@ void World::trace_n(const Ray* rays, int n, HitRecord* out) const {
       // t = +inf, object kNone) in lanes; lanes past m repeat the last ray's.
       alignas(64) float t[16];
       alignas(64) std::int32_t object[16], primitive[16], instance[16], record[16];
-      for (int l = 0; l < 16; ++l) {
+      for (int l = 0, lanes = wide16 ? 16 : 8; l < lanes; ++l) {
         const HitRecord& h = out[i + std::min(l, m - 1)];
         t[l] = h.t;
         object[l] = static_cast<std::int32_t>(h.object);
