@@ -52,6 +52,19 @@ struct F16 {
   static F16 from_mask(int m) { return from_kmask(static_cast<__mmask16>(m)); }
 };
 
+}  // namespace
+
+// select at 16 lanes: one blend on the mask's sign bits (vpmovd2m,
+// vblendmps) instead of and / andnot / or; the same lanes as the generic
+// form, since a mask lane is all ones or all zeros. (Internal linkage: F16
+// is in the anonymous namespace.)
+template <>
+inline F16 select<F16>(F16 mask, F16 a, F16 b) {
+  return {_mm512_mask_blend_ps(_mm512_movepi32_mask(_mm512_castps_si512(mask.v)), b.v, a.v)};
+}
+
+namespace {
+
 // Four SSE registers (lanes 0-3, 4-7, ...) as one.
 __m512 join(__m128 a, __m128 b, __m128 c, __m128 d) {
   __m512 v = _mm512_castps128_ps512(a);
