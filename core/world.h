@@ -26,13 +26,32 @@
 
 namespace rt {
 
+// What a nearest-hit query finds before the shading Hit is built: the
+// ray's t and which object and primitive, as Embree's rtcIntersect returns
+// them (World::trace_n), plus what World::complete_hit needs to build the
+// Hit (normal, point, barycentrics) from it. 20 bytes.
+struct HitRecord {
+  static constexpr std::uint32_t kNone = 0xffffffffu;  // `object` when nothing was hit
+  float t = __builtin_inff();        // +inf when nothing was hit
+  std::uint32_t object = kNone;      // index into Scene::objects
+  std::uint32_t primitive = 0;       // as Hit::primitive
+  // The World's triangle instance hit (>= 0), or -1: an analytic object (or nothing).
+  std::int32_t instance = -1;
+  // The instance's triangle (its mesh index), or the analytic object's
+  // record in the World (an internal code, meaningful only to complete_hit).
+  std::uint32_t record = 0;
+
+  [[nodiscard]] bool hit() const { return object != kNone; }
+};
+
 class World {
  public:
   // How queries run: `best` traces a small scene in packets as wide as the
-  // CPU allows (8 rays with AVX2, else 4) and a large one through the tree;
-  // `packets4` keeps packets to SSE's 4; `tree` sends every ray through the
-  // tree (what tests compare the packet paths with).
-  enum class Mode : std::uint8_t { best, packets4, tree };
+  // CPU allows (8 rays with AVX2, else 4; triangles 16 with AVX-512) and a
+  // large one through the tree; `packets8` keeps packets to AVX2's 8 and
+  // `packets4` to SSE's 4; `tree` sends every ray through the tree (what
+  // tests compare the packet paths with).
+  enum class Mode : std::uint8_t { best, packets4, tree, packets8 };
   // `layout`: how the triangle BVHs' leaves hold their triangles (a knob
   // for tests and benchmarks; see TriangleBvh::Layout).
   explicit World(const Scene& scene, Mode mode = Mode::best,
@@ -52,6 +71,14 @@ class World {
   // through the tree 8 at a time with AVX2, else one by one.
   void intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const;
   void occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const;
+  // The lean form of intersect_n: out[i] is what intersect(rays[i]) would
+  // find (the same t, object and primitive to the bit), without building
+  // the shading Hit; intersect_n is trace_n then complete_hit of each hit.
+  void trace_n(const Ray* rays, int n, HitRecord* out) const;
+  // The Hit of a record that hit (record.hit()) of trace_n or
+  // intersect's ray `ray`: the same bits intersect(ray) returns. Written
+  // into `h` field by field (every field), e.g. into an optional's emplace().
+  void complete_hit(const HitRecord& record, const Ray& ray, Hit& h) const;
   // Rays per packet: 8 or 4 on the packet path (a single ray is a packet of
   // one), 1 when every query goes through the tree.
   [[nodiscard]] int packet_width() const { return packet_objects_.empty() ? 1 : wide_ ? 8 : 4; }
@@ -59,6 +86,11 @@ class World {
   // Whether the *_n queries of a large scene send 8 rays at a time through
   // the tree (AVX2) rather than one by one.
   [[nodiscard]] bool tree_packets() const { return tree_wide_; }
+  // Rays per packet of the *_n queries' triangle walks: 16 (AVX-512), 8
+  // (AVX2), 4, or 1 when every query goes through the tree.
+  [[nodiscard]] int triangle_packet_width() const {
+    return !triangle_packets_ ? 1 : triangle_wide16_ ? 16 : triangle_wide_ ? 8 : 4;
+  }
 
   // Bytes of what the World built for triangles (BVH nodes, leaf triangle
   // records, the world-space meshes of triangle objects, the instances and
@@ -118,42 +150,43 @@ class World {
   // The four lanes' nearest t (+inf for a miss or an unused lane).
   [[nodiscard]] static __m128 hit_t4(const Block& b, const lanes::F4* o, const lanes::F4* d, __m128 t_min,
                                       __m128 t_max);
-  // n <= 4 rays against every object (SSE): nearest hits into out[0..n),
-  // or the mask of blocked lanes.
-  void packet_nearest(const Ray* rays, int n, std::optional<Hit>* out) const;
+  // n <= 4 rays against every object (SSE): the nearest t[l] and ordered_
+  // index k[l] (< 0: no hit) of lanes l < 4, or the mask of blocked lanes.
+  void packet_nearest(const Ray* rays, int n, float* t, std::int32_t* k) const;
   [[nodiscard]] int packet_occluded(const Ray* rays, const float* t_max, int n) const;
   static void make_hit(const Prim& p, const Ray& ray, float t, Hit& h);
-  // out[l] for lanes l < n from a packet test's nearest t[l] and hit code
-  // k[l] (< 0: nothing hit; else prim_of(k[l]) is the object).
-  template <class PrimOf>
-  static void write_hits(const float* t, const std::int32_t* k, const Ray* rays, int n, std::optional<Hit>* out,
-                         PrimOf&& prim_of);
+  // The analytic objects' nearest hits of rays [0, n): on_hit(l, t, code,
+  // prim) for ray l meeting one (code: its HitRecord::record; prim:
+  // analytic_prim(code)), on_miss(l) for the others. What trace_objects_n
+  // writes records with, and intersect_n of a scene without triangles Hits.
+  template <class OnHit, class OnMiss>
+  void objects_n(const Ray* rays, int n, OnHit&& on_hit, OnMiss&& on_miss) const;
+  // The Prim an analytic HitRecord::record names: on the packet path an
+  // index into ordered_, else a tree code (lanes::kKindShift: singles_,
+  // prims_ or planes_).
+  [[nodiscard]] const Prim& analytic_prim(std::uint32_t code) const;
   // A Prim as the packet tests read it, with its padded box (empty for planes).
   [[nodiscard]] static lanes::PacketObject packet_object(const Prim& p, const Aabb& box);
   void prefetch(std::uint32_t code) const;
 
   // The analytic objects' queries (world_queries.cpp); the public ones add
   // the triangles' (world_triangles.cpp).
-  [[nodiscard]] std::optional<Hit> intersect_objects(const Ray& ray, Interval range) const;
+  [[nodiscard]] HitRecord trace_objects(const Ray& ray, Interval range) const;
   [[nodiscard]] bool occluded_objects(const Ray& ray, float t_max) const;
-  void intersect_objects_n(const Ray* rays, int n, std::optional<Hit>* out) const;
+  void trace_objects_n(const Ray* rays, int n, HitRecord* out) const;
+  // No analytic object at all (a scene of meshes and triangles): the batch
+  // queries skip the object walks (their ray gathers, the records' misses).
+  [[nodiscard]] bool no_objects() const { return !packets() && planes_.empty() && bvh_.nodes.empty(); }
   void occluded_objects_n(const Ray* rays, const float* t_max, int n, bool* blocked) const;
 
-  // Triangles (world_meshes.cpp builds, world_triangles.cpp queries). The
-  // best hit so far of one ray: instance < 0 while it is an analytic
-  // object's (object, primitive 0) or none (object = UINT32_MAX).
-  struct TriangleBest {
-    float t;
-    std::uint32_t object;
-    std::uint32_t primitive;
-    std::int32_t instance;
-    std::uint32_t record;  // the instance's triangle (its mesh index)
-  };
+  // Triangles (world_meshes.cpp builds, world_triangles.cpp queries).
+  // `best` is the best hit so far of one ray (an analytic object's, or none
+  // with best.t the range's end), replaced by a nearer triangle's.
   void prepare_triangles(TriangleBvh::Layout layout);
-  void triangles_nearest(const Ray& ray, float t_min, float t_max, TriangleBest& best) const;
+  void triangles_nearest(const Ray& ray, float t_min, float t_max, HitRecord& best) const;
   [[nodiscard]] bool triangles_occluded(const Ray& ray, float t_max) const;
-  // `hit` (the analytic objects' answer) replaced by a nearer triangle's.
-  void nearest_single(const Ray& ray, std::optional<Hit>& hit) const;
+  // `best` (the analytic objects' answer) replaced by a nearer triangle's.
+  void nearest_single(const Ray& ray, HitRecord& best) const;
   void make_triangle_hit(const MeshInstance& mi, std::uint32_t prim, const Ray& ray, float t, Hit& h) const;
 
   const Scene& scene_;
@@ -181,6 +214,7 @@ class World {
   TriangleView triangle_view_;
   bool triangle_packets_ = false;  // *_n trace triangles in packets
   bool triangle_wide_ = false;     // ... of 8 (AVX2), else 4
+  bool triangle_wide16_ = false;   // ... of 16 (AVX-512) where 9 or more rays are coherent
   std::size_t triangle_bytes_ = 0;
 };
 

@@ -5,6 +5,7 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <cassert>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -21,8 +22,6 @@ namespace rt {
 namespace {
 
 using lanes::F4;
-
-constexpr std::uint32_t kNoObject = std::numeric_limits<std::uint32_t>::max();
 
 // A vec3 into an SSE register without reading past it (x, y by one 8-byte
 // load, z by a 4-byte one): the positions array may end right after it.
@@ -106,7 +105,9 @@ template <class Fn>
 // only then does a packet beat its rays one by one (measured on random rays
 // through a 328k-triangle sphere: 8-ray packets 1.6x slower than single
 // rays; docs/PERFORMANCE.md).
-bool coherent(const Ray* rays, int m) {
+// The rule ray by ray (what the SSE form below computes, checked against
+// it in debug builds).
+[[maybe_unused]] bool coherent_scalar(const Ray* rays, int m) {
   auto key = [](const Ray& r) {
     return (std::signbit(r.direction.x) ? 1 : 0) | (std::signbit(r.direction.y) ? 2 : 0) |
            (std::signbit(r.direction.z) ? 4 : 0) | tri::dominant_axis(r.direction.x, r.direction.y, r.direction.z) << 3;
@@ -118,9 +119,43 @@ bool coherent(const Ray* rays, int m) {
   return true;
 }
 
+// Four rays at a time (lanes past m repeat ray m - 1): five lane masks, the
+// direction's three sign bits (std::signbit's) and whether the dominant
+// axis is x or y (tri::dominant_axis's rule, as RayPerLane::make computes
+// it), a nibble each of `key`; the rays agree when every nibble is 0 or
+// 0xf and every group's key is the first's.
+bool coherent(const Ray* rays, int m) {
+  int first = -1;
+  for (int b = 0; b < m; b += 4) {
+    __m128 r[4];
+    for (int l = 0; l < 4; ++l) r[l] = _mm_loadu_ps(&rays[b + std::min(l, m - 1 - b)].origin.z);  // oz, dx, dy, dz
+    _MM_TRANSPOSE4_PS(r[0], r[1], r[2], r[3]);
+    const __m128 sign = _mm_set1_ps(-0.0f);
+    const __m128 ax = _mm_andnot_ps(sign, r[1]), ay = _mm_andnot_ps(sign, r[2]), az = _mm_andnot_ps(sign, r[3]);
+    const __m128 z0 = _mm_and_ps(_mm_cmple_ps(ay, ax), _mm_cmple_ps(az, ax));
+    const __m128 z1 = _mm_andnot_ps(z0, _mm_cmple_ps(az, ay));
+    const int key = _mm_movemask_ps(r[1]) | _mm_movemask_ps(r[2]) << 4 | _mm_movemask_ps(r[3]) << 8 |
+                    _mm_movemask_ps(z0) << 12 | _mm_movemask_ps(z1) << 16;
+    if (first < 0) {
+      if ((key & 0x11111) * 0xf != key) return false;
+      first = key;
+    } else if (key != first) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Debug builds: the SSE form against the scalar rule.
+[[gnu::always_inline]] inline bool coherent_checked(const Ray* rays, int m) {
+  const bool c = coherent(rays, m);
+  assert(c == coherent_scalar(rays, m));
+  return c;
+}
+
 }  // namespace
 
-void World::triangles_nearest(const Ray& ray, float t_min, float t_max, TriangleBest& best) const {
+void World::triangles_nearest(const Ray& ray, float t_min, float t_max, HitRecord& best) const {
   const BoxRay top(ray);
   const F4 t_min4 = F4::splat(t_min), t_max4 = F4::splat(t_max);
   traverse::nearest1(instance_tree_.nodes.data(), top, t_min, best.t, [&](std::uint32_t code) {
@@ -145,7 +180,7 @@ void World::triangles_nearest(const Ray& ray, float t_min, float t_max, Triangle
             const std::uint32_t object = mi.group ? mi.object + prim : mi.object;
             const std::uint32_t primitive = mi.group ? 0u : prim;
             if (beats(ts[l], object, primitive, best.t, best.object, best.primitive)) {
-              best = TriangleBest{ts[l], object, primitive, static_cast<std::int32_t>(k), prim};
+              best = HitRecord{ts[l], object, primitive, static_cast<std::int32_t>(k), prim};
             }
           }
           return false;
@@ -239,13 +274,14 @@ void World::make_triangle_hit(const MeshInstance& mi, std::uint32_t prim, const 
 }
 
 std::optional<Hit> World::intersect(const Ray& ray, Interval range) const {
-  std::optional<Hit> hit = intersect_objects(ray, range);
-  if (instances_.empty()) return hit;
-  TriangleBest best{hit ? hit->t : range.max, hit ? hit->object : kNoObject, 0, -1, 0};
-  triangles_nearest(ray, range.min, range.max, best);
-  if (best.instance >= 0) {
-    make_triangle_hit(instances_[static_cast<std::size_t>(best.instance)], best.record, ray, best.t, hit.emplace());
+  HitRecord best = trace_objects(ray, range);
+  if (!instances_.empty()) {
+    if (!best.hit()) best.t = range.max;
+    triangles_nearest(ray, range.min, range.max, best);
   }
+  if (!best.hit()) return std::nullopt;
+  std::optional<Hit> hit(std::in_place);
+  complete_hit(best, ray, *hit);
   return hit;
 }
 
@@ -254,29 +290,38 @@ bool World::occluded(const Ray& ray, float t_max) const {
   return !instances_.empty() && triangles_occluded(ray, t_max);
 }
 
-void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
-  intersect_objects_n(rays, n, out);
+void World::trace_n(const Ray* rays, int n, HitRecord* out) const {
+  trace_objects_n(rays, n, out);
   if (instances_.empty()) return;
   int i = 0;
   if (triangle_packets_) {
     const int width = triangle_wide_ ? 8 : 4;
-    for (; n - i >= 2; i += width) {
-      const int m = std::min(width, n - i);
-      if (!coherent(rays + i, m)) {
+    while (n - i >= 2) {
+      // 16-wide where 9 or more coherent rays fill the packet; else 8 (or
+      // 4) at a time, as without AVX-512.
+      int m = std::min(16, n - i);
+      const bool wide16 = triangle_wide16_ && m > 8 && coherent_checked(rays + i, m);
+      if (!wide16) m = std::min(width, n - i);
+      if (!wide16 && !coherent_checked(rays + i, m)) {
         for (int l = 0; l < m; ++l) nearest_single(rays[i + l], out[i + l]);
+        i += m;
         continue;
       }
-      alignas(32) float t[8];
-      alignas(32) std::int32_t object[8], primitive[8], instance[8], record[8];
-      for (int l = 0; l < 8; ++l) {
-        const std::optional<Hit>& h = out[i + std::min(l, m - 1)];
-        t[l] = h ? h->t : std::numeric_limits<float>::infinity();
-        object[l] = h ? static_cast<std::int32_t>(h->object) : -1;
+      // The packet's best so far (the analytic objects' hits; a miss is
+      // t = +inf, object kNone) in lanes; lanes past m repeat the last ray's.
+      alignas(64) float t[16];
+      alignas(64) std::int32_t object[16], primitive[16], instance[16], record[16];
+      for (int l = 0, lanes = wide16 ? 16 : 8; l < lanes; ++l) {
+        const HitRecord& h = out[i + std::min(l, m - 1)];
+        t[l] = h.t;
+        object[l] = static_cast<std::int32_t>(h.object);
         primitive[l] = 0;
         instance[l] = -1;
         record[l] = 0;
       }
-      if (triangle_wide_) {
+      if (wide16) {
+        lanes::triangles_nearest16(triangle_view_, rays + i, m, t, object, primitive, instance, record);
+      } else if (triangle_wide_) {
         lanes::triangles_nearest8(triangle_view_, rays + i, m, t, object, primitive, instance, record);
       } else {
         const lanes::RayLanes<F4> r = lanes::gather4(rays + i, m);
@@ -288,25 +333,24 @@ void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
         best.record = F4::zero();
         tri::nearest_packet(triangle_view_, r, F4::from_mask((1 << m) - 1), best);
         store(t, best.t);
+        _mm_store_si128(reinterpret_cast<__m128i*>(object), _mm_castps_si128(best.object.v));
+        _mm_store_si128(reinterpret_cast<__m128i*>(primitive), _mm_castps_si128(best.primitive.v));
         _mm_store_si128(reinterpret_cast<__m128i*>(instance), _mm_castps_si128(best.instance.v));
         _mm_store_si128(reinterpret_cast<__m128i*>(record), _mm_castps_si128(best.record.v));
       }
       for (int l = 0; l < m; ++l) {
-        if (instance[l] < 0) continue;
-        make_triangle_hit(instances_[static_cast<std::size_t>(instance[l])], static_cast<std::uint32_t>(record[l]),
-                          rays[i + l], t[l], out[i + l].emplace());
+        if (instance[l] < 0) continue;  // no triangle beat the analytic answer
+        out[i + l] = HitRecord{t[l], static_cast<std::uint32_t>(object[l]), static_cast<std::uint32_t>(primitive[l]),
+                               instance[l], static_cast<std::uint32_t>(record[l])};
       }
+      i += m;
     }
   }
   for (; i < n; ++i) nearest_single(rays[i], out[i]);
 }
 
-void World::nearest_single(const Ray& ray, std::optional<Hit>& hit) const {
-  TriangleBest best{hit ? hit->t : Interval{}.max, hit ? hit->object : kNoObject, 0, -1, 0};
-  triangles_nearest(ray, Interval{}.min, Interval{}.max, best);
-  if (best.instance >= 0) {
-    make_triangle_hit(instances_[static_cast<std::size_t>(best.instance)], best.record, ray, best.t, hit.emplace());
-  }
+void World::nearest_single(const Ray& ray, HitRecord& best) const {
+  triangles_nearest(ray, Interval{}.min, Interval{}.max, best);  // a miss's t is +inf = Interval{}.max
 }
 
 void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const {
@@ -315,27 +359,35 @@ void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked
   int i = 0;
   if (triangle_packets_) {
     const int width = triangle_wide_ ? 8 : 4;
-    for (; n - i >= 2; i += width) {
-      const int m = std::min(width, n - i);
+    while (n - i >= 2) {
+      // As trace_n: 16 coherent rays (9 or more) a packet, else 8 or 4.
+      int m = std::min(16, n - i);
+      const bool wide16 = triangle_wide16_ && m > 8 && coherent_checked(rays + i, m);
+      if (!wide16) m = std::min(width, n - i);
+      const int first = i;
+      i += m;
       int done = 0;
-      for (int l = 0; l < m; ++l) done |= blocked[i + l] ? 1 << l : 0;
+      for (int l = 0; l < m; ++l) done |= blocked[first + l] ? 1 << l : 0;
       const int all = (1 << m) - 1;
       if (done == all) continue;
-      if (!coherent(rays + i, m)) {
+      if (!wide16 && !coherent_checked(rays + first, m)) {
         for (int l = 0; l < m; ++l) {
-          if (!blocked[i + l]) blocked[i + l] = triangles_occluded(rays[i + l], t_max[i + l]);
+          if (!blocked[first + l]) blocked[first + l] = triangles_occluded(rays[first + l], t_max[first + l]);
         }
         continue;
       }
       int mask;
-      if (triangle_wide_) {
-        mask = lanes::triangles_occluded8(triangle_view_, rays + i, t_max + i, m, done);
+      if (wide16) {
+        mask = lanes::triangles_occluded16(triangle_view_, rays + first, t_max + first, m, done);
+      } else if (triangle_wide_) {
+        mask = lanes::triangles_occluded8(triangle_view_, rays + first, t_max + first, m, done);
       } else {
         alignas(16) float limit[4];
-        for (int l = 0; l < 4; ++l) limit[l] = t_max[i + std::min(l, m - 1)];
-        mask = tri::occluded_packet(triangle_view_, lanes::gather4(rays + i, m), F4{_mm_load_ps(limit)}, all, done);
+        for (int l = 0; l < 4; ++l) limit[l] = t_max[first + std::min(l, m - 1)];
+        mask = tri::occluded_packet(triangle_view_, lanes::gather4(rays + first, m), F4{_mm_load_ps(limit)}, all,
+                                    done);
       }
-      for (int l = 0; l < m; ++l) blocked[i + l] = ((mask >> l) & 1) != 0;
+      for (int l = 0; l < m; ++l) blocked[first + l] = ((mask >> l) & 1) != 0;
     }
   }
   for (; i < n; ++i) {
