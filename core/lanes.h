@@ -377,8 +377,8 @@ inline constexpr int kKindShift = 28;
 
 // Whether this CPU runs the AVX2 packets below (checked once per World).
 [[nodiscard]] bool avx2_available();
-// Whether it runs the AVX-512 (F and DQ) triangle packets of
-// core/world_avx512.cpp (lanes::triangles_nearest16, core/triangle_packets.h).
+// Whether it runs the AVX-512 (F and DQ) packets of core/world_avx512.cpp
+// (nearest16 / occluded16 below; lanes::triangles_nearest16, core/triangle_packets.h).
 [[nodiscard]] bool avx512_available();
 
 // The same for packets of n <= 8 rays (core/world_avx2.cpp, built with
@@ -387,6 +387,11 @@ inline constexpr int kKindShift = 28;
 void nearest8(const PacketObject* objects, std::size_t count, const Ray* rays, int n, float* t, std::int32_t* k);
 [[nodiscard]] int occluded8(const PacketObject* objects, std::size_t count, const Ray* rays, const float* t_max,
                             int n);
+// The same for n <= 16 rays (core/world_avx512.cpp, built with -mavx512f
+// -mavx512dq; call only where avx512_available()).
+void nearest16(const PacketObject* objects, std::size_t count, const Ray* rays, int n, float* t, std::int32_t* k);
+[[nodiscard]] int occluded16(const PacketObject* objects, std::size_t count, const Ray* rays, const float* t_max,
+                             int n);
 // World::intersect and World::occluded of n <= 8 rays through the tree in
 // one traversal (core/world_avx2.cpp): the same answers, lane by lane (see
 // there). t[l] and k[l] (as kKindShift describes) for the nearest hits;

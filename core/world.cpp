@@ -16,6 +16,7 @@ World::World(const Scene& scene, Mode mode, TriangleBvh::Layout layout) : scene_
   const bool packets = mode != Mode::tree && packet_cost(scene) <= kPacketMaxCost;
   const bool wide = (mode == Mode::best || mode == Mode::packets8) && lanes::avx2_available();
   wide_ = packets && wide;
+  wide16_ = wide_ && mode == Mode::best && lanes::avx512_available();
   const Bounded bounded = prepare_records(packets);
   build_tree(bounded);
   tree_wide_ = !packets && wide;

@@ -47,7 +47,7 @@ struct HitRecord {
 class World {
  public:
   // How queries run: `best` traces a small scene in packets as wide as the
-  // CPU allows (8 rays with AVX2, else 4; triangles 16 with AVX-512) and a
+  // CPU allows (16 rays with AVX-512, 8 with AVX2, else 4) and a
   // large one through the tree; `packets8` keeps packets to AVX2's 8 and
   // `packets4` to SSE's 4; `tree` sends every ray through the tree (what
   // tests compare the packet paths with).
@@ -79,9 +79,9 @@ class World {
   // intersect's ray `ray`: the same bits intersect(ray) returns. Written
   // into `h` field by field (every field), e.g. into an optional's emplace().
   void complete_hit(const HitRecord& record, const Ray& ray, Hit& h) const;
-  // Rays per packet: 8 or 4 on the packet path (a single ray is a packet of
-  // one), 1 when every query goes through the tree.
-  [[nodiscard]] int packet_width() const { return packet_objects_.empty() ? 1 : wide_ ? 8 : 4; }
+  // Rays per packet: 16, 8 or 4 on the packet path (a single ray is a
+  // packet of one), 1 when every query goes through the tree.
+  [[nodiscard]] int packet_width() const { return packet_objects_.empty() ? 1 : wide16_ ? 16 : wide_ ? 8 : 4; }
   [[nodiscard]] bool packets() const { return !packet_objects_.empty(); }
   // Whether the *_n queries of a large scene send 8 rays at a time through
   // the tree (AVX2) rather than one by one.
@@ -192,6 +192,7 @@ class World {
   const Scene& scene_;
   std::vector<lanes::PacketObject> packet_objects_;  // scene order; empty on the tree path
   bool wide_ = false;                                // packets of 8 (AVX2)
+  bool wide16_ = false;                              // ... of 16 (AVX-512) where more than 8 rays are left
   bool tree_wide_ = false;                           // tree traversal 8 rays at a time (AVX2)
   lanes::TreeView tree_view_;                        // what that traversal reads
   std::vector<lanes::PacketObject> plane_objects_;   // planes_ for it

@@ -35,12 +35,12 @@ struct F16 {
   friend F16 operator^(F16 a, F16 b) { return {_mm512_xor_ps(a.v, b.v)}; }
   friend F16 andnot(F16 a, F16 b) { return {_mm512_andnot_ps(a.v, b.v)}; }
   // vminps / vmaxps: the second operand when either is NaN, as minps /
-  // maxps. (The zero-masking forms with every lane set: the same
+  // maxps. (min, max and sqrt: the zero-masking forms with every lane set: the same
   // instruction, without GCC 12's false -Wmaybe-uninitialized on the
   // unmasked intrinsics' undefined pass-through operand.)
   friend F16 min(F16 a, F16 b) { return {_mm512_maskz_min_ps(0xffff, a.v, b.v)}; }
   friend F16 max(F16 a, F16 b) { return {_mm512_maskz_max_ps(0xffff, a.v, b.v)}; }
-  friend F16 sqrt(F16 a) { return {_mm512_sqrt_ps(a.v)}; }
+  friend F16 sqrt(F16 a) { return {_mm512_maskz_sqrt_ps(0xffff, a.v)}; }
   // The predicates of F8's compares.
   friend F16 lt(F16 a, F16 b) { return from_kmask(_mm512_cmp_ps_mask(a.v, b.v, _CMP_LT_OS)); }
   friend F16 eq(F16 a, F16 b) { return from_kmask(_mm512_cmp_ps_mask(a.v, b.v, _CMP_EQ_OQ)); }
@@ -116,6 +116,22 @@ int triangles_occluded16(const TriangleView& w, const Ray* rays, const float* t_
   alignas(64) float limit[16];
   for (int l = 0; l < 16; ++l) limit[l] = t_max[l < n ? l : 0];
   return tri::occluded_packet(w, gather16(rays, n), F16{_mm512_load_ps(limit)}, (1 << n) - 1, blocked);
+}
+
+// The small scenes' packet test (lanes.h's nearest / occluded, the shape
+// tests every width shares) sixteen rays at a time: lanes::nearest8's and
+// occluded8's answers for n <= 16 rays.
+void nearest16(const PacketObject* objects, std::size_t count, const Ray* rays, int n, float* t, std::int32_t* k) {
+  F16 best_t, best_k;
+  nearest(objects, count, gather16(rays, n), best_t, best_k);
+  _mm512_storeu_ps(t, best_t.v);
+  _mm512_storeu_si512(k, _mm512_castps_si512(best_k.v));
+}
+
+int occluded16(const PacketObject* objects, std::size_t count, const Ray* rays, const float* t_max, int n) {
+  alignas(64) float limit[16];
+  for (int l = 0; l < 16; ++l) limit[l] = t_max[l < n ? l : 0];
+  return occluded(objects, count, gather16(rays, n), F16{_mm512_load_ps(limit)}, (1 << n) - 1);
 }
 
 }  // namespace rt::lanes

@@ -299,8 +299,8 @@ int World::packet_occluded(const Ray* rays, const float* t_max, int n) const {
 // more than their single traversals).
 template <class OnHit, class OnMiss>
 [[gnu::always_inline]] inline void World::objects_n(const Ray* rays, int n, OnHit&& on_hit, OnMiss&& on_miss) const {
-  alignas(32) float t[8];
-  alignas(32) std::int32_t k[8];
+  alignas(64) float t[16];
+  alignas(64) std::int32_t k[16];
   // Lanes [0, m) of a packet test's t and k (< 0: no hit; else kind | k is
   // the record code, prim_of(k) its Prim) for rays base + l.
   auto emit = [&](int base, int m, std::uint32_t kind, auto&& prim_of) __attribute__((always_inline)) {
@@ -342,6 +342,14 @@ template <class OnHit, class OnMiss>
     return;
   }
   auto ordered = [&](std::uint32_t index) -> const Prim& { return ordered_[index]; };
+  // The widest packets while more than the next width's rays are left.
+  if (wide16_) {
+    for (; n - i > 8; i += 16) {
+      const int m = std::min(16, n - i);
+      lanes::nearest16(packet_objects_.data(), packet_objects_.size(), rays + i, m, t, k);
+      emit(i, m, kKindOrdered, ordered);
+    }
+  }
   if (wide_) {
     for (; n - i > 4; i += 8) {
       const int m = std::min(8, n - i);
@@ -380,6 +388,13 @@ void World::occluded_objects_n(const Ray* rays, const float* t_max, int n, bool*
     }
     for (; i < n; ++i) blocked[i] = occluded_objects(rays[i], t_max[i]);
     return;
+  }
+  if (wide16_) {
+    for (; n - i > 8; i += 16) {
+      const int m = std::min(16, n - i);
+      write_blocked(lanes::occluded16(packet_objects_.data(), packet_objects_.size(), rays + i, t_max + i, m), m,
+                    blocked + i);
+    }
   }
   if (wide_) {
     for (; n - i > 4; i += 8) {

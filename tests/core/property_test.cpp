@@ -342,9 +342,14 @@ void check_packets(World::Mode mode, int expected_width, int extra = 0) {
 
 TEST(Packets, sse_answers_exactly_what_the_tree_answers) { check_packets(World::Mode::packets4, 4); }
 
+TEST(Packets, avx2_answers_exactly_what_the_tree_answers) {
+  if (!lanes::avx2_available()) GTEST_SKIP() << "no AVX2 on this CPU: packets are SSE's 4 (tested above)";
+  check_packets(World::Mode::packets8, 8);
+}
+
 TEST(Packets, widest_answers_exactly_what_the_tree_answers) {
   if (!lanes::avx2_available()) GTEST_SKIP() << "no AVX2 on this CPU: packets are SSE's 4 (tested above)";
-  check_packets(World::Mode::best, 8);
+  check_packets(World::Mode::best, lanes::avx512_available() ? 16 : 8);
 }
 
 // A large scene's rays go through the tree 8 at a time with AVX2: every
