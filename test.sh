@@ -6,8 +6,8 @@
 #   asan  the unit and server tests under ASan + UBSan (build-asan/)
 #   tsan  the same under ThreadSanitizer (build-tsan/)
 # Each stage prints how long it took; a failed stage does not stop the
-# others, and the script fails if any did. 38 min on 2 cores from a
-# clean clone (README: "Testing").
+# others, and the script fails if any did. About 39 min on 2 cores from
+# a clean clone (README: "Testing").
 #
 #   ./test.sh                        every stage
 #   ./test.sh -L server              extra arguments go to the main ctest run
