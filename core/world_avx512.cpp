@@ -97,6 +97,13 @@ RayLanes<F16> gather16(const Ray* rays, int n) {
 
 F16 lanes_below(int n) { return F16::from_mask((1 << n) - 1); }
 
+// The shadow rays' lengths t_max[0..n) in lanes (lanes past n repeat ray 0's).
+F16 limits16(const float* t_max, int n) {
+  alignas(64) float limit[16];
+  for (int l = 0; l < 16; ++l) limit[l] = t_max[l < n ? l : 0];
+  return F16{_mm512_load_ps(limit)};
+}
+
 }  // namespace
 
 void triangles_nearest16(const TriangleView& w, const Ray* rays, int n, float* t, std::int32_t* object,
@@ -113,9 +120,7 @@ void triangles_nearest16(const TriangleView& w, const Ray* rays, int n, float* t
 }
 
 int triangles_occluded16(const TriangleView& w, const Ray* rays, const float* t_max, int n, int blocked) {
-  alignas(64) float limit[16];
-  for (int l = 0; l < 16; ++l) limit[l] = t_max[l < n ? l : 0];
-  return tri::occluded_packet(w, gather16(rays, n), F16{_mm512_load_ps(limit)}, (1 << n) - 1, blocked);
+  return tri::occluded_packet(w, gather16(rays, n), limits16(t_max, n), (1 << n) - 1, blocked);
 }
 
 // The small scenes' packet test (lanes.h's nearest / occluded, the shape
@@ -129,9 +134,7 @@ void nearest16(const PacketObject* objects, std::size_t count, const Ray* rays, 
 }
 
 int occluded16(const PacketObject* objects, std::size_t count, const Ray* rays, const float* t_max, int n) {
-  alignas(64) float limit[16];
-  for (int l = 0; l < 16; ++l) limit[l] = t_max[l < n ? l : 0];
-  return occluded(objects, count, gather16(rays, n), F16{_mm512_load_ps(limit)}, (1 << n) - 1);
+  return occluded(objects, count, gather16(rays, n), limits16(t_max, n), (1 << n) - 1);
 }
 
 }  // namespace rt::lanes

@@ -28,12 +28,17 @@ TEST(FramePool, a_freed_framebuffer_is_the_next_one_of_its_size) {
     EXPECT_EQ(reinterpret_cast<std::uintptr_t>(first) % (std::uintptr_t{2} << 20), 0u) << "2 MiB-aligned";
   }
   EXPECT_GE(frame_pool::cached_bytes(), kFrameFloats * sizeof(float));
-  FloatBuffer b(kFrameFloats);
-  EXPECT_EQ(b.data(), first);
-  EXPECT_EQ(frame_pool::cached_bytes(), 0u);
-  // A buffer of another size does not take it: at most twice the request.
+  {
+    FloatBuffer b(kFrameFloats);
+    EXPECT_EQ(b.data(), first);
+    EXPECT_EQ(frame_pool::cached_bytes(), 0u);
+  }
+  // Cached again; a buffer a quarter of its size does not take it (a block
+  // serves at most twice the request), and it stays cached.
+  const std::size_t cached = frame_pool::cached_bytes();
   FloatBuffer small(kFrameFloats / 4);
   EXPECT_NE(small.data(), first);
+  EXPECT_EQ(frame_pool::cached_bytes(), cached);
 }
 
 TEST(FramePool, small_buffers_stay_out_and_the_cache_keeps_its_limits) {
@@ -44,13 +49,15 @@ TEST(FramePool, small_buffers_stay_out_and_the_cache_keeps_its_limits) {
     std::vector<FloatBuffer> many;
     for (int i = 0; i < frame_pool::kMaxBlocks + 3; ++i) many.emplace_back(std::size_t{1} << 20);  // 4 MiB each
   }
-  EXPECT_EQ(frame_pool::cached_bytes(), static_cast<std::size_t>(frame_pool::kMaxBlocks) * (std::size_t{4} << 20));
+  const std::size_t kept = static_cast<std::size_t>(frame_pool::kMaxBlocks) * (std::size_t{4} << 20);
+  EXPECT_EQ(frame_pool::cached_bytes(), kept);
   {
-    // Past kMaxCachedBytes in one block: freed, not kept.
+    // Past kMaxCachedBytes in one block: freed, not kept, and the cached
+    // blocks are not evicted to make room for it.
     FloatBuffer huge(frame_pool::kMaxCachedBytes / sizeof(float) + 1);
     huge.back() = 1.0f;
   }
-  EXPECT_LE(frame_pool::cached_bytes(), frame_pool::kMaxCachedBytes);
+  EXPECT_EQ(frame_pool::cached_bytes(), kept);
   frame_pool::trim();
   EXPECT_EQ(frame_pool::cached_bytes(), 0u);
 }
