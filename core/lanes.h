@@ -12,9 +12,12 @@
 #include <bit>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 
 #include "core/bvh.h"
+#include "core/hit.h"
 #include "core/ray.h"
+#include "core/ray_arrays.h"
 #include "core/scene.h"
 #include "core/slab.h"
 
@@ -357,6 +360,21 @@ inline RayLanes<F4> gather4(const Ray* rays, int n) {
   return r;
 }
 
+// Up to four rays of arrays in SSE lanes, as gather4 (lanes from n on
+// repeat ray 0).
+inline RayLanes<F4> load4(const RayArrays& rays, int n) {
+  auto lane4 = [n](const float* p) {
+    return n == 4 ? F4{_mm_loadu_ps(p)} : F4{_mm_setr_ps(p[0], p[n > 1 ? 1 : 0], p[n > 2 ? 2 : 0], p[0])};
+  };
+  RayLanes<F4> r;
+  for (int a = 0; a < 3; ++a) {
+    r.o[a] = lane4(rays.origin[a]);
+    r.d[a] = lane4(rays.direction[a]);
+    r.inv[a] = clamped_reciprocal(r.d[a]);
+  }
+  return r;
+}
+
 // What the tree's packet traversal reads of a World, as plain arrays.
 // Records are World::Prim: 16 floats, to_local (9), position (3), size (3)
 // and the tag (a uint32: scene index | shape << kRecordShapeShift).
@@ -387,11 +405,21 @@ inline constexpr int kKindShift = 28;
 void nearest8(const PacketObject* objects, std::size_t count, const Ray* rays, int n, float* t, std::int32_t* k);
 [[nodiscard]] int occluded8(const PacketObject* objects, std::size_t count, const Ray* rays, const float* t_max,
                             int n);
+// occluded8 of rays given as arrays (the same answers).
+[[nodiscard]] int occluded8(const PacketObject* objects, std::size_t count, const RayArrays& rays,
+                            const float* t_max, int n);
 // The same for n <= 16 rays (core/world_avx512.cpp, built with -mavx512f
 // -mavx512dq; call only where avx512_available()).
 void nearest16(const PacketObject* objects, std::size_t count, const Ray* rays, int n, float* t, std::int32_t* k);
 [[nodiscard]] int occluded16(const PacketObject* objects, std::size_t count, const Ray* rays, const float* t_max,
                              int n);
+[[nodiscard]] int occluded16(const PacketObject* objects, std::size_t count, const RayArrays& rays,
+                             const float* t_max, int n);
+// nearest16 with each hit's Hit built in the lanes, as World::make_hit
+// builds it bit for bit (scene_index[k]: packet object k's scene index):
+// out[l] for l < n.
+void nearest16_hits(const PacketObject* objects, std::size_t count, const std::uint32_t* scene_index,
+                    const Ray* rays, int n, std::optional<Hit>* out);
 // World::intersect and World::occluded of n <= 8 rays through the tree in
 // one traversal (core/world_avx2.cpp): the same answers, lane by lane (see
 // there). t[l] and k[l] (as kKindShift describes) for the nearest hits;

@@ -13,6 +13,7 @@
 #include "core/lanes.h"
 #include "core/light_sample_lanes.h"
 #include "core/optics.h"
+#include "core/specular_lanes.h"
 
 namespace rt {
 
@@ -93,6 +94,13 @@ enum PathKind : std::uint8_t {
 // the recursive trace() on the spot, so memory stays bounded for any depth.
 constexpr std::size_t kMaxPathNodes = 4096;
 
+// x, y and z columns of n floats each (a coordinate per lane).
+struct Axes {
+  explicit Axes(std::size_t n) : axis{std::vector<float>(n), std::vector<float>(n), std::vector<float>(n)} {}
+  std::vector<float>& operator[](int a) { return axis[a]; }
+  std::vector<float> axis[3];
+};
+
 // Per thread and reused by every batch: sized once, so nothing here
 // allocates after a thread's first batch. Entries are written field by
 // field: a Ray or PathNode built in a temporary and copied becomes 16-byte
@@ -103,24 +111,33 @@ struct Wavefront {
   std::size_t size = 0;                                      // nodes in use
   std::vector<std::optional<Hit>> hits = std::vector<std::optional<Hit>>(kMaxPathNodes);  // of the current level
   std::vector<glm::vec3> sums = std::vector<glm::vec3>(kMaxPathNodes);  // direct light of its diffuse hits
-  // One light's shadow rays of the current level: the ray, its length, the
-  // level slot it lights and what it adds there when unblocked.
-  std::vector<Ray> shadow = std::vector<Ray>(kMaxPathNodes);
+  // One light's shadow rays of the current level, as arrays (RayArrays):
+  // origin and direction per axis, the length, the level slot each lights
+  // and what it adds there when unblocked (per colour channel).
+  Axes shadow_o{kMaxPathNodes};
+  Axes shadow_d{kMaxPathNodes};
   std::vector<float> shadow_t = std::vector<float>(kMaxPathNodes);
   std::vector<std::uint32_t> shadow_of = std::vector<std::uint32_t>(kMaxPathNodes);
-  std::vector<glm::vec3> shadow_term = std::vector<glm::vec3>(kMaxPathNodes + 1);  // +1: write_shadows4's spill
+  Axes shadow_term{kMaxPathNodes};
   // The current level's diffuse hits as lanes for the lights: point, normal
   // and shadow-ray origin per axis, and the level slot; `diffuse` of them,
   // the arrays padded to whole lanes (the padding lanes are masked off).
   static constexpr std::size_t kLaneCapacity = kMaxPathNodes + lanes::F4::kWidth;
-  std::vector<float> point[3] = {std::vector<float>(kLaneCapacity), std::vector<float>(kLaneCapacity),
-                                 std::vector<float>(kLaneCapacity)};
-  std::vector<float> normal[3] = {std::vector<float>(kLaneCapacity), std::vector<float>(kLaneCapacity),
-                                  std::vector<float>(kLaneCapacity)};
-  std::vector<float> shadow_origin[3] = {std::vector<float>(kLaneCapacity), std::vector<float>(kLaneCapacity),
-                                  std::vector<float>(kLaneCapacity)};
+  Axes point{kLaneCapacity};
+  Axes normal{kLaneCapacity};
+  Axes shadow_origin{kLaneCapacity};
   std::vector<std::uint32_t> slot = std::vector<std::uint32_t>(kLaneCapacity);
   std::size_t diffuse = 0;
+  // Its metallic and dielectric hits as lanes for specular_lanes(): ray
+  // direction, shading normal and point per axis, the media's indices
+  // (1, 1 for a metal) and the level slot; `specular` of them.
+  Axes spec_d{kLaneCapacity};
+  Axes spec_n{kLaneCapacity};
+  Axes spec_p{kLaneCapacity};
+  std::vector<float> spec_eta1 = std::vector<float>(kLaneCapacity);
+  std::vector<float> spec_eta2 = std::vector<float>(kLaneCapacity);
+  std::vector<std::uint32_t> spec_slot = std::vector<std::uint32_t>(kLaneCapacity);
+  std::size_t specular = 0;
 
   // Appends a node for the ray from `origin` along `direction`; its index.
   std::uint32_t add(const glm::vec3& origin, const glm::vec3& direction) {
@@ -131,38 +148,16 @@ struct Wavefront {
   }
 };
 
-// The shadow rays of diffuse lanes i .. i+3, all four kept, as
-// wf.shadow[at .. at+3] and their lengths, slots and terms: the values the
-// lane-by-lane copy below writes, through two 4x4 transposes and 16-byte
-// stores (a ray is 24 bytes: (origin, direction.x) at its start and
-// (origin.z, direction) 8 bytes in; a term's 16-byte store spills one float
-// into the next term, which that one's store then writes over, and past the
-// last one into the padding).
-[[gnu::always_inline]] inline void write_shadows4(Wavefront& wf, std::size_t i, std::size_t at,
-                                                 const LightSampleLanes& ls) {
-  static_assert(sizeof(Ray) == 24 && offsetof(Ray, direction) == 12 && sizeof(glm::vec3) == 12);
-  __m128 ox = _mm_loadu_ps(&wf.shadow_origin[0][i]);
-  __m128 oy = _mm_loadu_ps(&wf.shadow_origin[1][i]);
-  __m128 oz = _mm_loadu_ps(&wf.shadow_origin[2][i]);
-  __m128 dx = ls.l[0].v, dy = ls.l[1].v, dz = ls.l[2].v;
-  __m128 a0 = ox, a1 = oy, a2 = oz, a3 = dx;
-  _MM_TRANSPOSE4_PS(a0, a1, a2, a3);  // per ray: origin x, y, z, direction x
-  __m128 b0 = oz, b1 = dx, b2 = dy, b3 = dz;
-  _MM_TRANSPOSE4_PS(b0, b1, b2, b3);  // per ray: origin z, direction x, y, z
-  float* r = &wf.shadow[at].origin.x;
-  const __m128 a[4] = {a0, a1, a2, a3}, b[4] = {b0, b1, b2, b3};
-  for (int l = 0; l < 4; ++l) {
-    _mm_storeu_ps(r + 6 * l, a[l]);
-    _mm_storeu_ps(r + 6 * l + 2, b[l]);
+// Hands a batch of shadow rays given as arrays to the query log, as Rays.
+void log_shadows_to(QueryLog& log, const RayArrays& rays, const float* t_max, int n, int light) {
+  std::array<Ray, RadianceIntegrator::kBatch> chunk;
+  for (int i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      chunk[static_cast<std::size_t>(i)].origin[a] = rays.origin[a][i];
+      chunk[static_cast<std::size_t>(i)].direction[a] = rays.direction[a][i];
+    }
   }
-  _mm_storeu_ps(&wf.shadow_t[at], ls.t_max.v);
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(&wf.shadow_of[at]),
-                   _mm_loadu_si128(reinterpret_cast<const __m128i*>(&wf.slot[i])));
-  __m128 t0 = ls.term[0].v, t1 = ls.term[1].v, t2 = ls.term[2].v, t3 = _mm_setzero_ps();
-  _MM_TRANSPOSE4_PS(t0, t1, t2, t3);
-  float* t = &wf.shadow_term[at].x;
-  const __m128 term[4] = {t0, t1, t2, t3};
-  for (int l = 0; l < 4; ++l) _mm_storeu_ps(t + 3 * l, term[l]);
+  log.shadow(chunk.data(), t_max, n, light);
 }
 
 void set_leaf(PathNode& node, const glm::vec3& value) {
@@ -194,6 +189,7 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
     if (log_ != nullptr) log_->nearest(&wf.rays[begin], static_cast<int>(count), static_cast<int>(depth));
     world_.intersect_n(&wf.rays[begin], static_cast<int>(count), wf.hits.data());
     wf.diffuse = 0;
+    wf.specular = 0;
     for (std::size_t j = 0; j < count; ++j) {
       PathNode& node = wf.nodes[begin + j];
       const std::optional<Hit>& hit = wf.hits[j];
@@ -216,27 +212,55 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
         wf.slot[wf.diffuse++] = static_cast<std::uint32_t>(j);
         continue;
       }
-      const glm::vec3 d = wf.rays[begin + j].direction;
-      if (wf.size + 2 > kMaxPathNodes) {
-        set_leaf(node, specular(wf.rays[begin + j], *hit, obj, static_cast<int>(depth)));
-        continue;
+      const glm::vec3& d = wf.rays[begin + j].direction;
+      const bool glass = obj.material == Material::dielectric;
+      const std::size_t q = wf.specular++;
+      for (int a = 0; a < 3; ++a) {
+        wf.spec_d[a][q] = d[a];
+        wf.spec_n[a][q] = hit->shading[a];
+        wf.spec_p[a][q] = hit->point[a];
       }
-      const glm::vec3 r = optics::reflect(d, hit->shading);
-      node.child = wf.add(spawn_ray(hit->point, r, r).origin, r);
-      if (obj.material == Material::metallic) {
-        node.kind = kMetal;
-        continue;
+      wf.spec_eta1[q] = glass && hit->inside ? obj.ior : 1.0f;
+      wf.spec_eta2[q] = glass && !hit->inside ? obj.ior : 1.0f;
+      wf.spec_slot[q] = static_cast<std::uint32_t>(j);
+    }
+    // The specular hits' new rays, in hit order (so the nodes are those the
+    // scalar loop would append): specular_lanes() four hits at a time.
+    for (std::size_t i = 0; i < wf.specular; i += lanes::F4::kWidth) {
+      lanes::F4 d[3], nrm[3], p[3];
+      for (int a = 0; a < 3; ++a) {
+        d[a] = lanes::F4{_mm_loadu_ps(&wf.spec_d[a][i])};
+        nrm[a] = lanes::F4{_mm_loadu_ps(&wf.spec_n[a][i])};
+        p[a] = lanes::F4{_mm_loadu_ps(&wf.spec_p[a][i])};
       }
-      const float eta1 = hit->inside ? obj.ior : 1.0f;
-      const float eta2 = hit->inside ? 1.0f : obj.ior;
-      const optics::Refraction refr = optics::refract(d, hit->shading, eta1 / eta2);
-      if (refr.total_internal) {
-        node.kind = kTotalInner;
-        continue;
+      const SpecularArrays sl = to_arrays(specular_lanes(d, nrm, p, lanes::F4{_mm_loadu_ps(&wf.spec_eta1[i])},
+                                                         lanes::F4{_mm_loadu_ps(&wf.spec_eta2[i])}));
+      const std::size_t valid = std::min<std::size_t>(lanes::F4::kWidth, wf.specular - i);
+      for (std::size_t lane = 0; lane < valid; ++lane) {
+        const std::size_t j = wf.spec_slot[i + lane];
+        PathNode& node = wf.nodes[begin + j];
+        const Hit& hit = *wf.hits[j];
+        const Object& obj = scene_.objects[hit.object];
+        if (wf.size + 2 > kMaxPathNodes) {
+          set_leaf(node, specular(wf.rays[begin + j], hit, obj, static_cast<int>(depth)));
+          continue;
+        }
+        node.child = wf.add(glm::vec3(sl.reflected_origin[0][lane], sl.reflected_origin[1][lane],
+                                      sl.reflected_origin[2][lane]),
+                            glm::vec3(sl.reflected[0][lane], sl.reflected[1][lane], sl.reflected[2][lane]));
+        if (obj.material == Material::metallic) {
+          node.kind = kMetal;
+          continue;
+        }
+        if ((sl.total_internal >> lane) & 1) {
+          node.kind = kTotalInner;
+          continue;
+        }
+        node.k = sl.k[lane];
+        node.kind = hit.inside ? kGlassInside : kGlassOutside;
+        wf.add(glm::vec3(sl.refracted_origin[0][lane], sl.refracted_origin[1][lane], sl.refracted_origin[2][lane]),
+               glm::vec3(sl.refracted[0][lane], sl.refracted[1][lane], sl.refracted[2][lane]));
       }
-      node.k = optics::schlick(refr.cos_theta1, eta1, eta2);
-      node.kind = hit->inside ? kGlassInside : kGlassOutside;
-      wf.add(spawn_ray(hit->point, refr.direction, refr.direction).origin, refr.direction);
     }
     if (wf.diffuse > 0) {
       for (std::size_t light_index = 0; light_index < lights.size(); ++light_index) {
@@ -257,7 +281,15 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
                           ((1u << valid) - 1u);
           if (keep == 0) continue;
           if (keep == 0xfu) {
-            write_shadows4(wf, i, shadows, ls);
+            // All four kept: each array's four lanes in one store.
+            for (int a = 0; a < 3; ++a) {
+              _mm_storeu_ps(&wf.shadow_o[a][shadows], _mm_loadu_ps(&wf.shadow_origin[a][i]));
+              _mm_storeu_ps(&wf.shadow_d[a][shadows], ls.l[a].v);
+              _mm_storeu_ps(&wf.shadow_term[a][shadows], ls.term[a].v);
+            }
+            _mm_storeu_ps(&wf.shadow_t[shadows], ls.t_max.v);
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(&wf.shadow_of[shadows]),
+                             _mm_loadu_si128(reinterpret_cast<const __m128i*>(&wf.slot[i])));
             shadows += 4;
             continue;
           }
@@ -270,12 +302,13 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
           for (; keep != 0; keep &= keep - 1) {
             const int lane = std::countr_zero(keep);
             const std::size_t h = i + static_cast<std::size_t>(lane);
-            Ray& ray = wf.shadow[shadows];
-            ray.origin = glm::vec3(wf.shadow_origin[0][h], wf.shadow_origin[1][h], wf.shadow_origin[2][h]);
-            ray.direction = glm::vec3(l[0][lane], l[1][lane], l[2][lane]);
+            for (int a = 0; a < 3; ++a) {
+              wf.shadow_o[a][shadows] = wf.shadow_origin[a][h];
+              wf.shadow_d[a][shadows] = l[a][lane];
+              wf.shadow_term[a][shadows] = term[a][lane];
+            }
             wf.shadow_t[shadows] = t_max[lane];
             wf.shadow_of[shadows] = wf.slot[h];
-            wf.shadow_term[shadows] = glm::vec3(term[0][lane], term[1][lane], term[2][lane]);
             ++shadows;
           }
         }
@@ -283,10 +316,17 @@ void WhittedIntegrator::li_batch(const Ray* rays, const PixelSample* /*ids*/, in
         std::array<bool, kBatch> blocked;
         for (std::size_t s0 = 0; s0 < shadows; s0 += kBatch) {
           const int m = static_cast<int>(std::min<std::size_t>(kBatch, shadows - s0));
-          if (log_ != nullptr) log_->shadow(&wf.shadow[s0], &wf.shadow_t[s0], m, static_cast<int>(light_index));
-          world_.occluded_n(&wf.shadow[s0], &wf.shadow_t[s0], m, blocked.data());
+          RayArrays batch;
+          for (int a = 0; a < 3; ++a) {
+            batch.origin[a] = &wf.shadow_o[a][s0];
+            batch.direction[a] = &wf.shadow_d[a][s0];
+          }
+          if (log_ != nullptr) log_shadows_to(*log_, batch, &wf.shadow_t[s0], m, static_cast<int>(light_index));
+          world_.occluded_n(batch, &wf.shadow_t[s0], m, blocked.data());
           for (int q = 0; q < m; ++q) {
-            if (!blocked[static_cast<std::size_t>(q)]) wf.sums[wf.shadow_of[s0 + q]] += wf.shadow_term[s0 + q];
+            if (blocked[static_cast<std::size_t>(q)]) continue;
+            const std::size_t at = s0 + static_cast<std::size_t>(q);
+            wf.sums[wf.shadow_of[at]] += glm::vec3(wf.shadow_term[0][at], wf.shadow_term[1][at], wf.shadow_term[2][at]);
           }
         }
       }

@@ -21,6 +21,7 @@
 #include "core/lanes.h"
 #include "core/mesh_instance.h"
 #include "core/ray.h"
+#include "core/ray_arrays.h"
 #include "core/scene.h"
 #include "core/shapes.h"
 
@@ -71,6 +72,10 @@ class World {
   // through the tree 8 at a time with AVX2, else one by one.
   void intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const;
   void occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const;
+  // occluded_n of rays given as arrays: the same answers. The small scenes'
+  // packets load them straight into lanes; every other world copies them
+  // into Rays, 64 at a time, for occluded_n.
+  void occluded_n(const RayArrays& rays, const float* t_max, int n, bool* blocked) const;
   // The lean form of intersect_n: out[i] is what intersect(rays[i]) would
   // find (the same t, object and primitive to the bit), without building
   // the shading Hit; intersect_n is trace_n then complete_hit of each hit.
@@ -154,6 +159,7 @@ class World {
   // index k[l] (< 0: no hit) of lanes l < 4, or the mask of blocked lanes.
   void packet_nearest(const Ray* rays, int n, float* t, std::int32_t* k) const;
   [[nodiscard]] int packet_occluded(const Ray* rays, const float* t_max, int n) const;
+  [[nodiscard]] int packet_occluded(const RayArrays& rays, const float* t_max, int n) const;
   static void make_hit(const Prim& p, const Ray& ray, float t, Hit& h);
   // The analytic objects' nearest hits of rays [0, n): on_hit(l, t, code,
   // prim) for ray l meeting one (code: its HitRecord::record; prim:
@@ -199,6 +205,7 @@ class World {
   std::vector<std::uint32_t> plane_index_;           // their scene indices
   std::vector<std::uint8_t> block_used_;             // lanes in use per block
   std::vector<Prim> ordered_;              // scene order, what make_hit needs of packet hits
+  std::vector<std::uint32_t> packet_index_;  // ordered_[k].index(): packet object k's scene index
   std::vector<Prim> planes_;         // tested against every ray, in scene order
   // A BVH leaf is one object, code kLeafBit | index into singles_, or a run
   // of blocks, code kLeafBit | block count << kCountShift | first block.

@@ -197,6 +197,22 @@ int occluded8(const PacketObject* objects, std::size_t count, const Ray* rays, c
   return occluded(objects, count, gather8(rays, n), F8{_mm256_load_ps(limit)}, (1 << n) - 1);
 }
 
+int occluded8(const PacketObject* objects, std::size_t count, const RayArrays& rays, const float* t_max, int n) {
+  auto lane8 = [n](const float* p) {
+    if (n == 8) return F8{_mm256_loadu_ps(p)};
+    alignas(32) float v[8];
+    for (int l = 0; l < 8; ++l) v[l] = p[l < n ? l : 0];
+    return F8{_mm256_load_ps(v)};
+  };
+  RayLanes<F8> r;
+  for (int a = 0; a < 3; ++a) {
+    r.o[a] = lane8(rays.origin[a]);
+    r.d[a] = lane8(rays.direction[a]);
+    r.inv[a] = clamped_reciprocal(r.d[a]);
+  }
+  return occluded(objects, count, r, lane8(t_max), (1 << n) - 1);
+}
+
 void triangles_nearest8(const TriangleView& w, const Ray* rays, int n, float* t, std::int32_t* object,
                         std::int32_t* primitive, std::int32_t* instance, std::int32_t* record) {
   auto load = [](const std::int32_t* p) { return F8{_mm256_castsi256_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)))}; };

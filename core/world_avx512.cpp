@@ -9,6 +9,9 @@
 
 #include <immintrin.h>
 
+#include <bit>
+#include <optional>
+
 #include "core/lanes.h"
 #include "core/triangle_packets.h"
 
@@ -135,6 +138,120 @@ void nearest16(const PacketObject* objects, std::size_t count, const Ray* rays, 
 
 int occluded16(const PacketObject* objects, std::size_t count, const Ray* rays, const float* t_max, int n) {
   return occluded(objects, count, gather16(rays, n), limits16(t_max, n), (1 << n) - 1);
+}
+
+namespace {
+
+// The normals of the lanes in `lanes` that hit object o (its scalars
+// broadcast), by World::make_hit's expressions in their order: local =
+// to_local * (point - position) (glm's mat3 * vec3: (m[0][i] x + m[1][i] y)
+// + m[2][i] z), the ellipsoid's local * inv_r * inv_r or the box's signed
+// axis of the largest |local / size|, rotated back by transpose(to_local)
+// (glm's dot(m[i], v), the same sum order) and, for the ellipsoid,
+// normalized (v * (1 / sqrt(dot(v, v)))). A plane's is its world normal.
+void object_normals(const PacketObject& o, const F16 point[3], __mmask16 lanes, F16 normal[3]) {
+  auto blend = [lanes](F16 into, F16 v) { return F16{_mm512_mask_blend_ps(lanes, into.v, v.v)}; };
+  if (o.shape == ShapeType::plane) {
+    for (int a = 0; a < 3; ++a) normal[a] = blend(normal[a], F16::splat(o.size[a]));
+    return;
+  }
+  F16 v[3], local[3], e[3], w[3];
+  for (int a = 0; a < 3; ++a) v[a] = point[a] - F16::splat(o.position[a]);
+  for (int i = 0; i < 3; ++i) {
+    local[i] = (F16::splat(o.m[i]) * v[0] + F16::splat(o.m[3 + i]) * v[1]) + F16::splat(o.m[6 + i]) * v[2];
+  }
+  if (o.shape == ShapeType::ellipsoid) {
+    for (int a = 0; a < 3; ++a) e[a] = (local[a] * F16::splat(o.size[a])) * F16::splat(o.size[a]);
+  } else {
+    // shapes::box_normal: x where |q.x| >= |q.y| and |q.x| >= |q.z|, else y
+    // where |q.y| >= |q.z|, else z (NaNs compare false); copysign(1, q).
+    F16 q[3], mag[3];
+    const F16 sign = F16::splat(-0.0f);
+    for (int a = 0; a < 3; ++a) {
+      q[a] = local[a] / F16::splat(o.size[a]);
+      mag[a] = andnot(sign, q[a]);
+    }
+    const __mmask16 x = _mm512_cmp_ps_mask(mag[0].v, mag[1].v, _CMP_GE_OQ) &
+                        _mm512_cmp_ps_mask(mag[0].v, mag[2].v, _CMP_GE_OQ);
+    const __mmask16 y = static_cast<__mmask16>(~x & _mm512_cmp_ps_mask(mag[1].v, mag[2].v, _CMP_GE_OQ));
+    const __mmask16 z = static_cast<__mmask16>(~(x | y));
+    const __mmask16 axis[3] = {x, y, z};
+    for (int a = 0; a < 3; ++a) {
+      const F16 unit = (q[a] & sign) | F16::splat(1.0f);
+      e[a] = F16{_mm512_maskz_mov_ps(axis[a], unit.v)};
+    }
+  }
+  for (int i = 0; i < 3; ++i) {
+    w[i] = (F16::splat(o.m[3 * i]) * e[0] + F16::splat(o.m[3 * i + 1]) * e[1]) + F16::splat(o.m[3 * i + 2]) * e[2];
+  }
+  if (o.shape == ShapeType::ellipsoid) {
+    const F16 inv = F16::splat(1.0f) / sqrt((w[0] * w[0] + w[1] * w[1]) + w[2] * w[2]);
+    for (int a = 0; a < 3; ++a) w[a] = w[a] * inv;
+  }
+  for (int a = 0; a < 3; ++a) normal[a] = blend(normal[a], w[a]);
+}
+
+}  // namespace
+
+void nearest16_hits(const PacketObject* objects, std::size_t count, const std::uint32_t* scene_index,
+                    const Ray* rays, int n, std::optional<Hit>* out) {
+  const RayLanes<F16> r = gather16(rays, n);
+  F16 best_t, best_k;
+  nearest(objects, count, r, best_t, best_k);
+  const __m512i k = _mm512_castps_si512(best_k.v);
+  const auto live = static_cast<__mmask16>((1u << n) - 1u);
+  const __mmask16 hit = _mm512_mask_cmpge_epi32_mask(live, k, _mm512_setzero_si512());
+  F16 point[3], normal[3];
+  for (int a = 0; a < 3; ++a) {
+    point[a] = r.o[a] + best_t * r.d[a];  // ray_at
+    normal[a] = F16::zero();
+  }
+  alignas(64) std::int32_t ks[16];
+  _mm512_store_si512(ks, k);
+  // One pass per object that some lane hit.
+  for (__mmask16 todo = hit; todo != 0;) {
+    const std::int32_t o = ks[std::countr_zero(static_cast<unsigned>(todo))];
+    const __mmask16 same = _mm512_mask_cmpeq_epi32_mask(todo, k, _mm512_set1_epi32(o));
+    todo = static_cast<__mmask16>(todo & ~same);
+    object_normals(objects[o], point, same, normal);
+  }
+  // Facing the ray: inside where dot(direction, n) > 0, and then flipped.
+  const F16 facing = (r.d[0] * normal[0] + r.d[1] * normal[1]) + r.d[2] * normal[2];
+  const __mmask16 inside = _mm512_cmp_ps_mask(facing.v, _mm512_setzero_ps(), _CMP_GT_OQ);
+  alignas(64) float t[16], p[3][16], nv[3][16];
+  _mm512_store_ps(t, best_t.v);
+  for (int a = 0; a < 3; ++a) {
+    _mm512_store_ps(p[a], point[a].v);
+    _mm512_store_ps(nv[a], _mm512_mask_xor_ps(normal[a].v, inside, normal[a].v, _mm512_set1_ps(-0.0f)));
+  }
+  for (int l = 0; l < n; ++l) {
+    if (((hit >> l) & 1) == 0) {
+      out[l].reset();
+      continue;
+    }
+    Hit& h = out[l].emplace();
+    h.t = t[l];
+    h.point = glm::vec3(p[0][l], p[1][l], p[2][l]);
+    h.object = scene_index[ks[l]];
+    h.primitive = 0;
+    h.barycentric = glm::vec2(0.0f);
+    h.inside = ((inside >> l) & 1) != 0;
+    h.normal = glm::vec3(nv[0][l], nv[1][l], nv[2][l]);
+    h.shading = h.normal;
+  }
+}
+
+int occluded16(const PacketObject* objects, std::size_t count, const RayArrays& rays, const float* t_max, int n) {
+  // Masked loads: nothing past n is read, and those lanes repeat ray 0.
+  const auto live = static_cast<__mmask16>((1u << n) - 1u);
+  auto lane16 = [live](const float* p) { return F16{_mm512_mask_loadu_ps(_mm512_set1_ps(p[0]), live, p)}; };
+  RayLanes<F16> r;
+  for (int a = 0; a < 3; ++a) {
+    r.o[a] = lane16(rays.origin[a]);
+    r.d[a] = lane16(rays.direction[a]);
+    r.inv[a] = clamped_reciprocal(r.d[a]);
+  }
+  return occluded(objects, count, r, lane16(t_max), (1 << n) - 1);
 }
 
 }  // namespace rt::lanes

@@ -5,6 +5,7 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstddef>
@@ -242,6 +243,14 @@ void World::complete_hit(const HitRecord& record, const Ray& ray, Hit& h) const 
 // practice2 render).
 void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
   if (instances_.empty()) {
+    // The widest packets build their Hits in the lanes (make_hit's bits).
+    if (wide16_ && packets()) {
+      for (; n > 8; rays += 16, out += 16, n -= 16) {
+        lanes::nearest16_hits(packet_objects_.data(), packet_objects_.size(), packet_index_.data(), rays,
+                              std::min(16, n), out);
+      }
+      if (n <= 0) return;
+    }
     objects_n(
         rays, n,
         [&](int l, float t, std::uint32_t, const Prim& p) __attribute__((always_inline)) {
@@ -288,6 +297,14 @@ void World::packet_nearest(const Ray* rays, int n, float* t, std::int32_t* k) co
 
 int World::packet_occluded(const Ray* rays, const float* t_max, int n) const {
   const lanes::RayLanes<lanes::F4> r = lanes::gather4(rays, n);
+  alignas(16) float limit[4];
+  for (int l = 0; l < 4; ++l) limit[l] = t_max[l < n ? l : 0];
+  return lanes::occluded(packet_objects_.data(), packet_objects_.size(), r, lanes::F4{_mm_load_ps(limit)},
+                         (1 << n) - 1);
+}
+
+int World::packet_occluded(const RayArrays& rays, const float* t_max, int n) const {
+  const lanes::RayLanes<lanes::F4> r = lanes::load4(rays, n);
   alignas(16) float limit[4];
   for (int l = 0; l < 4; ++l) limit[l] = t_max[l < n ? l : 0];
   return lanes::occluded(packet_objects_.data(), packet_objects_.size(), r, lanes::F4{_mm_load_ps(limit)},
@@ -406,6 +423,52 @@ void World::occluded_objects_n(const Ray* rays, const float* t_max, int n, bool*
   for (; i < n; i += 4) {
     const int m = std::min(4, n - i);
     write_blocked(packet_occluded(rays + i, t_max + i, m), m, blocked + i);
+  }
+}
+
+void World::occluded_n(const RayArrays& rays, const float* t_max, int n, bool* blocked) const {
+  auto offset = [&rays](int i) {
+    RayArrays r;
+    for (int a = 0; a < 3; ++a) {
+      r.origin[a] = rays.origin[a] + i;
+      r.direction[a] = rays.direction[a] + i;
+    }
+    return r;
+  };
+  int i = 0;
+  if (packets() && instances_.empty()) {
+    // occluded_objects_n's packets, loaded from the arrays.
+    if (wide16_) {
+      for (; n - i > 8; i += 16) {
+        const int m = std::min(16, n - i);
+        write_blocked(lanes::occluded16(packet_objects_.data(), packet_objects_.size(), offset(i), t_max + i, m), m,
+                      blocked + i);
+      }
+    }
+    if (wide_) {
+      for (; n - i > 4; i += 8) {
+        const int m = std::min(8, n - i);
+        write_blocked(lanes::occluded8(packet_objects_.data(), packet_objects_.size(), offset(i), t_max + i, m), m,
+                      blocked + i);
+      }
+    }
+    for (; i < n; i += 4) {
+      const int m = std::min(4, n - i);
+      write_blocked(packet_occluded(offset(i), t_max + i, m), m, blocked + i);
+    }
+    return;
+  }
+  constexpr int kChunk = 64;
+  std::array<Ray, kChunk> chunk;
+  for (; i < n; i += kChunk) {
+    const int m = std::min(kChunk, n - i);
+    for (int l = 0; l < m; ++l) {
+      for (int a = 0; a < 3; ++a) {
+        chunk[static_cast<std::size_t>(l)].origin[a] = rays.origin[a][i + l];
+        chunk[static_cast<std::size_t>(l)].direction[a] = rays.direction[a][i + l];
+      }
+    }
+    occluded_n(chunk.data(), t_max + i, m, blocked + i);
   }
 }
 

@@ -104,6 +104,7 @@ World::Bounded World::prepare_records(bool packets) {
       packet_objects_.push_back(
           packet_object(p, o.shape == ShapeType::plane ? Aabb{} : object_box(o, to_world, scene_extent)));
       ordered_.push_back(p);
+      packet_index_.push_back(p.index());
     }
     if (o.shape == ShapeType::plane) {
       planes_.push_back(p);

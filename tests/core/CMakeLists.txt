@@ -20,6 +20,7 @@ add_executable(rt_core_tests
   scene_roundtrip_test.cpp
   scene_text_test.cpp
   shape_lanes_test.cpp
+  specular_lanes_test.cpp
   tessellated_test.cpp
   trace_record_test.cpp
   triangle_test.cpp

@@ -20,6 +20,7 @@
 
 #include "core/optics.h"
 #include "core/world.h"
+#include "ray_columns.h"
 #include "test_support.h"
 
 namespace rt::test {
@@ -305,6 +306,11 @@ void check_packets(World::Mode mode, int expected_width, int extra = 0) {
     std::unique_ptr<bool[]> got_blocked(new bool[static_cast<std::size_t>(n)]);
     world.intersect_n(rays.data(), n, got.data());
     world.occluded_n(rays.data(), t_max.data(), n, got_blocked.get());
+    // The same shadow rays as arrays (the packets' loads, or the copy into Rays).
+    const RayColumns columns(rays);
+    const RayArrays arrays = columns.arrays();
+    std::unique_ptr<bool[]> got_arrays(new bool[static_cast<std::size_t>(n)]);
+    world.occluded_n(arrays, t_max.data(), n, got_arrays.get());
     for (int i = 0; i < n; ++i) {
       const auto u = static_cast<std::size_t>(i);
       const std::optional<Hit> want = tree.intersect(rays[u]);
@@ -328,6 +334,7 @@ void check_packets(World::Mode mode, int expected_width, int extra = 0) {
       }
       const bool want_blocked = tree.occluded(rays[u], t_max[u]);
       EXPECT_EQ(world.occluded(rays[u], t_max[u]), got_blocked[u]);
+      EXPECT_EQ(got_arrays[u], got_blocked[u]) << "scene " << s << " ray " << i << " (arrays)";
       blocked += want_blocked ? 1 : 0;
       EXPECT_EQ(want_blocked, got_blocked[u]) << "scene " << s << " ray " << i << " t_max " << t_max[u];
     }

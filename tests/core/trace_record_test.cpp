@@ -21,6 +21,7 @@
 
 #include "core/world.h"
 #include "tests/core/mesh_support.h"
+#include "tests/core/ray_columns.h"
 
 namespace rt {
 namespace {
@@ -159,6 +160,22 @@ TEST(PacketTraceRecords, records_are_the_single_ray_answers_and_complete_to_its_
       // comparisons above cover both halves of complete_hit.
       EXPECT_GT(triangle_hits, 100) << "analytic " << analytic;
       EXPECT_GT(analytic_hits, 100) << "analytic " << analytic;
+      // Shadow queries given as arrays answer as the same Rays do (a mesh
+      // world copies them into Rays; lengths from 2 to 20).
+      std::vector<float> t_max(rays.size());
+      for (std::size_t i = 0; i < rays.size(); ++i) t_max[i] = 2.0f + 3.0f * static_cast<float>(i % 7);
+      const test::RayColumns columns(rays);
+      const int n = static_cast<int>(rays.size());
+      std::unique_ptr<bool[]> as_rays(new bool[rays.size()]), as_arrays(new bool[rays.size()]);
+      world.occluded_n(rays.data(), t_max.data(), n, as_rays.get());
+      world.occluded_n(columns.arrays(), t_max.data(), n, as_arrays.get());
+      int blocked = 0;
+      for (std::size_t i = 0; i < rays.size(); ++i) {
+        EXPECT_EQ(as_arrays[i], as_rays[i]) << "analytic " << analytic << " ray " << i;
+        blocked += as_rays[i] ? 1 : 0;
+      }
+      EXPECT_GT(blocked, 100) << "analytic " << analytic;
+      EXPECT_LT(blocked, n - 100) << "analytic " << analytic;
     }
   }
 }
