@@ -16,14 +16,34 @@ set -euo pipefail
 cd "$(dirname "$0")"
 source scripts/deps.sh
 
-# stage NAME COMMAND...: runs it, then prints its wall time.
+# Each stage's output also goes to test-logs/STAGE.log, and the summary at
+# the end repeats what a failed stage said of its failure: a CI system that
+# keeps only the tail of the output still shows which test failed and why.
+logs="$PWD/test-logs"
+rm -rf "$logs"
+mkdir -p "$logs"
+summary=()
+failed_stages=()
+
+# stage KEY NAME COMMAND...: runs it, then prints its wall time.
 stage() {
-  local name="$1" t0=$SECONDS rc=0
-  shift
+  local key="$1" name="$2" t0=$SECONDS rc=0
+  shift 2
   echo "== $name" >&2
-  "$@" || rc=$?
-  echo "== $name: $((SECONDS - t0)) s$([ $rc -eq 0 ] || echo ", FAILED (exit $rc)")" >&2
+  "$@" 2>&1 | tee "$logs/$key.log" || rc=$?
+  local line="== $name: $((SECONDS - t0)) s$([ $rc -eq 0 ] || echo ", FAILED (exit $rc)")"
+  echo "$line" >&2
+  summary+=("$line")
+  [ $rc -eq 0 ] || failed_stages+=("$key")
   return $rc
+}
+
+# What a failed stage's log says of its failures: ctest's list of failed
+# tests and their assertion lines, sanitizer and fuzzer reports (else, as
+# for a failed build, its last lines).
+failure_lines() {
+  grep -E -A12 "tests FAILED:|sanitizer reports:|FAILED \(exit|Failure\b|ERROR: (Address|Leak|Thread|Undefined|libFuzzer)|runtime error:|SUMMARY: |\*\*\*(Failed|Timeout|Exception)" \
+    "$1" | head -120 || true
 }
 
 main_tests() {
@@ -71,11 +91,18 @@ ensure_packages
 failed=0
 for s in ${RT_TEST_STAGES:-main fuzz asan tsan}; do
   case "$s" in
-    main) stage "main: build and every test (build/)" main_tests "$@" || failed=1 ;;
-    fuzz) stage "fuzz: each target 20 s (build-fuzz/)" fuzz_tests || failed=1 ;;
-    asan) stage "asan: ASan + UBSan, unit and server tests (build-asan/)" sanitizer_tests asan || failed=1 ;;
-    tsan) stage "tsan: ThreadSanitizer, unit and server tests (build-tsan/)" sanitizer_tests tsan || failed=1 ;;
+    main) stage main "main: build and every test (build/)" main_tests "$@" || failed=1 ;;
+    fuzz) stage fuzz "fuzz: each target 20 s (build-fuzz/)" fuzz_tests || failed=1 ;;
+    asan) stage asan "asan: ASan + UBSan, unit and server tests (build-asan/)" sanitizer_tests asan || failed=1 ;;
+    tsan) stage tsan "tsan: ThreadSanitizer, unit and server tests (build-tsan/)" sanitizer_tests tsan || failed=1 ;;
     *) echo "unknown stage '$s' (main fuzz asan tsan)" >&2; failed=1 ;;
   esac
+done
+echo "== summary (logs in test-logs/)" >&2
+printf '%s\n' "${summary[@]}" >&2
+for key in "${failed_stages[@]}"; do
+  echo "== what the $key stage reported:" >&2
+  lines="$(failure_lines "$logs/$key.log")"
+  if [ -n "$lines" ]; then echo "$lines" >&2; else tail -n 40 "$logs/$key.log" >&2; fi
 done
 exit $failed
