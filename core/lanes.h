@@ -24,12 +24,13 @@
 namespace rt::lanes {
 
 // One object of a small scene as the packet tests read it, every value a
-// scalar that a test broadcasts to all lanes. 112 bytes.
+// scalar that a test broadcasts to all lanes. 92 bytes.
 struct PacketObject {
   float m[9];         // world -> object rotation, m[c * 3 + r] = to_local[c][r]
   float position[3];  // world position (planes: a point on them)
   float size[3];      // plane: world unit normal; ellipsoid: 1 / radii; box: half sizes
   float lo[3], hi[3]; // the padded world box (bounded shapes only)
+  std::uint32_t index = 0;  // the object's index in Scene::objects
   ShapeType shape = ShapeType::ellipsoid;
 };
 
@@ -416,10 +417,9 @@ void nearest16(const PacketObject* objects, std::size_t count, const Ray* rays, 
 [[nodiscard]] int occluded16(const PacketObject* objects, std::size_t count, const RayArrays& rays,
                              const float* t_max, int n);
 // nearest16 with each hit's Hit built in the lanes, as World::make_hit
-// builds it bit for bit (scene_index[k]: packet object k's scene index):
-// out[l] for l < n.
-void nearest16_hits(const PacketObject* objects, std::size_t count, const std::uint32_t* scene_index,
-                    const Ray* rays, int n, std::optional<Hit>* out);
+// builds it bit for bit: out[l] for l < n.
+void nearest16_hits(const PacketObject* objects, std::size_t count, const Ray* rays, int n,
+                    std::optional<Hit>* out);
 // World::intersect and World::occluded of n <= 8 rays through the tree in
 // one traversal (core/world_avx2.cpp): the same answers, lane by lane (see
 // there). t[l] and k[l] (as kKindShift describes) for the nearest hits;

@@ -151,12 +151,7 @@ struct Wavefront {
 // Hands a batch of shadow rays given as arrays to the query log, as Rays.
 void log_shadows_to(QueryLog& log, const RayArrays& rays, const float* t_max, int n, int light) {
   std::array<Ray, RadianceIntegrator::kBatch> chunk;
-  for (int i = 0; i < n; ++i) {
-    for (int a = 0; a < 3; ++a) {
-      chunk[static_cast<std::size_t>(i)].origin[a] = rays.origin[a][i];
-      chunk[static_cast<std::size_t>(i)].direction[a] = rays.direction[a][i];
-    }
-  }
+  rays.copy_to(n, chunk.data());
   log.shadow(chunk.data(), t_max, n, light);
 }
 

@@ -184,6 +184,8 @@ class World {
   // queries skip the object walks (their ray gathers, the records' misses).
   [[nodiscard]] bool no_objects() const { return !packets() && planes_.empty() && bvh_.nodes.empty(); }
   void occluded_objects_n(const Ray* rays, const float* t_max, int n, bool* blocked) const;
+  template <class RaysFrom>
+  void packets_occluded_n(RaysFrom from, const float* t_max, int n, bool* blocked) const;
 
   // Triangles (world_meshes.cpp builds, world_triangles.cpp queries).
   // `best` is the best hit so far of one ray (an analytic object's, or none
@@ -205,7 +207,6 @@ class World {
   std::vector<std::uint32_t> plane_index_;           // their scene indices
   std::vector<std::uint8_t> block_used_;             // lanes in use per block
   std::vector<Prim> ordered_;              // scene order, what make_hit needs of packet hits
-  std::vector<std::uint32_t> packet_index_;  // ordered_[k].index(): packet object k's scene index
   std::vector<Prim> planes_;         // tested against every ray, in scene order
   // A BVH leaf is one object, code kLeafBit | index into singles_, or a run
   // of blocks, code kLeafBit | block count << kCountShift | first block.

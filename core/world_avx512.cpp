@@ -193,8 +193,8 @@ void object_normals(const PacketObject& o, const F16 point[3], __mmask16 lanes, 
 
 }  // namespace
 
-void nearest16_hits(const PacketObject* objects, std::size_t count, const std::uint32_t* scene_index,
-                    const Ray* rays, int n, std::optional<Hit>* out) {
+void nearest16_hits(const PacketObject* objects, std::size_t count, const Ray* rays, int n,
+                    std::optional<Hit>* out) {
   const RayLanes<F16> r = gather16(rays, n);
   F16 best_t, best_k;
   nearest(objects, count, r, best_t, best_k);
@@ -232,7 +232,7 @@ void nearest16_hits(const PacketObject* objects, std::size_t count, const std::u
     Hit& h = out[l].emplace();
     h.t = t[l];
     h.point = glm::vec3(p[0][l], p[1][l], p[2][l]);
-    h.object = scene_index[ks[l]];
+    h.object = objects[ks[l]].index;
     h.primitive = 0;
     h.barycentric = glm::vec2(0.0f);
     h.inside = ((inside >> l) & 1) != 0;

@@ -246,8 +246,7 @@ void World::intersect_n(const Ray* rays, int n, std::optional<Hit>* out) const {
     // The widest packets build their Hits in the lanes (make_hit's bits).
     if (wide16_ && packets()) {
       for (; n > 8; rays += 16, out += 16, n -= 16) {
-        lanes::nearest16_hits(packet_objects_.data(), packet_objects_.size(), packet_index_.data(), rays,
-                              std::min(16, n), out);
+        lanes::nearest16_hits(packet_objects_.data(), packet_objects_.size(), rays, std::min(16, n), out);
       }
       if (n <= 0) return;
     }
@@ -406,68 +405,46 @@ void World::occluded_objects_n(const Ray* rays, const float* t_max, int n, bool*
     for (; i < n; ++i) blocked[i] = occluded_objects(rays[i], t_max[i]);
     return;
   }
+  packets_occluded_n([rays](int first) { return rays + first; }, t_max, n, blocked);
+}
+
+// The small scenes' packets over n shadow rays, as wide as this World runs
+// them while more than the next width's rays are left (16, 8, then 4):
+// from(i) is the rays from i on, as `const Ray*` or RayArrays, which every
+// packet test takes.
+template <class RaysFrom>
+void World::packets_occluded_n(RaysFrom from, const float* t_max, int n, bool* blocked) const {
+  int i = 0;
   if (wide16_) {
     for (; n - i > 8; i += 16) {
       const int m = std::min(16, n - i);
-      write_blocked(lanes::occluded16(packet_objects_.data(), packet_objects_.size(), rays + i, t_max + i, m), m,
+      write_blocked(lanes::occluded16(packet_objects_.data(), packet_objects_.size(), from(i), t_max + i, m), m,
                     blocked + i);
     }
   }
   if (wide_) {
     for (; n - i > 4; i += 8) {
       const int m = std::min(8, n - i);
-      write_blocked(lanes::occluded8(packet_objects_.data(), packet_objects_.size(), rays + i, t_max + i, m), m,
+      write_blocked(lanes::occluded8(packet_objects_.data(), packet_objects_.size(), from(i), t_max + i, m), m,
                     blocked + i);
     }
   }
   for (; i < n; i += 4) {
     const int m = std::min(4, n - i);
-    write_blocked(packet_occluded(rays + i, t_max + i, m), m, blocked + i);
+    write_blocked(packet_occluded(from(i), t_max + i, m), m, blocked + i);
   }
 }
 
 void World::occluded_n(const RayArrays& rays, const float* t_max, int n, bool* blocked) const {
-  auto offset = [&rays](int i) {
-    RayArrays r;
-    for (int a = 0; a < 3; ++a) {
-      r.origin[a] = rays.origin[a] + i;
-      r.direction[a] = rays.direction[a] + i;
-    }
-    return r;
-  };
-  int i = 0;
   if (packets() && instances_.empty()) {
-    // occluded_objects_n's packets, loaded from the arrays.
-    if (wide16_) {
-      for (; n - i > 8; i += 16) {
-        const int m = std::min(16, n - i);
-        write_blocked(lanes::occluded16(packet_objects_.data(), packet_objects_.size(), offset(i), t_max + i, m), m,
-                      blocked + i);
-      }
-    }
-    if (wide_) {
-      for (; n - i > 4; i += 8) {
-        const int m = std::min(8, n - i);
-        write_blocked(lanes::occluded8(packet_objects_.data(), packet_objects_.size(), offset(i), t_max + i, m), m,
-                      blocked + i);
-      }
-    }
-    for (; i < n; i += 4) {
-      const int m = std::min(4, n - i);
-      write_blocked(packet_occluded(offset(i), t_max + i, m), m, blocked + i);
-    }
+    packets_occluded_n([&rays](int first) { return rays.from(first); }, t_max, n, blocked);
     return;
   }
   constexpr int kChunk = 64;
   std::array<Ray, kChunk> chunk;
-  for (; i < n; i += kChunk) {
+  for (int i = 0; i < n; i += kChunk) {
     const int m = std::min(kChunk, n - i);
-    for (int l = 0; l < m; ++l) {
-      for (int a = 0; a < 3; ++a) {
-        chunk[static_cast<std::size_t>(l)].origin[a] = rays.origin[a][i + l];
-        chunk[static_cast<std::size_t>(l)].direction[a] = rays.direction[a][i + l];
-      }
-    }
+    rays.from(i).copy_to(m, chunk.data());
     occluded_n(chunk.data(), t_max + i, m, blocked + i);
   }
 }

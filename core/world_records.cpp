@@ -44,6 +44,7 @@ Aabb object_box(const Object& o, const glm::mat3& to_world, float scene_extent) 
 lanes::PacketObject World::packet_object(const Prim& p, const Aabb& box) {
   lanes::PacketObject b;
   b.shape = p.shape();
+  b.index = p.index();
   for (int c = 0; c < 3; ++c) {
     for (int r = 0; r < 3; ++r) b.m[c * 3 + r] = p.to_local[c][r];
   }
@@ -104,7 +105,6 @@ World::Bounded World::prepare_records(bool packets) {
       packet_objects_.push_back(
           packet_object(p, o.shape == ShapeType::plane ? Aabb{} : object_box(o, to_world, scene_extent)));
       ordered_.push_back(p);
-      packet_index_.push_back(p.index());
     }
     if (o.shape == ShapeType::plane) {
       planes_.push_back(p);
