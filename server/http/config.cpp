@@ -88,6 +88,8 @@ std::vector<Option> options(ServerConfig& c, LogFormat& fmt_out, bool& fmt_set) 
       {"--max-jobs", "RT_MAX_JOBS", "job records kept (default 10000)", integer(c.queue.max_jobs, 1, kBig)},
       {"--fault-injection", "RT_FAULT_INJECTION", "1 = test only: scenes with BG_COLOR -911 K 0 fail in the render worker (default 0)",
        integer(c.queue.fault_injection, 0, 1)},
+      {"--hold-renders-while", "RT_HOLD_RENDERS_WHILE", "test only: while this file exists, renders wait once they have done the share of their work it names (empty: before starting); cancel and the time limit still stop them",
+       text(c.queue.hold_renders_while)},
       {"--grace-seconds", "RT_GRACE_SECONDS", "SIGTERM grace period for running jobs (default 30)", integer(c.grace_s, 0, 86400)},
       {"--read-timeout", "RT_READ_TIMEOUT", "seconds a client may stall mid-request (default 10)", integer(c.read_timeout_s, 1, 3600)},
       {"--keep-alive", "RT_KEEP_ALIVE", "idle keep-alive seconds (default 5)", integer(c.keep_alive_s, 1, 3600)},

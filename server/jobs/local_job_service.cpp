@@ -2,9 +2,13 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <new>
 #include <random>
 #include <stdexcept>
+#include <thread>
+
+#include <unistd.h>
 
 #include "core/image_io.h"
 #include "core/integrator_name.h"
@@ -27,6 +31,26 @@ int injected_fault(const Scene& s) {
   if (s.background.x != -911.0f || s.background.z != 0.0f) return 0;
   const float k = s.background.y;
   return k == 1.0f ? 1 : k == 2.0f ? 2 : k == 3.0f ? 3 : k == 4.0f ? 4 : 0;
+}
+
+// LocalQueueConfig::hold_renders_while: while the file `path` exists and
+// the render has done at least the share of its work the file names (empty
+// = 0: before the first pixel), waits, until cancelled. Called before the
+// render and after each finished tile; test only, so a file read a tile is
+// no cost that matters.
+void hold_while_file_exists(const std::string& path, double progress, const std::atomic<bool>& cancel) {
+  if (path.empty()) return;
+  double from = 0.0;
+  bool read = false;
+  while (!cancel.load(std::memory_order_relaxed) && ::access(path.c_str(), F_OK) == 0) {
+    if (!read) {
+      std::ifstream in(path);
+      if (!(in >> from)) from = 0.0;
+      read = true;
+      if (progress < from) return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
 }
 
 [[noreturn]] void throw_injected(int fault) {
@@ -400,6 +424,8 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
   const auto t0 = Steady::now();
   try {
     auto progress = [this, raw = r.get()](int done, int total, std::uint64_t rays) {
+      hold_while_file_exists(config_.hold_renders_while, static_cast<double>(done) / static_cast<double>(total),
+                             raw->cancel);
       std::lock_guard lock(mu_);
       raw->progress = static_cast<double>(done) / static_cast<double>(total);
       raw->rays = std::max(raw->rays, rays);  // tiles finish out of order: keep it monotonic
@@ -423,6 +449,7 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
                           });
     const int fault = config_.fault_injection ? injected_fault(r->scene) : 0;
     if (fault != 0 && fault != 4) throw_injected(fault);
+    hold_while_file_exists(config_.hold_renders_while, 0.0, r->cancel);  // a cancel here stops the render at once
     HdrImage variance;
     HdrImage hdr = rt::render(
         r->scene, opt, progress, &r->cancel, &stats,

@@ -42,6 +42,14 @@ struct LocalQueueConfig {
   // error while the finished image is encoded. Proves that a failing render
   // fails its own job and nothing else. Checked once per render, never per ray.
   bool fault_injection = false;
+  // Test only (--hold-renders-while PATH): while the file PATH exists, every
+  // render waits once it has done the share of its work written in the file
+  // (empty: before its first pixel; "0.05": after the tile that reaches 5 %),
+  // checking its cancel token every 5 ms: DELETE, the time limit and
+  // shutdown still stop it. A test that needs a job to stay running, to
+  // outlast a time limit or to be cancelled mid-render gets that from a file
+  // it creates and removes, not from a render it hopes is slow. Empty = off.
+  std::string hold_renders_while;
   // One structured log record per job transition.
   std::function<void(const nlohmann::json&)> log;
 };

@@ -1,19 +1,32 @@
-// Cancel a long render: a 4000x3000 practice2 with RAY_DEPTH 64 on one render
-// thread takes long enough to watch it run and cancel it (about 14 s of CPU
-// here; RAY_DEPTH 10 took under 2 s once the core traced packets).
+// Cancel a running render. The server holds every render once it is 2 %
+// done (rt-server --hold-renders-while FILE, the file saying 0.02) until it
+// is cancelled: the render runs, shows progress and can be cancelled on any
+// machine, however fast, rather than on one where a big scene is slow.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
+import { mkdtempSync, writeFileSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import path from 'node:path';
 import { withApp, openApp, pickExample, waitForState, screenshot } from './harness.mjs';
 
 const T = 'cancel';
 
-test('cancel a long render; a queued job; a full queue', { timeout: 100000 }, async () => {
-  await withApp({ serverArgs: ['--render-threads', '1', '--queue-capacity', '1'] }, async ({ page, url, allowConsoleError }) => {
+test('cancel a running render; a queued job; a full queue', { timeout: 100000 }, async () => {
+  const dir = mkdtempSync(path.join(tmpdir(), 'rt-hold-'));
+  const hold = path.join(dir, 'hold');
+  writeFileSync(hold, '0.02\n');
+  try {
+    await cancelFlow(hold);
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
+
+async function cancelFlow(hold) {
+  await withApp({ serverArgs: ['--render-threads', '1', '--queue-capacity', '1', '--hold-renders-while', hold] }, async ({ page, url, allowConsoleError }) => {
     await openApp(page, url);
     await pickExample(page, 'practice2.txt');
-    const big = (await page.inputValue('#source'))
-      .replace('DIMENSIONS 1920 1080', 'DIMENSIONS 4000 3000')
-      .replace('RAY_DEPTH 8', 'RAY_DEPTH 64');
+    const big = await page.inputValue('#source');
     await page.fill('#source', big);
     await page.click('#render');
 
@@ -47,8 +60,8 @@ test('cancel a long render; a queued job; a full queue', { timeout: 100000 }, as
     // One render runs, one waits in the queue (capacity 1), the next is refused with 429.
     await page.click('#render');
     await waitForState(page, 'running', 30000);
-    // the queued one is big too, so that it cannot finish before it is cancelled
-    await page.fill('#source', big.replace('RAY_DEPTH 64', 'RAY_DEPTH 63'));
+    // the queued one waits behind the held one, so it cannot finish before it is cancelled
+    await page.fill('#source', big.replace('RAY_DEPTH 8', 'RAY_DEPTH 7'));
     await page.click('#render');
     await waitForState(page, 'queued', 10000);
     assert.match(await page.textContent('#viewer-empty'), /Queued/);
@@ -68,4 +81,4 @@ test('cancel a long render; a queued job; a full queue', { timeout: 100000 }, as
     const q = await (await page.request.get(`${url}/v1/jobs/${queuedId}`)).json();
     assert.equal(q.state, 'cancelled');
   });
-});
+}

@@ -178,9 +178,10 @@ TEST_F(Api, PpmPfmAndF32CarryTheSameImage) {
 }
 
 TEST_F(Api, ImageOfUnfinishedJobIs409WithStateAndUnknownIs404) {
-  auto slow = ServerProcess({"--render-threads", "1"}, "api_409");
+  RenderHold hold;  // the job stays unfinished until it is deleted, on any machine
+  auto slow = ServerProcess(std::vector<std::string>{"--render-threads", "1"} + hold.args(), "api_409");
   auto c = slow.client();
-  auto r = c.Post("/v1/jobs", small_scene(1600, 1200, 9, 8), "text/plain");
+  auto r = c.Post("/v1/jobs", small_scene(160, 120, 9, 8), "text/plain");
   ASSERT_EQ(r->status, 202);
   const std::string id = json::parse(r->body)["id"];
   auto img = c.Get(("/v1/jobs/" + id + "/image.png").c_str());
@@ -209,9 +210,10 @@ TEST_F(Api, SyncRenderAnswersTheImage) {
 // with Location and the job, as POST /v1/jobs answers (a 503 read like a
 // shutdown).
 TEST_F(Api, SyncRenderTimeoutAnswers202WithLocation) {
-  auto slow = ServerProcess({"--render-threads", "1"}, "api_sync_timeout");
+  RenderHold hold;  // the render cannot finish within the 50 ms, on any machine
+  auto slow = ServerProcess(std::vector<std::string>{"--render-threads", "1"} + hold.args(), "api_sync_timeout");
   auto c = slow.client();
-  auto r = c.Post("/v1/render?timeout_ms=50", small_scene(1600, 1200, 11, 8), "text/plain");
+  auto r = c.Post("/v1/render?timeout_ms=50", small_scene(160, 120, 11, 8), "text/plain");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 202) << r->body;
   EXPECT_EQ(r->get_header_value("Content-Type"), "application/json");
@@ -271,9 +273,10 @@ TEST_F(Api, ThumbnailIsAtMost256PixelsWithEtag) {
   ASSERT_TRUE(t.image);
   EXPECT_EQ(t.image->width, 40);
   expect_problem(c.Get("/v1/jobs/nosuchjob/thumb.png"), 404);
-  auto slow = ServerProcess({"--render-threads", "1"}, "api_thumb_409");
+  RenderHold hold;  // unfinished until deleted
+  auto slow = ServerProcess(std::vector<std::string>{"--render-threads", "1"} + hold.args(), "api_thumb_409");
   auto sc = slow.client();
-  auto q = sc.Post("/v1/jobs", small_scene(1600, 1200, 24, 8), "text/plain");
+  auto q = sc.Post("/v1/jobs", small_scene(160, 120, 24, 8), "text/plain");
   const std::string id = json::parse(q->body)["id"];
   expect_problem(sc.Get(("/v1/jobs/" + id + "/thumb.png").c_str()), 409);
   sc.Delete(("/v1/jobs/" + id).c_str());
@@ -300,7 +303,10 @@ TEST_F(Api, ProblemTypesResolveToAPage) {
 }
 
 TEST_F(Api, EventStreamSendsStateProgressAndDone) {
-  auto slow = ServerProcess({"--render-threads", "1"}, "api_events");
+  // Held (RenderHold) until the stream has sent its first state, so the
+  // stream sees the render's progress on any machine.
+  RenderHold hold;
+  auto slow = ServerProcess(std::vector<std::string>{"--render-threads", "1"} + hold.args(), "api_events");
   auto c = slow.client();
   auto r = c.Post("/v1/jobs", small_scene(1000, 750, 12, 8), "text/plain");
   const std::string id = json::parse(r->body)["id"];
@@ -313,6 +319,7 @@ TEST_F(Api, EventStreamSendsStateProgressAndDone) {
                    },
                    [&](const char* data, std::size_t len) {
                      stream.append(data, len);
+                     if (stream.find("event: state\n") != std::string::npos) hold.release();
                      return true;
                    });
   ASSERT_TRUE(res);
@@ -340,9 +347,11 @@ TEST_F(Api, EventStreamSendsStateProgressAndDone) {
 }
 
 TEST_F(Api, EventStreamsPastTheCapAre503) {
-  auto capped = ServerProcess({"--max-streams", "1", "--render-threads", "1"}, "api_stream_cap");
+  RenderHold hold;  // the job (and so its stream) stays open until deleted
+  auto capped = ServerProcess(std::vector<std::string>{"--max-streams", "1", "--render-threads", "1"} + hold.args(),
+                              "api_stream_cap");
   auto c = capped.client();
-  auto r = c.Post("/v1/jobs", small_scene(1600, 1200, 13, 8), "text/plain");
+  auto r = c.Post("/v1/jobs", small_scene(160, 120, 13, 8), "text/plain");
   const std::string id = json::parse(r->body)["id"];
   std::atomic<bool> opened{false};
   std::thread holder([&] {
@@ -352,7 +361,12 @@ TEST_F(Api, EventStreamsPastTheCapAre503) {
       return true;
     });
   });
-  while (!opened) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  for (int i = 0; i < 6000 && !opened; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (!opened) {
+    c.Delete(("/v1/jobs/" + id).c_str());
+    holder.join();
+    FAIL() << "the first stream never opened";
+  }
   expect_problem(c.Get(("/v1/jobs/" + id + "/events").c_str()), 503);
   EXPECT_EQ(c.Get("/healthz")->status, 200);  // streams do not starve ordinary requests
   c.Delete(("/v1/jobs/" + id).c_str());       // ends the job, and with it the open stream
@@ -465,12 +479,20 @@ TEST_F(Api, UnsupportedContentTypeIs415) {
 }
 
 TEST_F(Api, FullQueueIs429WithRetryAfter) {
-  auto tight = ServerProcess({"--queue-capacity", "1", "--render-threads", "1"}, "api_429");
+  // One job held running (RenderHold) and one queued fill the queue on any machine.
+  RenderHold hold;
+  auto tight = ServerProcess(std::vector<std::string>{"--queue-capacity", "1", "--render-workers", "1",
+                                                      "--render-threads", "1"} +
+                                 hold.args(),
+                             "api_429");
   auto c = tight.client();
-  std::vector<std::string> ids;
+  auto first = c.Post("/v1/jobs", small_scene(120, 90, 99, 8), "text/plain");
+  ASSERT_EQ(first->status, 202);
+  std::vector<std::string> ids{json::parse(first->body)["id"]};
+  ASSERT_TRUE(wait_state(c, ids[0], "running"));
   int refused = 0;
-  for (int i = 0; i < 4; ++i) {
-    auto r = c.Post("/v1/jobs", small_scene(1200, 900, 100 + i, 8), "text/plain");
+  for (int i = 0; i < 3; ++i) {
+    auto r = c.Post("/v1/jobs", small_scene(120, 90, 100 + i, 8), "text/plain");
     ASSERT_TRUE(r);
     if (r->status == 202) {
       ids.push_back(json::parse(r->body)["id"]);
@@ -480,7 +502,7 @@ TEST_F(Api, FullQueueIs429WithRetryAfter) {
       ++refused;
     }
   }
-  EXPECT_GE(refused, 1);
+  EXPECT_EQ(refused, 2);  // one running, one queued: the queue of one is full
   EXPECT_EQ(c.Get("/readyz")->status, 503);  // queue full: not ready
   for (const auto& id : ids) c.Delete(("/v1/jobs/" + id).c_str());
 }
@@ -596,11 +618,14 @@ TEST_F(Api, IdenticalSubmissionsShareOneRender) {
 // shows what it showed when it was cancelled (progress 0, no start, no rays,
 // its cancel time), and the second succeeds.
 TEST_F(Api, ACancelledJobsStatusStaysAsItWasWhenItSharedARender) {
-  auto one = ServerProcess({"--render-workers", "1", "--render-threads", "1"}, "api_cancel_shared");
+  RenderHold hold;
+  auto one = ServerProcess(std::vector<std::string>{"--render-workers", "1", "--render-threads", "1"} + hold.args(),
+                           "api_cancel_shared");
   auto c = one.client();
-  // A render in front keeps the shared one queued while it is cancelled.
-  auto front = c.Post("/v1/jobs", small_scene(800, 600, 31, 8), "text/plain");
+  // A render in front, held (RenderHold), keeps the shared one queued while it is cancelled.
+  auto front = c.Post("/v1/jobs", small_scene(80, 60, 31, 8), "text/plain");
   ASSERT_EQ(front->status, 202);
+  ASSERT_TRUE(wait_state(c, json::parse(front->body)["id"], "running"));
   const std::string scene = small_scene(200, 150, 32, 4);
   auto ra = c.Post("/v1/jobs", scene, "text/plain");
   auto rb = c.Post("/v1/jobs", scene, "text/plain");
@@ -612,6 +637,7 @@ TEST_F(Api, ACancelledJobsStatusStaysAsItWasWhenItSharedARender) {
   ASSERT_EQ(at_cancel["state"], "cancelled");
   EXPECT_EQ(at_cancel["progress"], 0.0);
   EXPECT_TRUE(at_cancel["started_at"].is_null());
+  hold.release();
   const json done = wait_terminal(c, b["id"]);
   ASSERT_EQ(done["state"], "succeeded");
   ASSERT_EQ(done["progress"], 1.0);

@@ -107,17 +107,20 @@ TEST(Faults, ClientsThatDisconnectMidDownloadCostNothing) {
 }
 
 TEST(Faults, ClientsThatDisconnectMidStreamCostNothing) {
-  // One worker busy with a long render, so the second job stays queued: its
-  // stream has nothing to say, and with a 60 s heartbeat writes nothing that
-  // would fail. Only noticing the closed socket frees the stream.
-  ServerProcess server({"--max-streams", "4", "--render-workers", "1", "--render-threads", "1", "--heartbeat-ms",
-                        "60000"},
+  // One worker held busy (RenderHold: it waits on a file the test removes,
+  // however fast the machine), so the second job stays queued: its stream
+  // has nothing to say, and with a 60 s heartbeat writes nothing that would
+  // fail. Only noticing the closed socket frees the stream.
+  RenderHold hold;
+  ServerProcess server(std::vector<std::string>{"--max-streams", "4", "--render-workers", "1", "--render-threads", "1",
+                                                "--heartbeat-ms", "60000"} + hold.args(),
                        "fault_stream");
   auto c = server.client();
-  auto busy = c.Post("/v1/jobs", small_scene(4000, 3000, 1, 14), "text/plain");
+  auto busy = c.Post("/v1/jobs", small_scene(64, 48, 1, 3), "text/plain");
   auto queued = c.Post("/v1/jobs", small_scene(64, 48, 2, 3), "text/plain");
   const std::string busy_id = json::parse(busy->body)["id"];
   const std::string id = json::parse(queued->body)["id"];
+  ASSERT_TRUE(wait_state(c, busy_id, "running"));
   for (int round = 0; round < 3; ++round) {
     std::vector<RawConn> streams;
     for (int i = 0; i < 4; ++i) {
@@ -134,13 +137,20 @@ TEST(Faults, ClientsThatDisconnectMidStreamCostNothing) {
     EXPECT_EQ(wait_metric(c, "rt_event_streams", 0.0, 3s), 0.0) << "round " << round;
   }
   EXPECT_EQ(json::parse(c.Get(("/v1/jobs/" + id).c_str())->body)["state"], "queued");
-  c.Delete(("/v1/jobs/" + busy_id).c_str());
+  EXPECT_EQ(json::parse(c.Get(("/v1/jobs/" + busy_id).c_str())->body)["state"], "running");
+  hold.release();
+  EXPECT_EQ(wait_terminal(c, busy_id)["state"], "succeeded");
   EXPECT_EQ(wait_terminal(c, id)["state"], "succeeded");
 }
 
 TEST(Faults, SigtermDrainsWithIdleConnectionsAndAnOpenStream) {
   raise_open_files_limit();
-  ServerProcess server({"--render-threads", "1", "--grace-seconds", "20", "--keep-alive", "60"}, "fault_sigterm");
+  // The job is held running (RenderHold) until the test has seen the server
+  // drain, so "a job runs while the signal arrives" holds on any machine.
+  RenderHold hold;
+  ServerProcess server(std::vector<std::string>{"--render-threads", "1", "--grace-seconds", "20", "--keep-alive", "60"} +
+                           hold.args(),
+                       "fault_sigterm");
   std::vector<RawConn> idle;
   for (int i = 0; i < 300; ++i) {
     idle.emplace_back(server.port());
@@ -160,12 +170,16 @@ TEST(Faults, SigtermDrainsWithIdleConnectionsAndAnOpenStream) {
       return true;
     });
   });
-  while (json::parse(c.Get(("/v1/jobs/" + id).c_str())->body)["state"] == "queued") std::this_thread::sleep_for(5ms);
+  ASSERT_TRUE(wait_state(c, id, "running"));
   const auto t0 = Steady::now();
   server.signal(SIGTERM);
-  std::this_thread::sleep_for(50ms);
-  auto late = c.Post("/v1/jobs", small_scene(8, 8, 4), "text/plain");
-  if (late) expect_problem(late, 503);  // draining: the running job finishes, nothing new starts
+  // Draining: readiness turns off, the held job keeps the server up, nothing new starts.
+  for (auto until = Steady::now() + 20s; c.Get("/readyz")->status != 503 && Steady::now() < until;) {
+    std::this_thread::sleep_for(5ms);
+  }
+  EXPECT_EQ(c.Get("/readyz")->status, 503);
+  expect_problem(c.Post("/v1/jobs", small_scene(8, 8, 4), "text/plain"), 503);
+  hold.release();  // the running job finishes within the grace period
   watcher.join();
   const auto done = stream.find("event: done");
   ASSERT_NE(done, std::string::npos) << stream.substr(0, 500);

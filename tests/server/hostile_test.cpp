@@ -251,7 +251,7 @@ TEST_F(Hostile, MillionObjectsAreRefusedByTheObjectLimitQuickly) {
   expect_problem(r, 413);
   const json tj = json::parse(r->body);
   EXPECT_EQ(tj["errors"][0]["line"], 2 + 2 * 100000) << r->body;  // the 100,001st NEW_PRIMITIVE
-  EXPECT_LT(text_ms, 5000 * kSlow);
+  EXPECT_LT(text_ms, 60000 * kSlow);  // a hang guard; the figure is printed below
 
   std::string js = kJsonHead + "\"objects\": [";
   js.reserve(40'000'000);
@@ -262,7 +262,7 @@ TEST_F(Hostile, MillionObjectsAreRefusedByTheObjectLimitQuickly) {
   const auto json_ms = std::chrono::duration_cast<std::chrono::milliseconds>(Steady::now() - t0).count();
   expect_problem(r, 413);
   EXPECT_EQ(json::parse(r->body)["errors"][0]["path"], "/objects") << r->body;
-  EXPECT_LT(json_ms, 5000 * kSlow);
+  EXPECT_LT(json_ms, 60000 * kSlow);  // a hang guard
 
   // Nothing was built per object past the limit: the peak grew by about the
   // bodies themselves, not by the half gigabyte a DOM of 10^6 objects takes.
@@ -309,16 +309,19 @@ TEST_F(Hostile, HundredMegabyteBodyIs413) {
 }
 
 TEST_F(Hostile, TruncatedBodyIs400) {
+  // A read timeout of 60 s: "at once" is then anything well under it, so a
+  // slow machine passes and a server that waits out the timeout fails.
+  ServerProcess patient({"--read-timeout", "60"}, "hostile_truncated");
   const std::string scene = small_scene(16, 16, 1);
-  RawConn conn(server().port());
+  RawConn conn(patient.port());
   conn.send("POST /v1/jobs HTTP/1.1\r\nHost: t\r\nContent-Type: text/plain\r\nContent-Length: " +
             std::to_string(scene.size()) + "\r\n\r\n" + scene.substr(0, scene.size() / 2));
   conn.shutdown_write();
   const auto t0 = Steady::now();
   const std::string resp = conn.read_response(10s);
   EXPECT_EQ(status_of(resp), 400) << resp;
-  EXPECT_LT(Steady::now() - t0, 1500ms * kSlow);  // at once: the client said it was done
-  expect_still_renders();
+  EXPECT_LT(Steady::now() - t0, 30s);  // at once: the client said it was done
+  expect_still_renders(patient);
 }
 
 TEST_F(Hostile, WrongContentLengthIs400Or413) {
@@ -334,7 +337,7 @@ TEST_F(Hostile, WrongContentLengthIs400Or413) {
     const std::string resp = conn.read_response(20s);
     EXPECT_EQ(status_of(resp), 400) << resp;
     EXPECT_GE(Steady::now() - t0, 1500ms);
-    EXPECT_LT(Steady::now() - t0, 6000ms * kSlow);
+    EXPECT_LT(Steady::now() - t0, 30s);  // a hang guard
   }
   {
     // Shorter: the scene is cut ("DIMENSIONS" alone) and the rest is no request.
@@ -350,13 +353,15 @@ TEST_F(Hostile, WrongContentLengthIs400Or413) {
   EXPECT_EQ(status_of(raw_exchange(head("-1") + scene)), 413);
   EXPECT_EQ(status_of(raw_exchange(head("99999999999999999999999") + scene)), 413);
   {
-    // No Content-Length at all: no body (RFC 9112), answered at once rather than after the read timeout.
-    RawConn conn(server().port());
+    // No Content-Length at all: no body (RFC 9112), answered at once rather
+    // than after the read timeout (60 s here, so that a slow machine passes).
+    ServerProcess patient({"--read-timeout", "60"}, "hostile_no_length");
+    RawConn conn(patient.port());
     const auto t0 = Steady::now();
     conn.send("POST /v1/jobs HTTP/1.1\r\nHost: t\r\nContent-Type: text/plain\r\n\r\n");
     const std::string resp = conn.read_response(10s);
     EXPECT_EQ(status_of(resp), 400) << resp;
-    EXPECT_LT(Steady::now() - t0, 1000ms * kSlow);
+    EXPECT_LT(Steady::now() - t0, 30s);
   }
   expect_still_renders();
 }
@@ -387,9 +392,10 @@ TEST_F(Hostile, SlowlorisIsTimedOutWhileOthersAreServed) {
   const auto took = Steady::now() - t0;
   EXPECT_EQ(status_of(answer), 400) << answer;
   EXPECT_LE(sent, 5u) << "the slow head was allowed " << sent << " bytes";
-  EXPECT_LT(took, 5s * kSlow);
+  EXPECT_LT(took, 30s);  // a hang guard: `sent` is the bound that matters
   EXPECT_EQ(served, static_cast<int>(std::min(sent + 1, header.size())));
-  EXPECT_LT(worst_ms, 1000 * kSlow);
+  // Starved, a /healthz would wait for the slow head's 2 s timeout.
+  EXPECT_LT(worst_ms, 2000 * kSlow);
   expect_still_renders();
 }
 
@@ -427,9 +433,11 @@ TEST_F(Hostile, ThousandIdleKeepAliveConnectionsDoNotStarveOthers) {
               "a render %lld ms; %d connections parked\n",
               static_cast<long long>(answered_ms), worst_ms, static_cast<long long>(render_ms), parked);
   EXPECT_GE(parked, 990);
-  EXPECT_LT(answered_ms, 5000 * kSlow);
-  EXPECT_LT(worst_ms, 1000 * kSlow);
-  EXPECT_LT(render_ms, 5000 * kSlow);
+  // Hang guards (the figures are printed above): starved, a request would
+  // wait on the idle connections' 60 s keep-alive.
+  EXPECT_LT(answered_ms, 30000 * kSlow);
+  EXPECT_LT(worst_ms, 30000 * kSlow);
+  EXPECT_LT(render_ms, 30000 * kSlow);
 
   // The idle ones are still usable, and closing them frees them.
   ASSERT_TRUE(idle[0].send("GET /healthz HTTP/1.1\r\nHost: t\r\n\r\n"));

@@ -75,33 +75,34 @@ TEST(Load, TwoHundredSubmissionsFromSixteenThreads) {
 }
 
 TEST(Load, CancelWhileRunningFreesTheWorker) {
-  ServerProcess server({"--render-threads", "1"}, "load_cancel");
+  // The job is held running (RenderHold) until it is cancelled: running on any machine.
+  RenderHold hold;
+  ServerProcess server(std::vector<std::string>{"--render-threads", "1"} + hold.args(), "load_cancel");
   auto c = server.client();
-  auto r = c.Post("/v1/jobs", small_scene(3000, 2000, 1, 10), "text/plain");
+  auto r = c.Post("/v1/jobs", small_scene(300, 200, 1, 10), "text/plain");
   ASSERT_EQ(r->status, 202);
   const std::string id = json::parse(r->body)["id"];
-  for (int i = 0; i < 500; ++i) {
-    if (json::parse(c.Get(("/v1/jobs/" + id).c_str())->body)["state"] == "running") break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(wait_state(c, id, "running"));
   auto d = c.Delete(("/v1/jobs/" + id).c_str());
   ASSERT_EQ(d->status, 200);
   EXPECT_EQ(json::parse(d->body)["state"], "cancelled");
-  // The worker stops within a tile and takes the next job.
+  hold.release();
+  // The worker stops and takes the next job.
   auto next = c.Post("/v1/jobs", small_scene(32, 32, 2), "text/plain");
   ASSERT_EQ(next->status, 202);
   const json done = wait_terminal(c, json::parse(next->body)["id"], std::chrono::seconds(20));
   EXPECT_EQ(done["state"], "succeeded");
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
   const json cancelled = wait_terminal(c, id);
   EXPECT_EQ(cancelled["state"], "cancelled");
   expect_problem(c.Get(("/v1/jobs/" + id + "/image.png").c_str()), 409);
 }
 
 TEST(Load, SigtermDrainsWithoutResettingAcceptedRequests) {
-  ServerProcess server({"--render-threads", "1", "--grace-seconds", "20"}, "load_sigterm");
-  // Requests in flight when the signal arrives: synchronous renders that take a while.
+  // Requests in flight when the signal arrives: synchronous renders held
+  // (RenderHold) until the test has seen the server drain.
+  RenderHold hold;
+  ServerProcess server(std::vector<std::string>{"--render-threads", "1", "--grace-seconds", "20"} + hold.args(),
+                       "load_sigterm");
   std::atomic<int> ok{0}, failed{0};
   std::vector<std::thread> clients;
   for (int i = 0; i < 4; ++i) {
@@ -121,13 +122,15 @@ TEST(Load, SigtermDrainsWithoutResettingAcceptedRequests) {
   }
   const auto t0 = std::chrono::steady_clock::now();
   server.signal(SIGTERM);
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  // Draining: no new jobs, readiness off, status still served.
-  auto late = c.Post("/v1/jobs", small_scene(8, 8, 399), "text/plain");
-  if (late) {
-    expect_problem(late, 503);
-    EXPECT_EQ(c.Get("/readyz")->status, 503);
+  // Draining: readiness off, no new jobs, status still served.
+  for (auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+       c.Get("/readyz")->status != 503 && std::chrono::steady_clock::now() < until;) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+  EXPECT_EQ(c.Get("/readyz")->status, 503);
+  expect_problem(c.Post("/v1/jobs", small_scene(8, 8, 399), "text/plain"), 503);
+  EXPECT_EQ(c.Get("/v1/jobs")->status, 200);
+  hold.release();  // the four renders finish within the grace period
   for (auto& t : clients) t.join();
   EXPECT_EQ(ok.load(), 4);
   EXPECT_EQ(failed.load(), 0);
@@ -138,26 +141,37 @@ TEST(Load, SigtermDrainsWithoutResettingAcceptedRequests) {
 }
 
 TEST(Load, SigtermCancelsWhatTheGracePeriodCannotFinish) {
-  ServerProcess server({"--render-threads", "1", "--grace-seconds", "1"}, "load_grace");
+  // A render held (RenderHold) past the 1 s grace period: it cannot finish
+  // on any machine, so shutdown must cancel it.
+  RenderHold hold;
+  ServerProcess server(std::vector<std::string>{"--render-threads", "1", "--grace-seconds", "1"} + hold.args(),
+                       "load_grace");
   auto c = server.client();
-  auto r = c.Post("/v1/jobs", small_scene(4000, 3000, 1, 10), "text/plain");
+  auto r = c.Post("/v1/jobs", small_scene(64, 48, 1, 10), "text/plain");
   ASSERT_EQ(r->status, 202);
-  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(wait_state(c, json::parse(r->body)["id"], "running"));
   server.signal(SIGTERM);
-  const auto code = server.wait_exit(std::chrono::seconds(10));
-  ASSERT_TRUE(code.has_value());
+  // A hang guard only: the grace period is 1 s.
+  const auto code = server.wait_exit(std::chrono::seconds(30));
+  ASSERT_TRUE(code.has_value()) << "shutdown did not cancel the render it could not finish";
   EXPECT_EQ(*code, 0);
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(4));
+  EXPECT_TRUE(read_file(server.log_path()).find("cancelled") != std::string::npos) << read_file(server.log_path());
 }
 
 TEST(Load, RenderPastTheTimeLimitFailsAndFreesTheWorker) {
-  ServerProcess server({"--render-threads", "1", "--max-render-seconds", "1"}, "load_time_limit");
+  // The render is held (RenderHold) until the 1 s limit stops it: past the
+  // limit on any machine.
+  RenderHold hold;
+  ServerProcess server(std::vector<std::string>{"--render-threads", "1", "--max-render-seconds", "1"} + hold.args(),
+                       "load_time_limit");
   auto c = server.client();
-  auto r = c.Post("/v1/jobs", small_scene(4000, 3000, 1, 12), "text/plain");
+  auto r = c.Post("/v1/jobs", small_scene(64, 48, 1, 12), "text/plain");
   ASSERT_EQ(r->status, 202);
-  const json j = wait_terminal(c, json::parse(r->body)["id"], std::chrono::seconds(10));
+  const json j = wait_terminal(c, json::parse(r->body)["id"], std::chrono::seconds(60));
   EXPECT_EQ(j["state"], "failed");
+  ASSERT_TRUE(j["error"].is_object()) << j.dump();
   EXPECT_NE(j["error"]["detail"].get<std::string>().find("limit of 1 s"), std::string::npos) << j.dump();
+  hold.release();
   auto next = c.Post("/v1/jobs", small_scene(16, 16, 2), "text/plain");
   EXPECT_EQ(wait_terminal(c, json::parse(next->body)["id"])["state"], "succeeded");
 }

@@ -153,12 +153,15 @@ TEST(Progressive, SamplesAndSeedQueryOptionsAreCheckedAndBounded) {
 }
 
 TEST(Progressive, PreviewIs404UnknownAnd409QueuedAndTheFinalImageAfterSuccess) {
-  // One render worker on one thread: a long job holds it, so the next one stays queued.
-  ServerProcess server({"--render-threads", "1", "--render-workers", "1"}, "progressive_preview_rules");
+  // One render worker on one thread: a held job (RenderHold) occupies it, so the next one stays queued.
+  RenderHold hold;
+  ServerProcess server(std::vector<std::string>{"--render-threads", "1", "--render-workers", "1"} + hold.args(),
+                       "progressive_preview_rules");
   auto c = server.client();
   expect_problem(c.Get("/v1/jobs/nosuchjob/preview.png"), 404);
 
   const json blocker = submit(c, small_scene(640, 480, 302, 16), "?samples=4");
+  ASSERT_TRUE(wait_state(c, blocker["id"], "running"));
   const json queued = submit(c, small_scene(24, 16, 303));
   const std::string qid = queued["id"];
   auto r = c.Get(("/v1/jobs/" + qid + "/preview.png").c_str());
@@ -167,6 +170,7 @@ TEST(Progressive, PreviewIs404UnknownAnd409QueuedAndTheFinalImageAfterSuccess) {
   EXPECT_EQ(body["state"], "queued") << r->body;
 
   c.Delete(("/v1/jobs/" + blocker["id"].get<std::string>()).c_str());
+  hold.release();
   const json done = wait_terminal(c, qid);
   ASSERT_EQ(done["state"], "succeeded") << done.dump();
   auto pv = c.Get(("/v1/jobs/" + qid + "/preview.png").c_str());
@@ -180,7 +184,8 @@ TEST(Progressive, PreviewIs404UnknownAnd409QueuedAndTheFinalImageAfterSuccess) {
   ASSERT_TRUE(again);
   EXPECT_EQ(again->status, 304);
 
-  // A cancelled job has no preview: 409 with its state.
+  // A cancelled job has no preview: 409 with its state (held, so it cannot finish first).
+  hold.hold();
   const json cancelled = submit(c, small_scene(640, 480, 304, 16), "?samples=4");
   c.Delete(("/v1/jobs/" + cancelled["id"].get<std::string>()).c_str());
   auto cr = c.Get(("/v1/jobs/" + cancelled["id"].get<std::string>() + "/preview.png").c_str());

@@ -1,10 +1,15 @@
 #pragma once
 
+#include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
 #include <thread>
+#include <vector>
+
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 #include <httplib.h>
@@ -18,6 +23,56 @@ inline std::string read_file(const std::string& path) {
 }
 
 inline std::string data_file(const std::string& name) { return read_file(std::string(RT_TEST_DATA) + "/" + name); }
+
+// The gate of `rt-server --hold-renders-while FILE`: while it is held, every
+// render of that server waits before its first pixel (and a cancel, the time
+// limit or shutdown still stop it). Tests that need a job to stay running,
+// to outlast a time limit or to be cancelled mid-render use it instead of a
+// render they hope is slow. Held from construction until release() or the
+// end of the scope; hold() closes it again.
+class RenderHold {
+ public:
+  explicit RenderHold(double from = 0.0) {
+    static std::atomic<int> n{0};
+    const auto dir = std::filesystem::path(RT_TEST_ARTIFACTS) / "holds";
+    std::filesystem::create_directories(dir);
+    path_ = (dir / ("hold-" + std::to_string(::getpid()) + "-" + std::to_string(n++))).string();
+    hold(from);
+  }
+  ~RenderHold() { release(); }
+  RenderHold(const RenderHold&) = delete;
+  RenderHold& operator=(const RenderHold&) = delete;
+  // The server flags that make a server wait on this gate.
+  std::vector<std::string> args() const { return {"--hold-renders-while", path_}; }
+  // Holds renders before their first pixel, or (from > 0) once that share of their work is done.
+  void hold(double from = 0.0) { std::ofstream(path_) << from << "\n"; }
+  void release() {
+    std::error_code ec;
+    std::filesystem::remove(path_, ec);
+  }
+
+ private:
+  std::string path_;
+};
+
+// Appends `b` to `a` (server flags).
+inline std::vector<std::string> operator+(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+// Polls the job until its state is `state` (or the timeout passes, a guard
+// against a hang only); whether it got there.
+inline bool wait_state(httplib::Client& cli, const std::string& id, const std::string& state,
+                       std::chrono::seconds timeout = std::chrono::seconds(60)) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    auto r = cli.Get(("/v1/jobs/" + id).c_str());
+    if (r && r->status == 200 && nlohmann::json::parse(r->body)["state"] == state) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
 
 // A small whitted scene; `tag` changes the background so scenes differ (no sharing).
 inline std::string small_scene(int w = 64, int h = 48, int tag = 0, int depth = 4) {
