@@ -42,17 +42,17 @@
 #include <thread>
 #include <vector>
 
-#include "api/scene_text.h"
-#if __has_include("api/gltf_scene.h")
-#include "api/gltf_scene.h"
+#include "api/codecs/scene_text.h"
+#if __has_include("api/codecs/gltf/gltf_scene.h")
+#include "api/codecs/gltf/gltf_scene.h"
 #define RT_BENCH_GLTF 1
 #endif
 #include "bench/mesh_scenes.h"
 #include "bench/ray_recorder.h"
 #include "bench/trace_ours.h"
-#include "core/image_io.h"
-#include "core/renderer.h"
-#include "core/world.h"
+#include "core/image/image_io.h"
+#include "core/render/renderer.h"
+#include "core/accel/world.h"
 #ifdef RT_BENCH_EMBREE
 #include "bench/trace_embree.h"
 #endif

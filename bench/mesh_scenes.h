@@ -10,8 +10,8 @@
 
 #include <memory>
 
-#include "core/mesh.h"
-#include "core/scene.h"
+#include "core/geometry/mesh.h"
+#include "core/scene/scene.h"
 
 namespace rt::bench {
 

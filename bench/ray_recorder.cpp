@@ -4,9 +4,9 @@
 #include <array>
 #include <limits>
 
-#include "core/camera_rays.h"
-#include "core/query_log.h"
-#include "core/whitted_integrator.h"
+#include "core/render/camera_rays.h"
+#include "core/integrators/query_log.h"
+#include "core/integrators/whitted_integrator.h"
 
 namespace rt::bench {
 namespace {

@@ -6,7 +6,7 @@
 #include <limits>
 #include <vector>
 
-#include "core/ray.h"
+#include "core/geometry/ray.h"
 
 namespace rt::bench {
 

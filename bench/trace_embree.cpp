@@ -12,7 +12,7 @@
 
 #include <glm/gtc/quaternion.hpp>
 
-#include "core/shapes.h"
+#include "core/geometry/shapes.h"
 
 namespace rt::bench {
 namespace {

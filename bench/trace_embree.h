@@ -10,7 +10,7 @@
 #include <memory>
 
 #include "bench/ray_set.h"
-#include "core/scene.h"
+#include "core/scene/scene.h"
 
 namespace rt::bench {
 

@@ -2,7 +2,7 @@
 // Our World's intersect/occluded over a recorded ray set, one thread.
 
 #include "bench/ray_set.h"
-#include "core/world.h"
+#include "core/accel/world.h"
 
 namespace rt::bench {
 

@@ -12,7 +12,7 @@
 #
 # A listing for looking over the decoder, not a test: the models that must
 # decode and the errors the broken ones must give are pinned by
-# tests/api/gltf_scene_test.cpp. Exits 1 when a run failed, else 0.
+# tests/api/codecs/gltf/gltf_scene_test.cpp. Exits 1 when a run failed, else 0.
 # RT_RENDER names the binary (default: build/bin/rt-render; build the target
 # rt-render first).
 set -euo pipefail

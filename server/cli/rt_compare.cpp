@@ -15,11 +15,11 @@
 #include <string>
 #include <string_view>
 
-#include "core/flip.h"
-#include "core/integrator_name.h"
-#include "core/image_compare.h"
-#include "core/image_io.h"
-#include "core/pfm_decode.h"
+#include "core/metrics/flip.h"
+#include "core/integrators/integrator_name.h"
+#include "core/metrics/image_compare.h"
+#include "core/image/image_io.h"
+#include "core/image/pfm_decode.h"
 
 namespace {
 
@@ -66,7 +66,7 @@ std::optional<int> parse_args(int argc, char** argv, Args& a) {
       }
       a.threshold = t;
     } else if (s == "--tonemap") {
-      // Tone maps are named as integrators are (core/integrator_name.h);
+      // Tone maps are named as integrators are (core/integrators/integrator_name.h);
       // path renders tone-map as whitted ones do.
       const std::optional<rt::Integrator> t = rt::integrator_from_name(argv[++i]);
       if (!t) {

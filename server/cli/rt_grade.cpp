@@ -1,7 +1,7 @@
 // rt-grade: grade a course program the way the course's bot does.
 //   rt-grade --program ./run.sh --homework 2 --count 5 --seed S
 //            [--time-limit SECONDS] [--server URL] [--work-dir DIR] [--report FILE]
-// For each of COUNT random scenes (seeds S, S+1, ...; api/random_scene.h) it
+// For each of COUNT random scenes (seeds S, S+1, ...; api/grading/random_scene.h) it
 // renders the reference (in this process, or with --server by POST
 // /v1/render on a running rt-server), runs PROGRAM SCENE OUT.ppm in its own
 // process group with the time limit and its output captured, and judges OUT
@@ -29,11 +29,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "api/grading.h"
-#include "api/random_scene.h"
-#include "api/scene_text.h"
-#include "core/image_io.h"
-#include "core/renderer.h"
+#include "api/grading/grading.h"
+#include "api/grading/random_scene.h"
+#include "api/codecs/scene_text.h"
+#include "core/image/image_io.h"
+#include "core/render/renderer.h"
 #include "server/cli/program_run.h"
 
 namespace {

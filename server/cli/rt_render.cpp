@@ -20,10 +20,10 @@
 #include <string_view>
 #include <utility>
 
-#include "api/scene_codec.h"
-#include "core/image_io.h"
-#include "core/integrator_name.h"
-#include "core/renderer.h"
+#include "api/codecs/scene_codec.h"
+#include "core/image/image_io.h"
+#include "core/integrators/integrator_name.h"
+#include "core/render/renderer.h"
 
 namespace {
 

@@ -1,7 +1,7 @@
 // rt-scene: course scenes from the command line.
 //   rt-scene --random --homework 1|2|3|5 --seed S [-o FILE]
 // prints (or writes) a random scene in the course bot's style
-// (api/random_scene.h); the same seed gives the same bytes.
+// (api/grading/random_scene.h); the same seed gives the same bytes.
 
 #include <charconv>
 #include <cstdint>
@@ -11,7 +11,7 @@
 #include <string>
 #include <string_view>
 
-#include "api/random_scene.h"
+#include "api/grading/random_scene.h"
 
 namespace {
 

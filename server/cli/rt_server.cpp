@@ -19,7 +19,7 @@
 #include <memory>
 #include <thread>
 
-#include "api/http_api.h"
+#include "api/http/http_api.h"
 #include "server/http/config.h"
 #include "server/http/http_server.h"
 #include "server/jobs/local_job_service.h"

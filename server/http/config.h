@@ -6,7 +6,7 @@
 #include <optional>
 #include <string>
 
-#include "api/http_api.h"
+#include "api/http/http_api.h"
 #include "server/jobs/local_job_service.h"
 #include "server/http/log.h"
 #include "server/jobs/redis_job_service.h"

@@ -1,7 +1,7 @@
 #include "server/http/http_server.h"
 
-#include "api/http_api.h"
-#include "api/metric_text.h"
+#include "api/http/http_api.h"
+#include "api/http/metric_text.h"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>

@@ -2,8 +2,8 @@
 
 #include <cstdio>
 
-#include "api/job_json.h"
-#include "api/problem.h"
+#include "api/http/job_json.h"
+#include "api/http/problem.h"
 
 namespace rt::server {
 

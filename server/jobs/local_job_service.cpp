@@ -10,10 +10,10 @@
 
 #include <unistd.h>
 
-#include "core/image_io.h"
-#include "core/integrator_name.h"
-#include "core/pass_schedule.h"
-#include "core/renderer.h"
+#include "core/image/image_io.h"
+#include "core/integrators/integrator_name.h"
+#include "core/render/pass_schedule.h"
+#include "core/render/renderer.h"
 #include "server/jobs/preview_maker.h"
 
 namespace rt::server {

@@ -22,7 +22,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "api/job_service.h"
+#include "api/http/job_service.h"
 #include "server/jobs/preview_image.h"
 
 namespace rt::server {

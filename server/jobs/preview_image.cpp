@@ -4,8 +4,8 @@
 #include <array>
 #include <cstddef>
 
-#include "core/channel_table.h"
-#include "core/image_io.h"
+#include "core/image/channel_table.h"
+#include "core/image/image_io.h"
 
 namespace rt::server {
 

@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "api/job_service.h"
-#include "core/image.h"
-#include "core/renderer.h"
-#include "core/scene.h"
+#include "api/http/job_service.h"
+#include "core/image/image.h"
+#include "core/render/renderer.h"
+#include "core/scene/scene.h"
 
 namespace rt::server {
 

@@ -15,8 +15,8 @@
 #include <mutex>
 #include <vector>
 
-#include "core/image.h"
-#include "core/renderer.h"
+#include "core/image/image.h"
+#include "core/render/renderer.h"
 #include "server/jobs/preview_image.h"
 
 namespace rt::server {

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "core/image_io.h"
+#include "core/image/image_io.h"
 #include "server/jobs/redis_job_internal.h"
 #include "server/jobs/redis_lua.h"
 

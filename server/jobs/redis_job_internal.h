@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "core/renderer.h"
-#include "core/world.h"
+#include "core/render/renderer.h"
+#include "core/accel/world.h"
 #include "server/jobs/redis_job_service.h"
 
 namespace rt::server {

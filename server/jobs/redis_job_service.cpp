@@ -9,11 +9,11 @@
 #include <ctime>
 #include <random>
 
-#include "api/scene_json.h"
-#include "core/image_io.h"
-#include "core/integrator_name.h"
-#include "core/renderer.h"
-#include "core/world.h"
+#include "api/codecs/scene_json.h"
+#include "core/image/image_io.h"
+#include "core/integrators/integrator_name.h"
+#include "core/render/renderer.h"
+#include "core/accel/world.h"
 #include "server/jobs/redis_job_internal.h"
 #include "server/jobs/redis_lua.h"
 

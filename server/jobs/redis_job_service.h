@@ -83,7 +83,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "api/job_service.h"
+#include "api/http/job_service.h"
 #include "server/jobs/local_job_service.h"
 #include "server/jobs/redis_client.h"
 

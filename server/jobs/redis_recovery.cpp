@@ -4,7 +4,7 @@
 
 #include <algorithm>
 
-#include "core/integrator_name.h"
+#include "core/integrators/integrator_name.h"
 #include "server/jobs/redis_job_internal.h"
 #include "server/jobs/redis_lua.h"
 

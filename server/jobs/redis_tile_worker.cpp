@@ -6,9 +6,9 @@
 #include <cmath>
 #include <cstring>
 
-#include "api/scene_json.h"
-#include "core/image_io.h"
-#include "core/pixel_variance.h"
+#include "api/codecs/scene_json.h"
+#include "core/image/image_io.h"
+#include "core/render/pixel_variance.h"
 #include "server/jobs/redis_job_internal.h"
 #include "server/jobs/redis_lua.h"
 
@@ -113,7 +113,7 @@ bool RedisJobService::handle_tile(RedisClient& c, const std::string& consumer, c
   const int samples = std::max(1, ctx->scene.samples);
   // A tile is all of its pixels' samples in one render_rect, so its sums and
   // sums of squares are whole: the worker forms the mean and the variance of
-  // the mean itself (the same floats as render(), core/pixel_variance.h), and
+  // the mean itself (the same floats as render(), core/render/pixel_variance.h), and
   // with more than one sample a pixel the float32 tile carries 6 floats a
   // pixel: the mean's RGB, then the variance's RGB (fetch_result splits them).
   const std::size_t floats_per_pixel = samples > 1 ? 6 : 3;
@@ -133,7 +133,7 @@ bool RedisJobService::handle_tile(RedisClient& c, const std::string& consumer, c
     // not make the cluster cut every tile smaller.
     const double cpu0 = thread_cpu_ns();
     const auto t0 = Steady::now();
-    // All of the tile's samples, then their mean (core/renderer.h: the same
+    // All of the tile's samples, then their mean (core/render/renderer.h: the same
     // floats as render()).
     rs = render_rect(*ctx->world, ctx->options, rect, SampleRange{0, samples}, buf.data(),
                      static_cast<std::size_t>(w) * 3, &cut_tiles_, samples > 1 ? sq.data() : nullptr);

@@ -9,7 +9,7 @@
 // is exact where the PNG is not clipped and a fair approximation where it is
 // (255 means "at least the ACES white point"), so the first slider step
 // answers at once and the exact frame replaces it when the floats arrive.
-// The shader follows core/image.cpp (see tonemap.js); the GPU's pow() and the
+// The shader follows core/image/image.cpp (see tonemap.js); the GPU's pow() and the
 // conversion to 8 bits may differ from the server by one level in a channel,
 // which is why 0 EV shows the server's own PNG and not this canvas.
 

@@ -1,5 +1,5 @@
 // Tone mapping of the linear float result, done in the browser so that the
-// exposure slider needs no round trip. It follows core/image.cpp step by step
+// exposure slider needs no round trip. It follows core/image/image.cpp step by step
 // in float32 arithmetic (Math.fround), so that at exposure 0 the result equals
 // the server's PNG byte for byte:
 //   whitted: v * 2^exposure -> ACES fit x(2.51x+0.03)/(x(2.43x+0.59)+0.14)

@@ -1,6 +1,8 @@
-# The OpenAPI document and the scene JSON Schema (api/openapi.json, api/scene.schema.json): against the
+# The OpenAPI document and the scene JSON Schema (api/schemas/openapi.json, api/schemas/scene.schema.json): against the
 # route table and the JSON scene decoder (rt_openapi_tests), and through a real
 # JSON Schema validator, python3-jsonschema (validate_openapi.py).
+# (codecs/*_test.cpp and grading/random_scene_test.cpp are built into
+# rt_core_tests and rt_path_tests: tests/core/CMakeLists.txt.)
 
 # rt_api (job_to_json, problems) when the tree has it: the tests then also
 # check the bodies the server writes against their schemas.
@@ -11,13 +13,13 @@ if(TARGET rt_api)
   list(APPEND RT_OPENAPI_TEST_DEFS RT_HAVE_RT_API=1)
 endif()
 
-add_executable(rt_openapi_tests openapi_test.cpp)
+add_executable(rt_openapi_tests http/openapi_test.cpp)
 target_link_libraries(rt_openapi_tests PRIVATE GTest::gtest_main ${RT_OPENAPI_TEST_LIBS} rt_warnings)
 target_compile_definitions(rt_openapi_tests PRIVATE ${RT_OPENAPI_TEST_DEFS})
 gtest_discover_tests(rt_openapi_tests PROPERTIES TIMEOUT 60 LABELS api)
 
 # Writes the documents (and decodes scenes) for validate_openapi.py.
-add_executable(rt-dump-openapi dump_openapi.cpp)
+add_executable(rt-dump-openapi http/dump_openapi.cpp)
 target_link_libraries(rt-dump-openapi PRIVATE ${RT_OPENAPI_TEST_LIBS} rt_warnings)
 target_compile_definitions(rt-dump-openapi PRIVATE ${RT_OPENAPI_TEST_DEFS})
 set_target_properties(rt-dump-openapi PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
@@ -55,14 +57,14 @@ else()
 endif()
 
 # docs/API.md names exactly the routes of the OpenAPI document.
-add_executable(rt_api_guide_tests api_guide_test.cpp)
+add_executable(rt_api_guide_tests http/api_guide_test.cpp)
 target_link_libraries(rt_api_guide_tests PRIVATE GTest::gtest_main rt_scene_codecs rt_warnings)
 target_compile_definitions(rt_api_guide_tests PRIVATE RT_API_GUIDE="${PROJECT_SOURCE_DIR}/docs/API.md")
 gtest_discover_tests(rt_api_guide_tests TEST_PREFIX docs. PROPERTIES TIMEOUT 60 LABELS api)
 
-# The glTF decoder (api/gltf_scene.cpp): mapping, bad input, file access,
+# The glTF decoder (api/codecs/gltf/gltf_scene.cpp): mapping, bad input, file access,
 # and Debian's assimp-testmodels glTF2 files (skipped when not installed).
-add_executable(rt_gltf_tests gltf_scene_test.cpp ${PROJECT_SOURCE_DIR}/api/base64.cpp)
+add_executable(rt_gltf_tests codecs/gltf/gltf_scene_test.cpp ${PROJECT_SOURCE_DIR}/api/codecs/base64.cpp)
 target_link_libraries(rt_gltf_tests PRIVATE GTest::gtest_main rt_scene_codecs rt_warnings)
 target_compile_definitions(rt_gltf_tests PRIVATE RT_RENDER_BIN="$<TARGET_FILE:rt-render>")
 add_dependencies(rt_gltf_tests rt-render)

@@ -10,9 +10,9 @@
 #include <string>
 #include <string_view>
 
-#include "api/scene_decode.h"
-#include "api/scene_text.h"
-#include "core/limits.h"
+#include "api/codecs/scene_decode.h"
+#include "api/codecs/scene_text.h"
+#include "core/scene/limits.h"
 
 namespace rt::fuzz {
 

@@ -1,5 +1,5 @@
-// libFuzzer target: the glTF decoder (api/gltf_load.cpp, api/gltf_schema.cpp,
-// api/gltf_scene.cpp): GLB chunks, the JSON's types, accessors against their
+// libFuzzer target: the glTF decoder (api/codecs/gltf/gltf_load.cpp, api/codecs/gltf/gltf_schema.cpp,
+// api/codecs/gltf/gltf_scene.cpp): GLB chunks, the JSON's types, accessors against their
 // buffers, the node tree. Properties: errors and a scene are exclusive; no
 // file is ever looked up or opened (no resource directory, as over HTTP); an
 // accepted scene holds only what a World may read (every index in range,
@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "api/gltf_scene.h"
+#include "api/codecs/gltf/gltf_scene.h"
 #include "fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

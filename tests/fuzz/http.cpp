@@ -25,7 +25,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
-#include "api/http_api.h"
+#include "api/http/http_api.h"
 #include "fuzz_support.h"
 #include "server/jobs/local_job_service.h"
 

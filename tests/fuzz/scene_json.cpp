@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "api/scene_json.h"
+#include "api/codecs/scene_json.h"
 #include "fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

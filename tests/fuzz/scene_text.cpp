@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "api/scene_text.h"
+#include "api/codecs/scene_text.h"
 #include "fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

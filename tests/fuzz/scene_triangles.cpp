@@ -11,9 +11,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "api/scene_checks.h"
-#include "api/scene_json.h"
-#include "api/scene_text.h"
+#include "api/codecs/scene_checks.h"
+#include "api/codecs/scene_json.h"
+#include "api/codecs/scene_text.h"
 #include "fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -9,11 +9,11 @@
 #include <string_view>
 #include <vector>
 
-#include "api/job_service.h"
-#include "api/scene_codec.h"
-#include "core/image.h"
-#include "core/renderer.h"
-#include "core/world.h"
+#include "api/http/job_service.h"
+#include "api/codecs/scene_codec.h"
+#include "core/image/image.h"
+#include "core/render/renderer.h"
+#include "core/accel/world.h"
 #include "fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -9,7 +9,7 @@
 #include <thread>
 
 #include "cluster.h"
-#include "core/image_io.h"
+#include "core/image/image_io.h"
 
 namespace rt::test {
 namespace {

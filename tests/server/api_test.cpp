@@ -7,7 +7,7 @@
 #include <memory>
 #include <set>
 
-#include "core/image_io.h"
+#include "core/image/image_io.h"
 #include "server_process.h"
 #include "test_helpers.h"
 

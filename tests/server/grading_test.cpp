@@ -11,7 +11,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
-#include "core/image_io.h"
+#include "core/image/image_io.h"
 #include "server_process.h"
 #include "test_helpers.h"
 

@@ -7,7 +7,7 @@
 #include <thread>
 #include <vector>
 
-#include "core/image_io.h"
+#include "core/image/image_io.h"
 #include "raw_http.h"
 #include "server_process.h"
 #include "test_helpers.h"

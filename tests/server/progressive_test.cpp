@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "core/image_io.h"
+#include "core/image/image_io.h"
 #include "server_process.h"
 #include "test_helpers.h"
 
