@@ -12,6 +12,7 @@ add_library(rt_core STATIC
   image/image_thumbnail.cpp
   integrators/integrator_registry.cpp
   lights/light_sampler.cpp
+  lights/light_set.cpp
   render/pass_schedule.cpp
   metrics/noise_compare.cpp
   render/pixel_variance.cpp

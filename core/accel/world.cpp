@@ -27,6 +27,7 @@ World::World(const Scene& scene, Mode mode, TriangleBvh::Layout layout) : scene_
   triangle_wide16_ = triangle_wide_ && mode == Mode::best && lanes::avx512_available();
   lights_ = scene.lights;
   for (Light& l : lights_) l.direction = glm::normalize(l.direction);
+  light_set_ = std::make_unique<const LightSet>(scene, lights_);
 }
 
 }  // namespace rt

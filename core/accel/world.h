@@ -24,6 +24,7 @@
 #include "core/accel/ray_arrays.h"
 #include "core/scene/scene.h"
 #include "core/geometry/shapes.h"
+#include "core/lights/light_set.h"
 
 namespace rt {
 
@@ -108,6 +109,9 @@ class World {
   [[nodiscard]] const Scene& scene() const { return scene_; }
   // The scene's lights with unit directions.
   [[nodiscard]] const std::vector<Light>& lights() const { return lights_; }
+  // Every light of the scene behind the light seam (core/lights/light_set.h),
+  // built once with the World and shared by every render thread.
+  [[nodiscard]] const LightSet& light_set() const { return *light_set_; }
 
  private:
   // What a ray test reads of one object: 64 bytes, one cache line.
@@ -215,6 +219,7 @@ class World {
   std::vector<Block> blocks_;
   std::vector<Prim> prims_;  // lane l of block b is prims_[b * kLanes + l] (unused lanes are never hit)
   std::vector<Light> lights_;
+  std::unique_ptr<const LightSet> light_set_;  // built from lights_, last
 
   std::vector<std::unique_ptr<Mesh>> group_meshes_;          // triangle objects, world space
   std::vector<std::unique_ptr<TriangleBvh>> triangle_bvhs_;  // one per group and per Scene mesh used

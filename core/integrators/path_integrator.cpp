@@ -4,15 +4,14 @@
 
 #include <glm/geometric.hpp>
 
-#include "core/sampling/cosine_sampling.h"
-#include "core/materials/optics.h"
+#include "core/materials/bsdf.h"
 #include "core/sampling/rng.h"
 #include "core/accel/world.h"
 
 namespace rt {
 
 PathIntegrator::PathIntegrator(const World& world, const RenderOptions& options)
-    : world_(world), scene_(world.scene()), lights_(world.scene()), seed_(options.seed) {}
+    : world_(world), scene_(world.scene()), lights_(world.light_set().area()), seed_(options.seed) {}
 
 // Each bounce: the live paths' rays in one intersect_n; each hit adds its
 // emission times the path's throughput, then picks the next ray (or ends
@@ -51,53 +50,43 @@ void PathIntegrator::li_batch(const Ray* rays, const PixelSample* ids, int n, gl
       rng.seek(kFirstDimension + static_cast<std::uint32_t>(depth - 1) * kDimensionsPerBounce);
       const glm::vec3 d = rays_buf_[k].direction;
       glm::vec3 beta = throughput_[i];
+      // The material seam (core/materials/bsdf.h): a delta lobe is followed
+      // as sampled; any other lobe by the mixture of its own sampling and
+      // light sampling, weighted by the mixture's density (one-sample MIS,
+      // the balance heuristic of the two).
+      const Bsdf bsdf = make_bsdf(obj, *hit);
       Ray ray;
-      if (obj.material == Material::diffuse) {
-        const glm::vec3& nrm = hit->shading;  // lighting: the shading normal; offsets: the geometric one
+      if (bsdf.is_delta()) {
+        const BsdfSample s = bsdf.sample(d, rng.uniform(), glm::vec2(0.0f));
+        beta *= s.weight;
+        ray = spawn_ray(hit->point, s.wi, s.wi);
+      } else {
+        const glm::vec3& nrm = bsdf.normal();  // lighting: the shading normal; offsets: the geometric one
         const Ray probe = spawn_ray(hit->point, hit->normal, hit->normal);  // the origin every direction leaves from
         const float choice = rng.uniform();
         float u[4];
         for (float& v : u) v = rng.uniform();
         glm::vec3 w;
-        float weight;  // brdf * cos / pdf without the colour
         if (!mis) {
-          w = cosine_direction(nrm, u[2], u[3]);
-          weight = 1.0f;  // (1 / pi) cos / (cos / pi)
+          const BsdfSample s = bsdf.sample(d, 0.0f, glm::vec2(u[2], u[3]));
+          w = s.wi;
+          beta *= s.weight;
         } else {
           const bool towards_light = choice >= 0.5f;
-          w = towards_light ? lights_.sample(probe.origin, u) : cosine_direction(nrm, u[2], u[3]);
+          w = towards_light ? lights_.sample(probe.origin, u) : bsdf.sample(d, 0.0f, glm::vec2(u[2], u[3])).wi;
           const float cos_w = glm::dot(w, nrm);
           if (!(cos_w > 0.0f)) continue;  // below the surface: the term is 0
           const float light_pdf = lights_.pdf(probe.origin, w);
           // A direction aimed at a point on a light's silhouette can miss it
           // by a rounding (density 0 here) and still hit it in the World:
           // its exact density is unbounded there, so its weight is 0, not
-          // the cosine-only 2 (which made practice3_2's distant floor 3x too
+          // the BSDF-only 2 (which made practice3_2's distant floor 3x too
           // bright).
           if (towards_light && !(light_pdf > 0.0f)) continue;
-          const float pdf = 0.5f * cos_w * std::numbers::inv_pi_v<float> + 0.5f * light_pdf;
-          weight = cos_w * std::numbers::inv_pi_v<float> / pdf;
+          const float pdf = 0.5f * bsdf.pdf(w) + 0.5f * light_pdf;
+          beta *= bsdf.weight(w, pdf);
         }
-        beta *= obj.color * weight;
         ray = Ray{probe.origin, w};
-      } else if (obj.material == Material::metallic) {
-        const glm::vec3 r = optics::reflect(d, hit->shading);
-        beta *= obj.color;
-        ray = spawn_ray(hit->point, r, r);
-      } else {
-        // One of the two rays, reflection with probability R: the estimator
-        // R L_r / R + (1 - R) L_t / (1 - R) keeps the mean of Whitted's sum.
-        const float eta1 = hit->inside ? obj.ior : 1.0f;
-        const float eta2 = hit->inside ? 1.0f : obj.ior;
-        const optics::Refraction refr = optics::refract(d, hit->shading, eta1 / eta2);
-        const float u = rng.uniform();
-        if (refr.total_internal || u < optics::schlick(refr.cos_theta1, eta1, eta2)) {
-          const glm::vec3 r = optics::reflect(d, hit->shading);
-          ray = spawn_ray(hit->point, r, r);
-        } else {
-          if (!hit->inside) beta *= obj.color;
-          ray = spawn_ray(hit->point, refr.direction, refr.direction);
-        }
       }
       if (beta == glm::vec3(0.0f)) continue;
       throughput_[i] = beta;

@@ -17,7 +17,7 @@
 #include <glm/vec3.hpp>
 
 #include "core/geometry/hit.h"
-#include "core/lights/light_sampler.h"
+#include "core/lights/light_set.h"
 #include "core/integrators/radiance_integrator.h"
 
 namespace rt {
@@ -41,7 +41,7 @@ class PathIntegrator final : public RadianceIntegrator {
  private:
   const World& world_;
   const Scene& scene_;
-  LightSampler lights_;
+  const LightSampler& lights_;  // the area lights of the World's LightSet (the light seam)
   std::uint64_t seed_;
   bool light_sampling_ = true;
   std::uint64_t rays_ = 0;

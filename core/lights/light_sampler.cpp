@@ -11,7 +11,8 @@
 
 namespace rt {
 
-void LightSampler::add_triangle(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c) {
+void LightSampler::add_triangle(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c,
+                                const glm::vec3& emission) {
   const glm::vec3 n = glm::cross(b - a, c - a);
   const float twice_area = glm::length(n);
   if (!(twice_area > 0.0f) || !std::isfinite(twice_area)) return;  // never hit, never sampled
@@ -22,6 +23,8 @@ void LightSampler::add_triangle(const glm::vec3& a, const glm::vec3& b, const gl
   e.inv_size = c - a;
   e.inv_size2 = n / twice_area;  // unit normal
   e.inv_measure = 2.0f / twice_area;
+  e.area = 0.5f * twice_area;
+  e.emission = emission;
   lights_.push_back(e);
 }
 
@@ -31,7 +34,8 @@ LightSampler::LightSampler(const Scene& scene) {
     if (o.emission == glm::vec3(0.0f)) continue;
     if (o.shape == ShapeType::triangle) {
       const glm::mat3 r = glm::mat3_cast(glm::normalize(o.rotation));
-      add_triangle(o.position + r * o.vertices[0], o.position + r * o.vertices[1], o.position + r * o.vertices[2]);
+      add_triangle(o.position + r * o.vertices[0], o.position + r * o.vertices[1], o.position + r * o.vertices[2],
+                   o.emission);
       continue;
     }
     if (o.shape == ShapeType::mesh) {
@@ -49,7 +53,7 @@ LightSampler::LightSampler(const Scene& scene) {
           continue;
         }
         add_triangle(o.position + l * m.positions[m.indices[i]], o.position + l * m.positions[m.indices[i + 1]],
-                     o.position + l * m.positions[m.indices[i + 2]]);
+                     o.position + l * m.positions[m.indices[i + 2]], o.emission);
       }
       continue;
     }
@@ -62,6 +66,7 @@ LightSampler::LightSampler(const Scene& scene) {
     e.inv_size = 1.0f / o.size;
     e.inv_size2 = e.inv_size * e.inv_size;
     e.shape = o.shape;
+    e.emission = o.emission;
     const glm::vec3& s = o.size;
     if (o.shape == ShapeType::box) {
       // Each pair of faces normal to axis k has area 2 * (2 s_i)(2 s_j).
@@ -69,8 +74,13 @@ LightSampler::LightSampler(const Scene& scene) {
       e.face_cdf[0] = ax / sum;
       e.face_cdf[1] = (ax + ay) / sum;
       e.inv_measure = 1.0f / (8.0f * sum);
+      e.area = 8.0f * sum;
     } else {
       e.inv_measure = 1.0f / (4.0f * std::numbers::pi_v<float> * s.x * s.y * s.z);
+      // Thomsen: 4 pi ((a^p b^p + a^p c^p + b^p c^p) / 3)^(1/p), p = 1.6075.
+      constexpr float p = 1.6075f;
+      const float ap = std::pow(std::fabs(s.x), p), bp = std::pow(std::fabs(s.y), p), cp = std::pow(std::fabs(s.z), p);
+      e.area = 4.0f * std::numbers::pi_v<float> * std::pow((ap * bp + ap * cp + bp * cp) / 3.0f, 1.0f / p);
     }
     lights_.push_back(e);
   }
@@ -80,30 +90,39 @@ LightSampler::LightSampler(const Scene& scene) {
 glm::vec3 LightSampler::sample(const glm::vec3& x, const float u[4]) const {
   const std::size_t count = lights_.size();
   const auto i = std::min(static_cast<std::size_t>(u[0] * static_cast<float>(count)), count - 1);
+  return glm::normalize(point_on(i, u + 1) - x);
+}
+
+glm::vec3 LightSampler::point_on(std::size_t i, const float u[3]) const {
   const Emitter& e = lights_[i];
   glm::vec3 p;
   if (e.shape == ShapeType::triangle) {
-    // Uniform by area: a = 1 - sqrt(u2), b = sqrt(u2) (1 - u3), c = sqrt(u2) u3.
-    const float s = std::sqrt(u[2]);
-    return glm::normalize(e.position + (s * (1.0f - u[3])) * e.size + (s * u[3]) * e.inv_size - x);
+    // Uniform by area: a = 1 - sqrt(u1), b = sqrt(u1) (1 - u2), c = sqrt(u1) u2.
+    const float s = std::sqrt(u[1]);
+    return e.position + (s * (1.0f - u[2])) * e.size + (s * u[2]) * e.inv_size;
   }
   if (e.shape == ShapeType::box) {
-    // The face pair by area, then its side from what is left of u[1].
-    const int k = u[1] < e.face_cdf[0] ? 0 : u[1] < e.face_cdf[1] ? 1 : 2;
+    // The face pair by area, then its side from what is left of u[0].
+    const int k = u[0] < e.face_cdf[0] ? 0 : u[0] < e.face_cdf[1] ? 1 : 2;
     const float lo = k == 0 ? 0.0f : e.face_cdf[k - 1];
     const float hi = k == 2 ? 1.0f : e.face_cdf[k];
-    const float side = (u[1] - lo) < 0.5f * (hi - lo) ? -1.0f : 1.0f;
+    const float side = (u[0] - lo) < 0.5f * (hi - lo) ? -1.0f : 1.0f;
     const int a = (k + 1) % 3, b = (k + 2) % 3;
     p[k] = side * e.size[k];
-    p[a] = (2.0f * u[2] - 1.0f) * e.size[a];
-    p[b] = (2.0f * u[3] - 1.0f) * e.size[b];
+    p[a] = (2.0f * u[1] - 1.0f) * e.size[a];
+    p[b] = (2.0f * u[2] - 1.0f) * e.size[b];
   } else {
-    const float z = 1.0f - 2.0f * u[2];
+    const float z = 1.0f - 2.0f * u[1];
     const float r = std::sqrt(std::fmax(0.0f, 1.0f - z * z));
-    const glm::vec2 phi = unit_circle(u[3]);
+    const glm::vec2 phi = unit_circle(u[2]);
     p = e.size * glm::vec3(r * phi.x, r * phi.y, z);
   }
-  return glm::normalize(e.position + e.to_world * p - x);
+  return e.position + e.to_world * p;
+}
+
+float LightSampler::pdf_of(std::size_t i, const glm::vec3& x, const glm::vec3& d) const {
+  const Emitter& e = lights_[i];
+  return pdf_one(e, e.to_local * (x - e.position), e.to_local * d);
 }
 
 // In object space (a rotation keeps lengths and angles). A box point's

@@ -37,6 +37,17 @@ class LightSampler {
   // from x: 0 when the ray (x, d) misses every light.
   [[nodiscard]] float pdf(const glm::vec3& x, const glm::vec3& d) const;
 
+  // One light's parts of the above (the light seam's per-light queries,
+  // core/lights/light_set.h): light e's point for u[0] (the box face),
+  // u[1], u[2] (the point), as sample() draws it; the density of sampling
+  // light e alone (per steradian, from x along unit d); its emitted
+  // radiance, its area, and whether it emits from both sides (a triangle).
+  [[nodiscard]] glm::vec3 point_on(std::size_t e, const float u[3]) const;
+  [[nodiscard]] float pdf_of(std::size_t e, const glm::vec3& x, const glm::vec3& d) const;
+  [[nodiscard]] const glm::vec3& emission(std::size_t e) const { return lights_[e].emission; }
+  [[nodiscard]] float area(std::size_t e) const { return lights_[e].area; }
+  [[nodiscard]] bool two_sided(std::size_t e) const { return lights_[e].shape == ShapeType::triangle; }
+
  private:
   // Triangles: position = A, size = B - A, inv_size = C - A, inv_size2 =
   // the unit normal, inv_measure = 1 / area (world space, to_local = I).
@@ -53,8 +64,10 @@ class LightSampler {
     float face_cdf[2] = {0.0f, 0.0f};
     // Box: 1 / surface area; ellipsoid: 1 / (4 pi rx ry rz).
     float inv_measure = 0.0f;
+    float area = 0.0f;           // surface area (an ellipsoid's by Thomsen's approximation, within 1.1 %)
+    glm::vec3 emission{0.0f};    // Le, the object's
   };
-  void add_triangle(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c);
+  void add_triangle(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c, const glm::vec3& emission);
   [[nodiscard]] static float pdf_one(const Emitter& e, const glm::vec3& o, const glm::vec3& d);
 
   std::vector<Emitter> lights_;

@@ -14,6 +14,8 @@ add_executable(rt_core_tests
   render/identity_test.cpp
   image/image_io_test.cpp
   lights/light_sample_lanes_test.cpp
+  lights/light_set_test.cpp
+  materials/bsdf_test.cpp
   geometry/mesh_image_test.cpp
   image/png_filter_test.cpp
   geometry/property_test.cpp
