@@ -11,16 +11,16 @@ import { withApp, openApp, pickExample, waitForState, screenshot, examplesDir, c
 
 const T = 'preview';
 
-test('a long render shows previews that refine before done', { timeout: 170000 }, async (t) => {
+test('a long render shows previews that refine before done', { timeout: 170000 }, async () => {
   await withApp({ serverArgs: ['--render-threads', '1'] }, async ({ page, url }) => {
-    // A server without progressive jobs (the progressive branch not merged) has no
-    // links.preview in a job's status: say so and skip, rather than fail on a missing feature.
+    // Every job's status links its preview (docs/API.md): a server without it is a
+    // regression, and fails here rather than in the page below.
     const probe = await fetch(url + '/v1/jobs', { method: 'POST', headers: { 'Content-Type': 'text/plain' },
       body: readFileSync(path.join(examplesDir, 'practice1.txt'), 'utf8').replace('DIMENSIONS 640 480', 'DIMENSIONS 8 8') });
-    if (!(await probe.json()).links?.preview) {
-      t.skip('this rt-server has no previews (no links.preview in a job status)');
-      return;
-    }
+    assert.equal(probe.status, 202, 'the probe job is accepted');
+    const status = await probe.json();
+    assert.match(String(status.links?.preview), new RegExp(`^/v1/jobs/${status.id}/preview\\.png$`),
+      `a job status links its preview: ${JSON.stringify(status.links)}`);
     // count preview.png fetches in flight (the page's own fetch, wrapped before it loads)
     await page.addInitScript(() => {
       window.__previewFetch = { now: 0, max: 0, total: 0 };
