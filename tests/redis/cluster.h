@@ -143,6 +143,31 @@ inline long long pending_of(server::RedisClient& c, pid_t pid) {
   return pending;
 }
 
+// Kills `worker` (SIGKILL) at a moment it holds a tile, so that a test of
+// reclaiming or of the delivery limit always has a killed worker's tile to
+// deal with (a worker is between tiles for about a millisecond of each): the
+// worker is stopped (SIGSTOP) and killed if a tile is pending on it, else let
+// go on (SIGCONT) and caught again a moment later. The tiles it held; 0 only
+// when the guard, a hang guard, ran out.
+inline long long kill9_holding_a_tile(server::RedisClient& c, Child& worker,
+                                      std::chrono::seconds guard = std::chrono::seconds(30)) {
+  const pid_t pid = worker.pid();
+  const auto deadline = std::chrono::steady_clock::now() + guard;
+  while (std::chrono::steady_clock::now() < deadline) {
+    ::kill(pid, SIGSTOP);
+    int status = 0;
+    waitpid(pid, &status, WUNTRACED);  // stopped: its tiles stay as they are while we look
+    const long long held = pending_of(c, pid);
+    if (held > 0) {
+      worker.kill9();
+      return held;
+    }
+    ::kill(pid, SIGCONT);
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return 0;
+}
+
 // A `rt-server --worker-only` process.
 inline std::unique_ptr<Child> start_worker(const RedisServer& redis, std::vector<std::string> extra, const std::string& name) {
   std::vector<std::string> argv = {RT_SERVER_BIN, "--worker-only", "--redis", redis.url()};

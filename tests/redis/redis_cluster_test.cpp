@@ -188,16 +188,13 @@ TEST(RedisCluster, WorkerKilledMidJobStillSucceedsWithIdenticalBytes) {
   ASSERT_FALSE(id.empty());
   const json mid = poll_progress(cb, id, 0.25, std::chrono::seconds(60));
   ASSERT_EQ(mid["state"], "running") << mid.dump();
-  // Kill it while it holds a tile (it is between tiles for a millisecond or so of every tile).
+  // Kill it while it holds a tile: the dead consumer stays in the group with it.
   auto rc = redis.client();
-  const pid_t victim = w1->pid();
-  for (const auto until = Clock::now() + std::chrono::seconds(5); pending_of(rc, victim) == 0 && Clock::now() < until;) {
-  }
   const double p = mid["progress"];
   const double before = seconds_since(t0);
-  w1->kill9();
+  const long long held = kill9_holding_a_tile(rc, *w1);
   const auto t_kill = Clock::now();
-  const long long held = pending_of(rc, victim);  // the dead consumer stays in the group with its tile
+  ASSERT_GT(held, 0) << "the worker was never caught holding a tile";
   const json done = poll_terminal(cb, id, std::chrono::seconds(60));
   const double after = seconds_since(t_kill);
   ASSERT_EQ(done["state"], "succeeded") << done.dump();
@@ -205,11 +202,7 @@ TEST(RedisCluster, WorkerKilledMidJobStillSucceedsWithIdenticalBytes) {
   // One worker does the rest at half the pace; the killed worker's tile waits out the idle time.
   const double rest_alone = (1.0 - p) * before / p * 2.0;
   EXPECT_LT(after, 2.0 * rest_alone + 0.5 + 3.0) << "progress " << p << " after " << before << " s";
-  if (held > 0) {
-    EXPECT_TRUE(log_has(w2->log_path(), "tile_reclaimed")) << "the surviving worker reclaimed nothing";
-  } else {
-    std::cout << "note: the worker finished its tile just before the kill; nothing to reclaim\n";
-  }
+  EXPECT_TRUE(log_has(w2->log_path(), "tile_reclaimed")) << "the surviving worker reclaimed nothing";
 }
 
 TEST(RedisCluster, AcceptingServerKilledJobStillFinishesOnTheOther) {
@@ -254,17 +247,8 @@ TEST(RedisCluster, TileDeliveredTooOftenFailsItsJobWithAClearError) {
   const json mid = poll_progress(ca, id, 0.2, std::chrono::seconds(60));
   ASSERT_EQ(mid["state"], "running") << mid.dump();
   auto rc = redis.client();
-  const pid_t victim = w1->pid();
-  for (const auto until = Clock::now() + std::chrono::seconds(5); pending_of(rc, victim) == 0 && Clock::now() < until;) {
-  }
-  w1->kill9();
-  const long long held = pending_of(rc, victim);
+  ASSERT_GT(kill9_holding_a_tile(rc, *w1), 0) << "the worker was never caught holding a tile";
   const json done = poll_terminal(ca, id, std::chrono::seconds(30));
-  if (held == 0) {
-    std::cout << "note: the worker finished its tile just before the kill; nothing to fail\n";
-    EXPECT_EQ(done["state"], "succeeded") << done.dump();
-    return;
-  }
   ASSERT_EQ(done["state"], "failed") << done.dump();
   const std::string detail = done["error"]["detail"];
   EXPECT_NE(detail.find("delivered"), std::string::npos) << detail;
