@@ -223,7 +223,7 @@ void bench_samples(const std::string& name, const rt::Scene& base, int runs, int
   rt::RenderOptions options;
   options.threads = threads;
   rt::RenderStats stats;
-  const double one_ms = median_ms(runs, [&] { (void)rt::render(base, options, {}, nullptr, &stats); });
+  const double one_ms = median_ms(runs, [&] { (void)rt::render(base, options, {.stats = &stats}); });
   rt::Scene scene = base;
   scene.samples = 16;
   int passes = 0;
@@ -232,8 +232,8 @@ void bench_samples(const std::string& name, const rt::Scene& base, int runs, int
   // ratio of runs that shared the machine's load (paired_ms).
   rt::RenderStats progressive_stats;
   const PairedTimes pair = paired_ms(
-      runs, [&] { (void)rt::render(scene, options, {}, nullptr, &stats); },
-      [&] { (void)rt::render(scene, options, {}, nullptr, &progressive_stats, on_pass); });
+      runs, [&] { (void)rt::render(scene, options, {.stats = &stats}); },
+      [&] { (void)rt::render(scene, options, {.stats = &progressive_stats, .on_pass = on_pass}); });
   const double single_ms = pair.a_ms, progressive_ms = pair.b_ms;
   results.push_back(Result{name, "ours-samples16", threads, single_ms, stats.rays, {}});
   print_result(results.back());
@@ -428,7 +428,7 @@ int main(int argc, char** argv) {
       rt::RenderOptions options;
       options.threads = threads;
       rt::RenderStats stats;
-      const double ms = median_ms(render_runs, [&] { last = rt::render(scene, options, {}, nullptr, &stats); });
+      const double ms = median_ms(render_runs, [&] { last = rt::render(scene, options, {.stats = &stats}); });
       results.push_back(Result{bs.name, "ours", threads, ms, stats.rays, {}});
       print_result(results.back());
       frame_rays = stats.rays;

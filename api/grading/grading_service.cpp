@@ -31,21 +31,146 @@ const char* case_state_name(CaseState s) {
 
 Problem bad(std::string detail) { return Problem{ErrorKind::bad_request, std::move(detail), nlohmann::json::object()}; }
 
+// One case of a grading.
+struct GradingCase {
+  nlohmann::json scene_info;              // where the scene came from
+  std::optional<Image8> candidate;
+  std::string candidate_png;              // the candidate as PNG, for side-by-side views
+  std::optional<SubmitRequest> to_submit;  // decoded, not yet accepted (queue full)
+  std::string job_id;
+  CaseState state = CaseState::pending;
+  std::string reason;                      // failed / not graded: why
+  nlohmann::json errors;                   // a bad scene's issues
+  std::optional<CaseVerdict> verdict;
+  bool noisy = false;                      // path-traced: judged by the reference's noise
+};
+
+// The problem with the grading document's top level, if any.
+std::optional<Problem> check_document(const nlohmann::json& doc) {
+  if (!doc.is_object()) return bad("the grading must be a JSON object with \"cases\"");
+  for (const auto& [key, v] : doc.items()) {
+    if (key != "cases" && key != "policy") return bad("/" + key + ": unknown key (cases, policy)");
+  }
+  const auto cases_it = doc.find("cases");
+  if (cases_it == doc.end() || !cases_it->is_array() || cases_it->empty()) {
+    return bad("/cases: must be a non-empty array");
+  }
+  if (cases_it->size() > GradingService::kMaxCases) {
+    return Problem{ErrorKind::payload_too_large,
+                   "/cases: at most " + std::to_string(GradingService::kMaxCases) + " cases a grading",
+                   nlohmann::json::object()};
+  }
+  return std::nullopt;
+}
+
+// A case's scene as text, and where it came from.
+struct CaseScene {
+  std::string text;
+  nlohmann::json info;
+};
+
+// The scene of case `c` (at JSON pointer `at`, index i): text or JSON
+// (string or object), a generated one, or the part "scene<i>".
+std::variant<CaseScene, Problem> case_scene(const nlohmann::json& c, const std::string& at, std::size_t i,
+                                            const std::map<std::string, std::string>& parts) {
+  const auto part_scene = parts.find("scene" + std::to_string(i));
+  if (c.contains("random")) {
+    const nlohmann::json& r = c["random"];
+    if (!r.is_object() || !r.contains("homework") || !r["homework"].is_number_integer() ||
+        !r.contains("seed") || !r["seed"].is_number_unsigned()) {
+      return bad(at + "/random: must be {\"homework\": 1|2|3|5, \"seed\": non-negative integer}");
+    }
+    const auto hw = r["homework"].get<std::int64_t>();
+    const auto seed = r["seed"].get<std::uint64_t>();
+    const auto text = random_scene(static_cast<int>(std::clamp<std::int64_t>(hw, -1, 1000)), seed);
+    if (!text) return bad(at + "/random/homework: must be 1, 2, 3 or 5");
+    return CaseScene{*text,
+                     {{"source", "random"}, {"homework", hw}, {"seed", seed},
+                      {"generator_version", kRandomSceneVersion},
+                      {"url", "/v1/scenes/random?homework=" + std::to_string(hw) + "&seed=" + std::to_string(seed)}}};
+  }
+  if (c.contains("scene")) {
+    const nlohmann::json& s = c["scene"];
+    if (s.is_string()) return CaseScene{s.get<std::string>(), {{"source", "inline"}}};
+    if (s.is_object()) return CaseScene{s.dump(), {{"source", "inline"}}};
+    return bad(at + "/scene: must be a scene (course text or JSON object)");
+  }
+  if (part_scene != parts.end()) return CaseScene{part_scene->second, {{"source", "part"}, {"part", part_scene->first}}};
+  return bad(at + ": needs \"scene\" or \"random\" (or a part scene" + std::to_string(i) + ")");
+}
+
+// The candidate image's bytes of case `c`: base64 in JSON, or raw bytes in
+// the part "image<i>"; nullopt when there is none. The problem when the
+// base64 is not.
+std::variant<std::optional<std::string>, Problem> case_image(const nlohmann::json& c, const std::string& at,
+                                                             std::size_t i,
+                                                             const std::map<std::string, std::string>& parts) {
+  const auto part_image = parts.find("image" + std::to_string(i));
+  if (c.contains("image")) {
+    if (!c["image"].is_string()) return bad(at + "/image: must be a base64 PNG or PPM");
+    std::optional<std::string> bytes = base64_decode(c["image"].get<std::string>());
+    if (!bytes) return bad(at + "/image: is not valid base64");
+    return bytes;
+  }
+  if (part_image != parts.end()) return std::optional<std::string>(part_image->second);
+  return std::optional<std::string>();
+}
+
+// The case of a scene and a candidate image: from here on, what is wrong
+// fails the case, not the grading. A case that can be graded gets the
+// reference's job to submit.
+GradingCase make_case(CaseScene scene, const std::optional<std::string>& image_bytes, const DecodeOptions& opt,
+                      std::int64_t max_pixels) {
+  GradingCase k;
+  k.scene_info = std::move(scene.info);
+  SceneDecode d = decode_scene(scene.text, sniff_encoding(scene.text), opt);
+  if (!image_bytes) {
+    k.state = CaseState::failed;
+    k.reason = "no candidate image";
+  } else {
+    DecodeResult img = decode_image(*image_bytes, max_pixels);
+    if (!img.image) {
+      k.state = CaseState::failed;
+      k.reason = "candidate image: " + img.error;
+    } else {
+      k.candidate_png = encode_png(*img.image);
+      k.candidate = std::move(img.image);
+    }
+  }
+  if (!d.ok()) {
+    k.state = CaseState::failed;
+    k.reason = "scene: " + (d.errors.empty() ? std::string("does not decode") : describe(d.errors.front()));
+    k.errors = nlohmann::json::array();
+    for (const auto& e : d.errors) k.errors.push_back(issue_to_json(e));
+  } else if (d.scene->integrator == Integrator::path && d.scene->samples <= 1) {
+    k.state = CaseState::not_graded;
+    k.reason = "a path-traced scene of one sample a pixel has no noise estimate to grade by (SAMPLES 2 or more)";
+  } else if (k.state == CaseState::pending) {
+    k.noisy = d.scene->integrator == Integrator::path;
+    SubmitRequest req;
+    req.key = scene_key(*d.scene, req.options);
+    req.scene = std::move(*d.scene);
+    req.warnings = std::move(d.warnings);
+    k.to_submit = std::move(req);
+  }
+  return k;
+}
+
+// A grading id: unique within the process (by `counter`) and not guessable
+// from the previous one.
+std::string grading_id(std::uint64_t counter) {
+  static thread_local std::mt19937_64 gen{std::random_device{}()};
+  const std::uint64_t r = mix64(gen() ^ counter);
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string id = "g";
+  for (int b = 0; b < 16; ++b) id += kHex[(r >> (b * 4)) & 15];
+  return id;
+}
+
 }  // namespace
 
 struct GradingService::Grading {
-  struct Case {
-    nlohmann::json scene_info;              // where the scene came from
-    std::optional<Image8> candidate;
-    std::string candidate_png;              // the candidate as PNG, for side-by-side views
-    std::optional<SubmitRequest> to_submit;  // decoded, not yet accepted (queue full)
-    std::string job_id;
-    CaseState state = CaseState::pending;
-    std::string reason;                      // failed / not graded: why
-    nlohmann::json errors;                   // a bad scene's issues
-    std::optional<CaseVerdict> verdict;
-    bool noisy = false;                      // path-traced: judged by the reference's noise
-  };
+  using Case = GradingCase;
   std::mutex mutex;
   std::string id;
   GradingPolicy policy;
@@ -62,119 +187,35 @@ GradingService::~GradingService() = default;
 
 std::variant<std::string, Problem> GradingService::create(const nlohmann::json& doc,
                                                           const std::map<std::string, std::string>& parts) {
-  if (!doc.is_object()) return bad("the grading must be a JSON object with \"cases\"");
-  for (const auto& [key, v] : doc.items()) {
-    if (key != "cases" && key != "policy") return bad("/" + key + ": unknown key (cases, policy)");
-  }
-  const auto cases_it = doc.find("cases");
-  if (cases_it == doc.end() || !cases_it->is_array() || cases_it->empty()) {
-    return bad("/cases: must be a non-empty array");
-  }
-  if (cases_it->size() > kMaxCases) {
-    return Problem{ErrorKind::payload_too_large,
-                   "/cases: at most " + std::to_string(kMaxCases) + " cases a grading", nlohmann::json::object()};
-  }
+  if (std::optional<Problem> p = check_document(doc)) return std::move(*p);
   PolicyParse pp = parse_policy(doc.value("policy", nlohmann::json()), "/policy");
   if (!pp.error.empty()) return bad(pp.error);
 
+  const nlohmann::json& cases = doc.at("cases");
   auto g = std::make_shared<Grading>();
   g->policy = pp.policy;
   DecodeOptions opt;
   opt.limits = limits_;
-  for (std::size_t i = 0; i < cases_it->size(); ++i) {
-    const nlohmann::json& c = (*cases_it)[i];
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const nlohmann::json& c = cases[i];
     const std::string at = "/cases/" + std::to_string(i);
     if (!c.is_object()) return bad(at + ": must be an object");
     for (const auto& [key, v] : c.items()) {
       if (key != "scene" && key != "random" && key != "image") return bad(at + "/" + key + ": unknown key (scene, random, image)");
     }
-    Grading::Case k;
-    // The scene: text or JSON (string or object), a generated one, or a part.
-    std::optional<std::string> scene_text;
-    const auto part_scene = parts.find("scene" + std::to_string(i));
-    if (c.contains("random")) {
-      const nlohmann::json& r = c["random"];
-      if (!r.is_object() || !r.contains("homework") || !r["homework"].is_number_integer() ||
-          !r.contains("seed") || !r["seed"].is_number_unsigned()) {
-        return bad(at + "/random: must be {\"homework\": 1|2|3|5, \"seed\": non-negative integer}");
-      }
-      const auto hw = r["homework"].get<std::int64_t>();
-      const auto seed = r["seed"].get<std::uint64_t>();
-      const auto text = random_scene(static_cast<int>(std::clamp<std::int64_t>(hw, -1, 1000)), seed);
-      if (!text) return bad(at + "/random/homework: must be 1, 2, 3 or 5");
-      scene_text = *text;
-      k.scene_info = {{"source", "random"}, {"homework", hw}, {"seed", seed},
-                      {"generator_version", kRandomSceneVersion},
-                      {"url", "/v1/scenes/random?homework=" + std::to_string(hw) + "&seed=" + std::to_string(seed)}};
-    } else if (c.contains("scene")) {
-      const nlohmann::json& s = c["scene"];
-      if (s.is_string()) scene_text = s.get<std::string>();
-      else if (s.is_object()) scene_text = s.dump();
-      else return bad(at + "/scene: must be a scene (course text or JSON object)");
-      k.scene_info = {{"source", "inline"}};
-    } else if (part_scene != parts.end()) {
-      scene_text = part_scene->second;
-      k.scene_info = {{"source", "part"}, {"part", part_scene->first}};
-    } else {
-      return bad(at + ": needs \"scene\" or \"random\" (or a part scene" + std::to_string(i) + ")");
-    }
-    // The candidate: base64 in JSON, or raw bytes in a part.
-    std::optional<std::string> image_bytes;
-    const auto part_image = parts.find("image" + std::to_string(i));
-    if (c.contains("image")) {
-      if (!c["image"].is_string()) return bad(at + "/image: must be a base64 PNG or PPM");
-      image_bytes = base64_decode(c["image"].get<std::string>());
-      if (!image_bytes) return bad(at + "/image: is not valid base64");
-    } else if (part_image != parts.end()) {
-      image_bytes = part_image->second;
-    }
-
-    // From here on, what is wrong fails the case, not the grading.
-    SceneDecode d = decode_scene(*scene_text, sniff_encoding(*scene_text), opt);
-    if (!image_bytes) {
-      k.state = CaseState::failed;
-      k.reason = "no candidate image";
-    } else {
-      DecodeResult img = decode_image(*image_bytes, max_pixels_);
-      if (!img.image) {
-        k.state = CaseState::failed;
-        k.reason = "candidate image: " + img.error;
-      } else {
-        k.candidate_png = encode_png(*img.image);
-        k.candidate = std::move(img.image);
-      }
-    }
-    if (!d.ok()) {
-      k.state = CaseState::failed;
-      k.reason = "scene: " + (d.errors.empty() ? std::string("does not decode") : describe(d.errors.front()));
-      k.errors = nlohmann::json::array();
-      for (const auto& e : d.errors) k.errors.push_back(issue_to_json(e));
-    } else if (d.scene->integrator == Integrator::path && d.scene->samples <= 1) {
-      k.state = CaseState::not_graded;
-      k.reason = "a path-traced scene of one sample a pixel has no noise estimate to grade by (SAMPLES 2 or more)";
-    } else if (k.state == CaseState::pending) {
-      k.noisy = d.scene->integrator == Integrator::path;
-      SubmitRequest req;
-      req.key = scene_key(*d.scene, req.options);
-      req.scene = std::move(*d.scene);
-      req.warnings = std::move(d.warnings);
-      k.to_submit = std::move(req);
-    }
-    g->cases.push_back(std::move(k));
+    std::variant<CaseScene, Problem> scene = case_scene(c, at, i, parts);
+    if (Problem* p = std::get_if<Problem>(&scene)) return std::move(*p);
+    std::variant<std::optional<std::string>, Problem> image = case_image(c, at, i, parts);
+    if (Problem* p = std::get_if<Problem>(&image)) return std::move(*p);
+    g->cases.push_back(make_case(std::get<CaseScene>(std::move(scene)), std::get<0>(image), opt, max_pixels_));
   }
 
   {
     std::lock_guard lock(mutex_);
     ++counter_;
-    // Unique within the process and not guessable from the previous one.
-    static thread_local std::mt19937_64 gen{std::random_device{}()};
-    const std::uint64_t r = mix64(gen() ^ counter_);
-    static constexpr char kHex[] = "0123456789abcdef";
-    std::string id = "g";
-    for (int b = 0; b < 16; ++b) id += kHex[(r >> (b * 4)) & 15];
-    g->id = id;
-    gradings_[id] = g;
-    order_.push_back(id);
+    g->id = grading_id(counter_);
+    gradings_[g->id] = g;
+    order_.push_back(g->id);
     while (order_.size() > kMaxGradings) {
       gradings_.erase(order_.front());
       order_.erase(order_.begin());
@@ -213,7 +254,7 @@ void GradingService::advance(Grading& g) {
         continue;  // queue full: try again on the next look
       }
     }
-    const StatusLookup l = jobs_.status(c.job_id);
+    const JobLookup l = jobs_.status(c.job_id);
     if (l.lookup != Lookup::found || !l.status) {
       c.state = CaseState::failed;
       c.reason = "the reference job " + c.job_id + " is gone";
@@ -228,7 +269,7 @@ void GradingService::advance(Grading& g) {
                  (l.status->error ? ": " + l.status->error->detail : "");
       continue;
     }
-    const ResultLookup res = jobs_.result(c.job_id);
+    const JobLookup res = jobs_.result(c.job_id);
     if (res.lookup != Lookup::found || !res.result) {
       c.state = CaseState::failed;
       c.reason = "the reference image of job " + c.job_id + " is gone";

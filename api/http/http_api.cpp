@@ -15,6 +15,7 @@
 #include <regex>
 #include <string_view>
 #include <tuple>
+#include <variant>
 #include <utility>
 #include <vector>
 
@@ -182,6 +183,102 @@ struct StreamCursor {
 std::string gone_event(const std::string& id, StreamCursor& c) {
   c.finished = true;
   return sse_event("done", c.seen + 1, {{"id", id}, {"state", "gone"}});
+}
+
+// The scene encoding of a submission's Content-Type.
+std::variant<SceneEncoding, Problem> scene_encoding(const Request& req) {
+  const std::string mt = media_type(req);
+  if (mt == "application/json") return SceneEncoding::json;
+  if (mt == "text/plain") return SceneEncoding::text;
+  if (mt == "model/gltf-binary" || mt == "model/gltf+json") return SceneEncoding::gltf;
+  return problem(ErrorKind::unsupported_media_type,
+                 "Content-Type must be application/json (JSON scene), text/plain (course text scene), "
+                 "model/gltf-binary (GLB) or model/gltf+json (glTF with data: URIs), not '" +
+                     mt.substr(0, 100) + "'");
+}
+
+// ?strict=: lenient or strict scene reading.
+std::optional<Problem> parse_strict(const Request& req, DecodeOptions& opt) {
+  if (!req.has_param("strict")) return std::nullopt;
+  const auto v = parse_flag(req.get_param_value("strict"));
+  if (!v) {
+    return problem(ErrorKind::bad_request, std::string("strict must be ") + std::string(kFlagSpellings) + ", not '" +
+                                               req.get_param_value("strict").substr(0, 40) + "'");
+  }
+  opt.strict = *v;
+  return std::nullopt;
+}
+
+std::optional<Problem> parse_depth_limit_color(const Request& req, RenderOptions& ro) {
+  if (!req.has_param("depth_limit_color")) return std::nullopt;
+  const std::string v = req.get_param_value("depth_limit_color");
+  if (v == "background") ro.depth_limit_color = DepthLimitColor::background;
+  else if (v == "black") ro.depth_limit_color = DepthLimitColor::black;
+  else return problem(ErrorKind::bad_request, "depth_limit_color must be background or black");
+  return std::nullopt;
+}
+
+// ?samples=: overrides the scene's SAMPLES.
+std::optional<Problem> parse_samples(const Request& req, const SceneLimits& limits, DecodeOptions& opt) {
+  if (!req.has_param("samples")) return std::nullopt;
+  const std::optional<std::int64_t> samples = parse_int(req.get_param_value("samples"));
+  if (!samples || *samples < 1) return problem(ErrorKind::bad_request, "samples must be an integer of at least 1");
+  if (*samples > limits.max_samples) {
+    return problem(ErrorKind::payload_too_large, "samples " + std::to_string(*samples) + " exceeds the limit of " +
+                                                     std::to_string(limits.max_samples));
+  }
+  opt.overrides.samples = static_cast<int>(*samples);
+  return std::nullopt;
+}
+
+std::optional<Problem> parse_seed(const Request& req, RenderOptions& ro) {
+  if (!req.has_param("seed")) return std::nullopt;
+  const std::string v = req.get_param_value("seed");
+  std::uint64_t seed = 0;
+  const auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), seed);
+  if (v.empty() || ec != std::errc() || p != v.data() + v.size()) {
+    return problem(ErrorKind::bad_request, "seed must be an integer from 0 to 18446744073709551615");
+  }
+  ro.seed = seed;
+  return std::nullopt;
+}
+
+// The image size and ray depth a glTF needs (the other encodings: overrides).
+std::optional<Problem> parse_size_overrides(const Request& req, const SceneLimits& limits, DecodeOptions& opt) {
+  for (const auto& [name, limit, slot] :
+       {std::tuple{"width", limits.max_width, &opt.overrides.width},
+        std::tuple{"height", limits.max_height, &opt.overrides.height},
+        std::tuple{"ray_depth", limits.max_ray_depth, &opt.overrides.ray_depth}}) {
+    if (!req.has_param(name)) continue;
+    const auto v = parse_int(req.get_param_value(name));
+    if (!v || *v < 1) return problem(ErrorKind::bad_request, std::string(name) + " must be an integer of at least 1");
+    if (*v > limit) {
+      return problem(ErrorKind::payload_too_large, std::string(name) + " " + std::to_string(*v) +
+                                                       " exceeds the limit of " + std::to_string(limit));
+    }
+    *slot = static_cast<int>(*v);
+  }
+  return std::nullopt;
+}
+
+std::optional<Problem> parse_integrator(const Request& req, DecodeOptions& opt) {
+  if (!req.has_param("integrator")) return std::nullopt;
+  const auto integrator = integrator_from_name(req.get_param_value("integrator"));
+  if (!integrator) return problem(ErrorKind::bad_request, "integrator must be whitted, flat or path");
+  opt.overrides.integrator = *integrator;
+  return std::nullopt;
+}
+
+// A submission's query parameters into the decode and render options, in
+// this order; the problem with the first one that is wrong.
+std::optional<Problem> parse_render_query(const Request& req, const SceneLimits& limits, DecodeOptions& opt,
+                                          RenderOptions& ro) {
+  if (auto p = parse_strict(req, opt)) return p;
+  if (auto p = parse_depth_limit_color(req, ro)) return p;
+  if (auto p = parse_samples(req, limits, opt)) return p;
+  if (auto p = parse_seed(req, ro)) return p;
+  if (auto p = parse_size_overrides(req, limits, opt)) return p;
+  return parse_integrator(req, opt);
 }
 
 }  // namespace
@@ -471,90 +568,17 @@ struct HttpApi::Impl {
 
   Submission parse_submission(const Request& req) {
     Submission s;
-    const std::string mt = media_type(req);
-    SceneEncoding enc;
-    if (mt == "application/json") enc = SceneEncoding::json;
-    else if (mt == "text/plain") enc = SceneEncoding::text;
-    else if (mt == "model/gltf-binary" || mt == "model/gltf+json") enc = SceneEncoding::gltf;
-    else {
-      s.problem = problem(ErrorKind::unsupported_media_type,
-                          "Content-Type must be application/json (JSON scene), text/plain (course text scene), "
-                          "model/gltf-binary (GLB) or model/gltf+json (glTF with data: URIs), not '" +
-                              mt.substr(0, 100) + "'");
+    const std::variant<SceneEncoding, Problem> enc = scene_encoding(req);
+    if (const Problem* p = std::get_if<Problem>(&enc)) {
+      s.problem = *p;
       return s;
     }
     DecodeOptions opt;
     opt.limits = cfg.limits;
-    if (req.has_param("strict")) {
-      const auto v = parse_flag(req.get_param_value("strict"));
-      if (!v) {
-        s.problem = problem(ErrorKind::bad_request, std::string("strict must be ") + std::string(kFlagSpellings) +
-                                                        ", not '" + req.get_param_value("strict").substr(0, 40) + "'");
-        return s;
-      }
-      opt.strict = *v;
-    }
     RenderOptions ro;
-    if (req.has_param("depth_limit_color")) {
-      const std::string v = req.get_param_value("depth_limit_color");
-      if (v == "background") ro.depth_limit_color = DepthLimitColor::background;
-      else if (v == "black") ro.depth_limit_color = DepthLimitColor::black;
-      else {
-        s.problem = problem(ErrorKind::bad_request, "depth_limit_color must be background or black");
-        return s;
-      }
-    }
-    std::optional<std::int64_t> samples;
-    if (req.has_param("samples")) {
-      samples = parse_int(req.get_param_value("samples"));
-      if (!samples || *samples < 1) {
-        s.problem = problem(ErrorKind::bad_request, "samples must be an integer of at least 1");
-        return s;
-      }
-      if (*samples > cfg.limits.max_samples) {
-        s.problem = problem(ErrorKind::payload_too_large, "samples " + std::to_string(*samples) +
-                                                              " exceeds the limit of " + std::to_string(cfg.limits.max_samples));
-        return s;
-      }
-    }
-    if (req.has_param("seed")) {
-      const std::string v = req.get_param_value("seed");
-      std::uint64_t seed = 0;
-      const auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), seed);
-      if (v.empty() || ec != std::errc() || p != v.data() + v.size()) {
-        s.problem = problem(ErrorKind::bad_request, "seed must be an integer from 0 to 18446744073709551615");
-        return s;
-      }
-      ro.seed = seed;
-    }
-    if (samples) opt.overrides.samples = static_cast<int>(*samples);  // the query overrides the scene's SAMPLES
-    // The image size and ray depth a glTF needs (the other encodings: overrides).
-    for (const auto& [name, limit, slot] :
-         {std::tuple{"width", cfg.limits.max_width, &opt.overrides.width},
-          std::tuple{"height", cfg.limits.max_height, &opt.overrides.height},
-          std::tuple{"ray_depth", cfg.limits.max_ray_depth, &opt.overrides.ray_depth}}) {
-      if (!req.has_param(name)) continue;
-      const auto v = parse_int(req.get_param_value(name));
-      if (!v || *v < 1) {
-        s.problem = problem(ErrorKind::bad_request, std::string(name) + " must be an integer of at least 1");
-        return s;
-      }
-      if (*v > limit) {
-        s.problem = problem(ErrorKind::payload_too_large, std::string(name) + " " + std::to_string(*v) +
-                                                              " exceeds the limit of " + std::to_string(limit));
-        return s;
-      }
-      *slot = static_cast<int>(*v);
-    }
-    if (req.has_param("integrator")) {
-      const auto integrator = integrator_from_name(req.get_param_value("integrator"));
-      if (!integrator) {
-        s.problem = problem(ErrorKind::bad_request, "integrator must be whitted, flat or path");
-        return s;
-      }
-      opt.overrides.integrator = *integrator;
-    }
-    SceneDecode d = decode_scene(req.body, enc, opt);
+    s.problem = parse_render_query(req, cfg.limits, opt, ro);
+    if (s.problem) return s;
+    SceneDecode d = decode_scene(req.body, std::get<SceneEncoding>(enc), opt);
     if (!d.ok()) {
       s.problem = scene_problem(d);
       return s;
@@ -635,21 +659,21 @@ struct HttpApi::Impl {
 
   void get_job(const Request& req, Response& res) {
     const std::string id = req.matches[1];
-    const StatusLookup l = jobs.status(id);
+    const JobLookup l = jobs.status(id);
     if (missing(res, l.lookup, id)) return;
     send_json(res, 200, job_to_json(*l.status));
   }
 
   void delete_job(const Request& req, Response& res) {
     const std::string id = req.matches[1];
-    const StatusLookup l = jobs.cancel(id);
+    const JobLookup l = jobs.cancel(id);
     if (missing(res, l.lookup, id)) return;
     send_json(res, 200, job_to_json(*l.status));
   }
 
   // The job's result, or the problem written (404, 410, 409 with state).
   std::shared_ptr<const RenderResult> result_or_problem(const std::string& id, Response& res, JobStatus* status) {
-    ResultLookup l = jobs.result(id);
+    JobLookup l = jobs.result(id);
     if (missing(res, l.lookup, id)) return nullptr;
     if (l.lookup == Lookup::not_ready) {
       Problem p = problem(ErrorKind::conflict, "job " + id + " is " + to_string(l.status->state) + ", not succeeded");
@@ -762,7 +786,7 @@ struct HttpApi::Impl {
   // state: it never will), else as the image routes (409 until it succeeded).
   void get_variance(const Request& req, Response& res) {
     const std::string id = req.matches[1];
-    const StatusLookup l = jobs.status(id);
+    const JobLookup l = jobs.status(id);
     if (missing(res, l.lookup, id)) return;
     if (l.status->samples <= 1) {
       Problem p = problem(ErrorKind::not_found, "job " + id + " renders one sample a pixel, which has no variance "
@@ -846,7 +870,7 @@ struct HttpApi::Impl {
 
   void events(const Request& req, Response& res) {
     const std::string id = req.matches[1];
-    const StatusLookup l = jobs.status(id);
+    const JobLookup l = jobs.status(id);
     if (missing(res, l.lookup, id)) return;
     struct Stream {
       std::optional<JobState> state;
@@ -860,7 +884,7 @@ struct HttpApi::Impl {
     start_event_stream(
         req, res,
         [this, id, s = std::make_shared<Stream>()](StreamCursor& c, bool first, std::string& out) {
-          StatusLookup now;
+          JobLookup now;
           if (first) {
             now = jobs.status(id);
           } else {
@@ -973,7 +997,7 @@ struct HttpApi::Impl {
   // image.png answers before success; the final image once it succeeded.
   void get_preview(const Request& req, Response& res) {
     const std::string id = req.matches[1];
-    const PreviewLookup l = jobs.preview(id);
+    const JobLookup l = jobs.preview(id);
     if (missing(res, l.lookup, id)) return;
     if (l.lookup != Lookup::found || !l.preview || !l.preview->png) {
       const JobState state = l.status ? l.status->state : JobState::queued;
@@ -1006,7 +1030,7 @@ struct HttpApi::Impl {
 
   void get_flip_map(const Request& req, Response& res) {
     const std::string id = req.matches[1];
-    const StatusLookup l = jobs.status(id);
+    const JobLookup l = jobs.status(id);
     if (missing(res, l.lookup, id)) return;
     std::lock_guard lock(flip_mutex);
     const auto it = std::find_if(flip_maps.begin(), flip_maps.end(), [&](const auto& e) { return e.first == id; });
@@ -1125,7 +1149,7 @@ struct HttpApi::Impl {
 
   void get_diff(const Request& req, Response& res) {
     const std::string id = req.matches[1];
-    const StatusLookup l = jobs.status(id);
+    const JobLookup l = jobs.status(id);
     if (missing(res, l.lookup, id)) return;
     auto png = jobs.diff(id);
     if (!png) return write_problem(res, problem(ErrorKind::not_found, "job " + id + " has not been compared yet"));
@@ -1155,7 +1179,7 @@ struct HttpApi::Impl {
     while (!is_terminal(st->state)) {
       const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Steady::now());
       if (left.count() <= 0) break;
-      const StatusLookup l = jobs.wait_for_change(id, st->version, left);
+      const JobLookup l = jobs.wait_for_change(id, st->version, left);
       if (l.lookup != Lookup::found || !l.status) break;
       st = l.status;
     }

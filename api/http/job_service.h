@@ -3,6 +3,7 @@
 // implementation lives in server/; a shared one (Redis) can stand behind the
 // same interface, so the routes never know which one serves them.
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -103,24 +104,22 @@ struct Preview {
   std::uint64_t seq = 0; // JobStatus::preview_seq it was made at
 };
 
-// Where a job stands when a client asks for its result.
+// Where a job stands when a client asks for it.
 enum class Lookup : std::uint8_t { found, unknown, gone, not_ready };
 
-struct ResultLookup {
+// What a lookup of one job asks for: its status alone, or with its result
+// or its latest preview.
+enum class Want : std::uint8_t { status, result, preview };
+
+// The answer to a lookup (and to cancel() and wait_for_change(), which
+// answer with the status).
+struct JobLookup {
+  // found, unknown or gone; with Want::result also not_ready (not succeeded),
+  // with Want::preview also not_ready (no pass done yet, or failed or cancelled).
   Lookup lookup = Lookup::unknown;
-  std::optional<JobStatus> status;                 // found, not_ready
-  std::shared_ptr<const RenderResult> result;      // found
-};
-
-struct PreviewLookup {
-  Lookup lookup = Lookup::unknown;             // found, unknown, gone, not_ready (no pass done yet)
-  std::optional<JobStatus> status;             // found, not_ready
-  std::shared_ptr<const Preview> preview;      // found
-};
-
-struct StatusLookup {
-  Lookup lookup = Lookup::unknown;  // found, unknown or gone
-  std::optional<JobStatus> status;
+  std::optional<JobStatus> status{};             // found, not_ready, and gone while the record is kept
+  std::shared_ptr<const RenderResult> result{};  // found, with Want::result
+  std::shared_ptr<const Preview> preview{};      // found, with Want::preview
 };
 
 struct QueueStats {
@@ -147,37 +146,50 @@ class ServiceUnavailable : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The interface both job services implement: the in-process queue
+// (server/jobs/local_job_service.h) and the shared one on Redis
+// (server/jobs/redis_job_service.h). The virtual members are what differs
+// between them; the rest is written once here, on top of them.
 class JobService {
  public:
   virtual ~JobService() = default;
 
   virtual SubmitResult submit(SubmitRequest request) = 0;
-  [[nodiscard]] virtual StatusLookup status(const std::string& id) = 0;
+  // The status of a job, with its result or its latest preview when `what`
+  // asks for one (see status(), result() and preview()).
+  [[nodiscard]] virtual JobLookup lookup(const std::string& id, Want what) = 0;
   // Newest first.
   [[nodiscard]] virtual std::vector<JobStatus> list(std::size_t limit, std::optional<JobState> state) = 0;
   // Cancels a queued or running job, or deletes a finished job's result.
-  virtual StatusLookup cancel(const std::string& id) = 0;
-  [[nodiscard]] virtual ResultLookup result(const std::string& id) = 0;
-  // The latest preview while the job runs (not_ready before its first one),
-  // the final image once it succeeded; not_ready when it failed or was
-  // cancelled.
-  [[nodiscard]] virtual PreviewLookup preview(const std::string& id) = 0;
+  virtual JobLookup cancel(const std::string& id) = 0;
   // Blocks until the job's version exceeds `seen` or the timeout passes; the
   // status then (nullopt when the job is unknown or gone).
-  virtual StatusLookup wait_for_change(const std::string& id, std::uint64_t seen,
-                                       std::chrono::milliseconds timeout) = 0;
+  virtual JobLookup wait_for_change(const std::string& id, std::uint64_t seen, std::chrono::milliseconds timeout) = 0;
   // The diff image of the job's last comparison.
   virtual void set_diff(const std::string& id, std::string png) = 0;
   [[nodiscard]] virtual std::optional<std::string> diff(const std::string& id) = 0;
 
   [[nodiscard]] virtual QueueStats stats() = 0;
-  // Stops taking jobs: submit() answers shutting_down from now on.
-  virtual void begin_drain() = 0;
-  [[nodiscard]] virtual bool draining() const = 0;
   // Waits until nothing is queued or running, up to the deadline; true if idle.
   virtual bool wait_idle(std::chrono::steady_clock::time_point deadline) = 0;
-  // Cancels every queued and running render and waits for the workers to stop.
+  // Cancels every queued and running render and waits for the workers to
+  // stop; drains first (begin_drain()).
   virtual void cancel_all_and_stop() = 0;
+
+  [[nodiscard]] JobLookup status(const std::string& id) { return lookup(id, Want::status); }
+  // The finished images once the job succeeded (not_ready before).
+  [[nodiscard]] JobLookup result(const std::string& id) { return lookup(id, Want::result); }
+  // The latest preview while the job runs (not_ready before its first one),
+  // the final image once it succeeded; not_ready when it failed or was
+  // cancelled.
+  [[nodiscard]] JobLookup preview(const std::string& id) { return lookup(id, Want::preview); }
+
+  // Stops taking jobs: submit() answers shutting_down from now on. Thread-safe.
+  void begin_drain() { draining_.store(true); }
+  [[nodiscard]] bool draining() const { return draining_.load(); }
+
+ private:
+  std::atomic<bool> draining_{false};
 };
 
 // The key identical submissions share: SHA-256 of the canonical JSON scene,

@@ -155,117 +155,185 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
   return stats;
 }
 
-HdrImage render(const Scene& scene, const RenderOptions& options, const ProgressFn& progress,
-                const std::atomic<bool>* cancel, RenderStats* stats, const PassFn& on_pass, const TileFn& on_tile,
-                HdrImage* variance) {
-  const auto start = std::chrono::steady_clock::now();
+namespace {
+
+// An image of width x height whose framebuffer is allocated but not written.
+HdrImage unwritten_image(int width, int height) {
   HdrImage img;
-  img.width = scene.width;
-  img.height = scene.height;
-  allocate_framebuffer(img.rgb, static_cast<std::size_t>(scene.width) * scene.height * 3);
+  img.width = width;
+  img.height = height;
+  allocate_framebuffer(img.rgb, static_cast<std::size_t>(width) * height * 3);
+  return img;
+}
 
-  const World world(scene);
-  const int tile = std::max(1, options.tile_size);
-  const TileGrid grid{tile, (scene.width + tile - 1) / tile, (scene.height + tile - 1) / tile};
+// options.threads, or one a hardware thread, but no more than there are tiles.
+int thread_count(const RenderOptions& options, int tiles) {
+  const int threads = options.threads > 0 ? options.threads
+                                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return std::clamp(threads, 1, std::max(1, tiles));
+}
 
-  int threads = options.threads > 0 ? options.threads
-                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = std::clamp(threads, 1, std::max(1, grid.count()));
+// Runs fn on `threads` threads, the calling thread one of them, and waits for all.
+template <class Fn>
+void run_on_threads(int threads, const Fn& fn) {
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(threads - 1));
+  for (int i = 1; i < threads; ++i) pool.emplace_back(fn);
+  fn();
+  for (auto& th : pool) th.join();
+}
 
-  const int samples = std::max(1, scene.samples);
-  // The squares beside the sums, only when asked for and meaningful.
-  FloatBuffer sum_sq;
-  const bool want_variance = variance != nullptr && samples > 1;
-  if (want_variance) allocate_framebuffer(sum_sq, img.rgb.size());
-  // Without a listener there is nothing to show between passes: one pass.
-  const std::vector<int> schedule = on_pass ? pass_schedule(samples) : std::vector<int>{samples};
-  // Progress in tile-samples, scaled so that the total fits an int.
-  const long long total_work = static_cast<long long>(grid.count()) * samples;
-  const long long work_scale = total_work / INT_MAX + 1;
+// One call of render(): the framebuffers, the tile grid, the pass schedule
+// and the counters that its threads share.
+class TiledRender {
+ public:
+  TiledRender(const Scene& scene, const RenderOptions& options, const RenderHooks& hooks)
+      : start_(std::chrono::steady_clock::now()),
+        scene_(scene),
+        options_(options),
+        hooks_(hooks),
+        img_(unwritten_image(scene.width, scene.height)),
+        world_(scene),
+        grid_(tile_grid(scene, options)),
+        threads_(thread_count(options, grid_.count())),
+        samples_(std::max(1, scene.samples)),
+        want_variance_(hooks.variance != nullptr && samples_ > 1),
+        // Without a listener there is nothing to show between passes: one pass.
+        schedule_(hooks.on_pass ? pass_schedule(samples_) : std::vector<int>{samples_}),
+        total_work_(static_cast<long long>(grid_.count()) * samples_),
+        work_scale_(total_work_ / INT_MAX + 1) {
+    // The squares beside the sums, only when asked for and meaningful.
+    if (want_variance_) allocate_framebuffer(sum_sq_, img_.rgb.size());
+    if (hooks.variance != nullptr) *hooks.variance = HdrImage{};
+  }
 
-  std::atomic<long long> work_done{0};
-  std::atomic<std::uint64_t> rays{0};
-  std::atomic<bool> stopped{false};
-  bool divided = false;
-  HdrImage mean;  // the mean so far of a pass before the last (with on_pass)
-  if (variance != nullptr) *variance = HdrImage{};
-  // From the sums of all the samples: before the in-place division by their count.
-  auto finish_variance = [&] {
-    if (!want_variance) return;
-    variance->width = img.width;
-    variance->height = img.height;
-    variance->rgb.resize(sum_sq.size());
-    variance_of_mean(img.rgb.data(), sum_sq.data(), sum_sq.size(), samples, variance->rgb.data());
-  };
+  // Renders every pass, then divides the sums by the sample count.
+  HdrImage run() {
+    bool divided = false;
+    int samples_done = 0;
+    for (std::size_t pass = 0; pass < schedule_.size(); ++pass) {
+      const SampleRange range{samples_done, schedule_[pass] - samples_done};
+      const bool show_mean = hooks_.on_pass && schedule_[pass] != samples_;
+      render_pass(range, show_mean);
+      samples_done = schedule_[pass];
+      if (stopped_.load()) break;
+      if (!hooks_.on_pass) continue;
+      const PassInfo info{static_cast<int>(pass) + 1, static_cast<int>(schedule_.size()), samples_done, samples_};
+      if (samples_done == samples_) {
+        finish_variance();
+        divide(img_.rgb, samples_, img_.rgb);
+        divided = true;
+        hooks_.on_pass(info, img_);
+      } else {
+        hooks_.on_pass(info, mean_);  // every tile divided its pixels into it
+      }
+    }
+    if (!divided) {
+      if (!stopped_.load()) finish_variance();
+      divide(img_.rgb, samples_, img_.rgb);
+    }
+    write_stats();
+    return std::move(img_);
+  }
 
-  int samples_done = 0;
-  for (std::size_t pass = 0; pass < schedule.size(); ++pass) {
-    const SampleRange range{samples_done, schedule[pass] - samples_done};
-    const bool show_mean = on_pass && schedule[pass] != samples;
-    if (show_mean && mean.rgb.empty()) {
+ private:
+  static TileGrid tile_grid(const Scene& scene, const RenderOptions& options) {
+    const int tile = std::max(1, options.tile_size);
+    return TileGrid{tile, (scene.width + tile - 1) / tile, (scene.height + tile - 1) / tile};
+  }
+
+  // The pixels of tile t (tiles in row-major order), clipped to the image.
+  [[nodiscard]] PixelRect tile_rect(int t) const {
+    PixelRect rect;
+    rect.x0 = (t % grid_.cols) * grid_.size;
+    rect.y0 = (t / grid_.cols) * grid_.size;
+    rect.x1 = std::min(rect.x0 + grid_.size, scene_.width);
+    rect.y1 = std::min(rect.y0 + grid_.size, scene_.height);
+    return rect;
+  }
+
+  // Samples `range` of every tile, on every thread; with show_mean (a pass
+  // before the last one, shown to on_pass), also their mean into mean_.
+  void render_pass(SampleRange range, bool show_mean) {
+    if (show_mean && mean_.rgb.empty()) {
       // One buffer for every pass's mean, first touched by the tiles.
-      mean.width = img.width;
-      mean.height = img.height;
-      allocate_framebuffer(mean.rgb, img.rgb.size());
+      mean_ = unwritten_image(img_.width, img_.height);
     }
     std::atomic<int> next{0};
-    auto worker = [&] {
-      for (;;) {
-        const int t = next.fetch_add(1, std::memory_order_relaxed);
-        if (t >= grid.count()) break;
-        PixelRect rect;
-        rect.x0 = (t % grid.cols) * tile;
-        rect.y0 = (t / grid.cols) * tile;
-        rect.x1 = std::min(rect.x0 + tile, scene.width);
-        rect.y1 = std::min(rect.y0 + tile, scene.height);
-        const std::size_t offset = (static_cast<std::size_t>(rect.y0) * scene.width + rect.x0) * 3;
-        const RectStats rs = render_rect(world, options, rect, range, &img.rgb[offset],
-                                         static_cast<std::size_t>(scene.width) * 3, cancel,
-                                         want_variance ? &sum_sq[offset] : nullptr);
-        const std::uint64_t total_rays = rays.fetch_add(rs.rays, std::memory_order_relaxed) + rs.rays;
-        if (rs.cancelled) {
-          stopped.store(true, std::memory_order_relaxed);
-          break;
-        }
-        // A pass before the last one shows its mean: each tile divides its own
-        // pixels while they are in cache, on its own thread (no serial pass
-        // over the whole image between passes).
-        if (show_mean) divide_rect(img.rgb, mean.rgb, rect, scene.width, range.first + range.count);
-        if (on_tile) on_tile(rect, range, img);
-        const long long d = work_done.fetch_add(range.count, std::memory_order_acq_rel) + range.count;
-        if (progress) progress(static_cast<int>(d / work_scale), static_cast<int>(total_work / work_scale), total_rays);
-      }
-    };
-    std::vector<std::thread> pool;
-    pool.reserve(static_cast<std::size_t>(threads - 1));
-    for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-    worker();
-    for (auto& th : pool) th.join();
-    samples_done = schedule[pass];
-    if (stopped.load()) break;
-    if (!on_pass) continue;
-    const PassInfo info{static_cast<int>(pass) + 1, static_cast<int>(schedule.size()), samples_done, samples};
-    if (samples_done == samples) {
-      finish_variance();
-      divide(img.rgb, samples, img.rgb);
-      divided = true;
-      on_pass(info, img);
-    } else {
-      on_pass(info, mean);  // every tile divided its pixels into it
-    }
-  }
-  if (!divided) {
-    if (!stopped.load()) finish_variance();
-    divide(img.rgb, samples, img.rgb);
+    run_on_threads(threads_, [&] { render_tiles(range, show_mean, next); });
   }
 
-  if (stats != nullptr) {
-    stats->rays = rays.load();
-    stats->cancelled = stopped.load();
-    stats->render_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  // One thread's share of a pass: the tiles it takes from `next` until none
+  // is left or the render is cancelled.
+  void render_tiles(SampleRange range, bool show_mean, std::atomic<int>& next) {
+    for (;;) {
+      const int t = next.fetch_add(1, std::memory_order_relaxed);
+      if (t >= grid_.count()) break;
+      const PixelRect rect = tile_rect(t);
+      const std::size_t offset = (static_cast<std::size_t>(rect.y0) * scene_.width + rect.x0) * 3;
+      const RectStats rs = render_rect(world_, options_, rect, range, &img_.rgb[offset],
+                                       static_cast<std::size_t>(scene_.width) * 3, hooks_.cancel,
+                                       want_variance_ ? &sum_sq_[offset] : nullptr);
+      const std::uint64_t total_rays = rays_.fetch_add(rs.rays, std::memory_order_relaxed) + rs.rays;
+      if (rs.cancelled) {
+        stopped_.store(true, std::memory_order_relaxed);
+        break;
+      }
+      // A pass before the last one shows its mean: each tile divides its own
+      // pixels while they are in cache, on its own thread (no serial pass
+      // over the whole image between passes).
+      if (show_mean) divide_rect(img_.rgb, mean_.rgb, rect, scene_.width, range.first + range.count);
+      if (hooks_.on_tile) hooks_.on_tile(rect, range, img_);
+      const long long d = work_done_.fetch_add(range.count, std::memory_order_acq_rel) + range.count;
+      if (hooks_.progress) {
+        hooks_.progress(static_cast<int>(d / work_scale_), static_cast<int>(total_work_ / work_scale_), total_rays);
+      }
+    }
   }
-  return img;
+
+  // From the sums of all the samples: before the in-place division by their count.
+  void finish_variance() {
+    if (!want_variance_) return;
+    HdrImage& variance = *hooks_.variance;
+    variance.width = img_.width;
+    variance.height = img_.height;
+    variance.rgb.resize(sum_sq_.size());
+    variance_of_mean(img_.rgb.data(), sum_sq_.data(), sum_sq_.size(), samples_, variance.rgb.data());
+  }
+
+  void write_stats() const {
+    if (hooks_.stats == nullptr) return;
+    hooks_.stats->rays = rays_.load();
+    hooks_.stats->cancelled = stopped_.load();
+    hooks_.stats->render_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+  const std::chrono::steady_clock::time_point start_;
+  const Scene& scene_;
+  const RenderOptions& options_;
+  const RenderHooks& hooks_;
+  HdrImage img_;  // the sums, divided in place into the image at the end
+  const World world_;
+  const TileGrid grid_;
+  const int threads_;
+  const int samples_;
+  const bool want_variance_;
+  const std::vector<int> schedule_;
+  // Progress in tile-samples, scaled so that the total fits an int.
+  const long long total_work_;
+  const long long work_scale_;
+  FloatBuffer sum_sq_;  // the sums of squares, laid out as img_.rgb (with want_variance_)
+  HdrImage mean_;    // the mean so far of a pass before the last (with on_pass)
+  std::atomic<long long> work_done_{0};
+  std::atomic<std::uint64_t> rays_{0};
+  std::atomic<bool> stopped_{false};
+};
+
+}  // namespace
+
+HdrImage render(const Scene& scene, const RenderOptions& options, const RenderHooks& hooks) {
+  return TiledRender(scene, options, hooks).run();
 }
 
 }  // namespace rt

@@ -80,21 +80,36 @@ using PassFn = std::function<void(const PassInfo&, const HdrImage& mean_so_far)>
 // other pixels are being written.
 using TileFn = std::function<void(const PixelRect& rect, SampleRange range, const HdrImage& sum)>;
 
+// What a caller of render() may listen to, stop it with, or receive besides
+// the image. Every member is optional: a default RenderHooks{} renders
+// silently to the end. Pointers must stay valid until render() returns.
+struct RenderHooks {
+  // Called after each finished tile of each pass, from the render threads,
+  // possibly concurrently (see ProgressFn): thread-safe and quick.
+  ProgressFn progress{};
+  // Polled per pixel: once set, the render stops within one pixel's time on
+  // every thread, and stats->cancelled says the image is incomplete.
+  const std::atomic<bool>* cancel = nullptr;
+  // Receives the rays traced, the wall time (milliseconds) and whether the
+  // render was cancelled; written once, on the calling thread, at the end.
+  RenderStats* stats = nullptr;
+  // With on_pass, the samples go in passes of pass_schedule(samples)
+  // (core/render/pass_schedule.h) and on_pass sees each pass's mean, on the
+  // calling thread, between passes (see PassFn); the final image is
+  // bit-identical either way.
+  PassFn on_pass{};
+  // After each finished tile of each pass, from the render thread that
+  // rendered it, possibly concurrently (see TileFn).
+  TileFn on_tile{};
+  // With more than one sample a pixel, receives the per-pixel variance of
+  // the image's mean (core/render/pixel_variance.h), from sums of squares
+  // kept beside the sums; with one sample it is left empty (0 x 0).
+  HdrImage* variance = nullptr;
+};
+
 // The image: per pixel, the sum of its Scene::samples samples divided by
-// their number (one sample: exactly that sample). With on_pass, the samples
-// go in passes of pass_schedule(samples) (core/render/pass_schedule.h) and on_pass
-// sees each pass's mean; the final image is bit-identical either way.
-// `cancel` (optional) is polled per pixel, so a set token stops the render
-// within one pixel's time on every thread.
-// `variance` (optional): with more than one sample a pixel, it receives the
-// per-pixel variance of the image's mean (core/render/pixel_variance.h), from sums
-// of squares kept beside the sums; with one sample it is left empty (0 x 0).
-[[nodiscard]] HdrImage render(const Scene& scene, const RenderOptions& options,
-                              const ProgressFn& progress = {},
-                              const std::atomic<bool>* cancel = nullptr,
-                              RenderStats* stats = nullptr,
-                              const PassFn& on_pass = {},
-                              const TileFn& on_tile = {},
-                              HdrImage* variance = nullptr);
+// their number (one sample: exactly that sample). `hooks` adds progress,
+// cancellation, statistics, passes, tiles and the variance (RenderHooks).
+[[nodiscard]] HdrImage render(const Scene& scene, const RenderOptions& options, const RenderHooks& hooks = {});
 
 }  // namespace rt

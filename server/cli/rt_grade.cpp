@@ -110,141 +110,206 @@ std::string fixed(double v, int digits) {
   return buf;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+struct Args {
   std::string program, server, work_dir, report_path;
   int homework = 0, count = 0;
   std::uint64_t seed = 0;
   double time_limit = 10.0;
+};
+
+// The command line; nullopt on bad usage.
+std::optional<Args> parse_args(int argc, char** argv) {
+  Args args;
   bool have_seed = false;
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
-    if (i + 1 >= argc) return usage();
+    if (i + 1 >= argc) return std::nullopt;
     const std::string_view v = argv[++i];
-    if (a == "--program") program = v;
-    else if (a == "--homework" && parse(v, homework)) {}
-    else if (a == "--count" && parse(v, count) && count >= 1 && count <= 1000) {}
-    else if (a == "--seed" && parse(v, seed)) have_seed = true;
+    if (a == "--program") args.program = v;
+    else if (a == "--homework" && parse(v, args.homework)) {}
+    else if (a == "--count" && parse(v, args.count) && args.count >= 1 && args.count <= 1000) {}
+    else if (a == "--seed" && parse(v, args.seed)) have_seed = true;
     else if (a == "--time-limit") {
       // strtod needs a terminated string that outlives the end pointer.
       const std::string text(v);
       char* end = nullptr;
-      time_limit = std::strtod(text.c_str(), &end);
-      if (text.empty() || !(time_limit > 0) || *end != '\0') return usage();
-    } else if (a == "--server") server = v;
-    else if (a == "--work-dir") work_dir = v;
-    else if (a == "--report") report_path = v;
-    else return usage();
+      args.time_limit = std::strtod(text.c_str(), &end);
+      if (text.empty() || !(args.time_limit > 0) || *end != '\0') return std::nullopt;
+    } else if (a == "--server") args.server = v;
+    else if (a == "--work-dir") args.work_dir = v;
+    else if (a == "--report") args.report_path = v;
+    else return std::nullopt;
   }
-  if (program.empty() || count < 1 || !have_seed || !rt::api::random_scene_homework_supported(homework)) return usage();
-  if (work_dir.empty()) {
+  if (args.program.empty() || args.count < 1 || !have_seed || !rt::api::random_scene_homework_supported(args.homework)) {
+    return std::nullopt;
+  }
+  return args;
+}
+
+// The work directory, made (a fresh temporary one without --work-dir);
+// nullopt when no temporary one can be made.
+std::optional<fs::path> make_work_dir(const std::string& work_dir) {
+  std::string path = work_dir;
+  if (path.empty()) {
     std::string tmpl = (fs::temp_directory_path() / "rt-grade-XXXXXX").string();
-    if (::mkdtemp(tmpl.data()) == nullptr) {
-      std::cerr << "rt-grade: cannot make a work directory\n";
-      return 2;
-    }
-    work_dir = tmpl;
+    if (::mkdtemp(tmpl.data()) == nullptr) return std::nullopt;
+    path = tmpl;
   }
   std::error_code ec;
-  fs::create_directories(work_dir, ec);
-  const fs::path dir = fs::absolute(work_dir);
-  if (report_path.empty()) report_path = (dir / "report.json").string();
+  fs::create_directories(path, ec);
+  return fs::absolute(path);
+}
+
+// How one case went: why, the comparison when there was one, and whether
+// it passed (nullopt: not graded).
+struct CaseOutcome {
+  std::string reason;
+  std::optional<rt::api::CaseVerdict> verdict;
+  std::optional<bool> ok;
+};
+
+// Why the program's run failed before its image could be looked at; empty if it did not.
+std::string run_failure(const rt::server::ProgramRun& run, double time_limit) {
+  if (!run.started) return "the program did not start: " + run.error;
+  if (run.timed_out) return "exceeded the time limit of " + fixed(time_limit, 1) + " s (killed)";
+  if (run.signalled) return "crashed (signal " + std::to_string(run.signal) + ", " + strsignal(run.signal) + ")";
+  if (run.exit_code != 0) return "exited with status " + std::to_string(run.exit_code);
+  return "";
+}
+
+// Judges the image the program wrote to out_path against the reference;
+// writes the reference and the diff images beside it, named after `stem`.
+CaseOutcome judge_output(const fs::path& out_path, const Reference& ref, const rt::api::GradingPolicy& policy,
+                         const fs::path& dir, const std::string& stem) {
+  CaseOutcome out;
+  const auto bytes = slurp(out_path);
+  if (!bytes || bytes->empty()) {
+    out.reason = "wrote no image to " + out_path.filename().string();
+    return out;
+  }
+  rt::DecodeResult img = rt::decode_image(*bytes, std::int64_t{1} << 28);
+  if (!img.image) {
+    out.reason = "its image does not decode: " + img.error;
+  } else if (ref.path_traced) {
+    out.reason = "path-traced scenes are not graded yet (a noise-aware comparison is to come)";
+  } else if (!ref.image) {
+    out.reason = "no reference: " + ref.error;
+  } else {
+    out.verdict = rt::api::grade_images(*ref.image, *img.image, policy);
+    out.reason = out.verdict->reason;
+    out.ok = out.verdict->passed;
+    spit(dir / (stem + ".reference.png"), rt::encode_png(*ref.image));
+    if (!out.verdict->diff_png.empty()) spit(dir / (stem + ".diff.png"), out.verdict->diff_png);
+    if (!out.verdict->flip_png.empty()) spit(dir / (stem + ".flip.png"), out.verdict->flip_png);
+  }
+  return out;
+}
+
+// The counts over the cases, and the worst one: failed before passed, then
+// the larger FLIP (a failure without metrics counts as FLIP 2).
+struct Tally {
+  int passed = 0, failed = 0;
+  std::optional<int> worst;
+  double worst_flip = -1;
+
+  void add(int index, const CaseOutcome& o) {
+    if (o.ok && *o.ok) ++passed;
+    if (o.ok && !*o.ok) ++failed;
+    const double badness = (o.ok && !*o.ok ? 10.0 : 0.0) + (o.verdict && o.verdict->compare ? o.verdict->flip_mean : 2.0);
+    if (o.ok && badness > worst_flip) {
+      worst_flip = badness;
+      worst = index;
+    }
+  }
+};
+
+void print_header() {
+  std::printf("%-5s %-20s %-9s %7s %8s %8s %7s  %s\n", "case", "seed", "size", "time", "mad", "over%", "flip",
+              "result");
+}
+
+void print_case(int index, std::uint64_t case_seed, const Reference& ref, double seconds, const CaseOutcome& o) {
+  const std::string size = ref.image ? std::to_string(ref.image->width) + "x" + std::to_string(ref.image->height) : "-";
+  const bool m = o.verdict && o.verdict->compare;
+  std::printf("%-5d %-20llu %-9s %6.2fs %8s %8s %7s  %s%s\n", index, static_cast<unsigned long long>(case_seed),
+              size.c_str(), seconds, m ? fixed(o.verdict->compare->mean_abs_diff, 3).c_str() : "-",
+              m ? fixed(100 * o.verdict->compare->share_over(), 3).c_str() : "-",
+              m ? fixed(o.verdict->flip_mean, 4).c_str() : "-", !o.ok ? "not graded: " : *o.ok ? "pass: " : "FAIL: ",
+              o.reason.c_str());
+}
+
+// Case `index`: writes its scene, renders its reference, runs the program
+// on it, judges the output, prints its row, counts it; its JSON report.
+json grade_case(const Args& args, const fs::path& dir, int index, const rt::api::GradingPolicy& policy, Tally& tally) {
+  const std::uint64_t case_seed = args.seed + static_cast<std::uint64_t>(index);
+  const std::string text = *rt::api::random_scene(args.homework, case_seed);
+  const std::string stem = "case" + std::to_string(index);
+  const fs::path scene_path = dir / (stem + ".txt"), out_path = dir / (stem + ".ppm");
+  spit(scene_path, text);
+  std::error_code ec;
+  fs::remove(out_path, ec);
+  json c = {{"index", index}, {"homework", args.homework}, {"seed", case_seed}, {"scene", scene_path.string()},
+            {"output", out_path.string()}};
+
+  const Reference ref = args.server.empty() ? render_here(text) : render_on_server(args.server, text);
+  const rt::server::ProgramRun run = rt::server::run_program(
+      {args.program, scene_path.string(), out_path.string()},
+      std::chrono::milliseconds(static_cast<std::int64_t>(args.time_limit * 1000)),
+      (dir / (stem + ".stdout")).string(), (dir / (stem + ".stderr")).string());
+  c["seconds"] = run.seconds;
+  c["stdout"] = run.stdout_head;
+  c["stderr"] = run.stderr_head;
+  c["exit_code"] = run.exit_code;
+
+  CaseOutcome o;
+  o.reason = run_failure(run, args.time_limit);
+  if (o.reason.empty()) o = judge_output(out_path, ref, policy, dir, stem);
+  if (!o.ok && !(ref.path_traced && o.reason.rfind("path-traced", 0) == 0)) o.ok = false;
+  if (o.verdict) c.update(rt::api::verdict_to_json(*o.verdict, policy));
+  c["passed"] = o.ok ? json(*o.ok) : json(nullptr);
+  c["reason"] = o.reason;
+  tally.add(index, o);
+  print_case(index, case_seed, ref, run.seconds, o);
+  return c;
+}
+
+json report_json(const Args& args, const rt::api::GradingPolicy& policy, const Tally& tally, const fs::path& dir,
+                 json cases) {
+  const int graded = tally.passed + tally.failed;
+  return {{"program", args.program},
+          {"homework", args.homework},
+          {"seed", args.seed},
+          {"count", args.count},
+          {"time_limit_s", args.time_limit},
+          {"generator_version", rt::api::kRandomSceneVersion},
+          {"references", args.server.empty() ? "in process" : args.server},
+          {"policy", rt::api::policy_to_json(policy)},
+          {"passed", tally.failed == 0},
+          {"score", graded > 0 ? json(double(tally.passed) / graded) : json(nullptr)},
+          {"worst", tally.worst ? json(*tally.worst) : json(nullptr)},
+          {"work_dir", dir.string()},
+          {"cases", std::move(cases)}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::optional<Args> args = parse_args(argc, argv);
+  if (!args) return usage();
+  const std::optional<fs::path> dir = make_work_dir(args->work_dir);
+  if (!dir) {
+    std::cerr << "rt-grade: cannot make a work directory\n";
+    return 2;
+  }
+  if (args->report_path.empty()) args->report_path = (*dir / "report.json").string();
 
   const rt::api::GradingPolicy policy;
   json cases = json::array();
-  int failed = 0, passed = 0;
-  std::optional<int> worst;
-  double worst_flip = -1;
-  std::printf("%-5s %-20s %-9s %7s %8s %8s %7s  %s\n", "case", "seed", "size", "time", "mad", "over%", "flip",
-              "result");
-  for (int i = 0; i < count; ++i) {
-    const std::uint64_t case_seed = seed + static_cast<std::uint64_t>(i);
-    const std::string text = *rt::api::random_scene(homework, case_seed);
-    const std::string stem = "case" + std::to_string(i);
-    const fs::path scene_path = dir / (stem + ".txt"), out_path = dir / (stem + ".ppm");
-    spit(scene_path, text);
-    fs::remove(out_path, ec);
-    json c = {{"index", i}, {"homework", homework}, {"seed", case_seed}, {"scene", scene_path.string()},
-              {"output", out_path.string()}};
-
-    const Reference ref = server.empty() ? render_here(text) : render_on_server(server, text);
-    const rt::server::ProgramRun run = rt::server::run_program(
-        {program, scene_path.string(), out_path.string()},
-        std::chrono::milliseconds(static_cast<std::int64_t>(time_limit * 1000)), (dir / (stem + ".stdout")).string(),
-        (dir / (stem + ".stderr")).string());
-    c["seconds"] = run.seconds;
-    c["stdout"] = run.stdout_head;
-    c["stderr"] = run.stderr_head;
-    c["exit_code"] = run.exit_code;
-
-    std::string reason;
-    std::optional<rt::api::CaseVerdict> verdict;
-    std::optional<bool> ok;  // nullopt: not graded
-    if (!run.started) reason = "the program did not start: " + run.error;
-    else if (run.timed_out) reason = "exceeded the time limit of " + fixed(time_limit, 1) + " s (killed)";
-    else if (run.signalled) reason = "crashed (signal " + std::to_string(run.signal) + ", " + strsignal(run.signal) + ")";
-    else if (run.exit_code != 0) reason = "exited with status " + std::to_string(run.exit_code);
-    if (reason.empty()) {
-      const auto bytes = slurp(out_path);
-      if (!bytes || bytes->empty()) {
-        reason = "wrote no image to " + out_path.filename().string();
-      } else {
-        rt::DecodeResult img = rt::decode_image(*bytes, std::int64_t{1} << 28);
-        if (!img.image) {
-          reason = "its image does not decode: " + img.error;
-        } else if (ref.path_traced) {
-          reason = "path-traced scenes are not graded yet (a noise-aware comparison is to come)";
-        } else if (!ref.image) {
-          reason = "no reference: " + ref.error;
-        } else {
-          verdict = rt::api::grade_images(*ref.image, *img.image, policy);
-          reason = verdict->reason;
-          ok = verdict->passed;
-          spit(dir / (stem + ".reference.png"), rt::encode_png(*ref.image));
-          if (!verdict->diff_png.empty()) spit(dir / (stem + ".diff.png"), verdict->diff_png);
-          if (!verdict->flip_png.empty()) spit(dir / (stem + ".flip.png"), verdict->flip_png);
-        }
-      }
-    }
-    if (!ok && !(ref.path_traced && reason.rfind("path-traced", 0) == 0)) ok = false;
-    if (verdict) c.update(rt::api::verdict_to_json(*verdict, policy));
-    c["passed"] = ok ? json(*ok) : json(nullptr);
-    c["reason"] = reason;
-    if (ok && *ok) ++passed;
-    if (ok && !*ok) ++failed;
-    // The worst case: failed before passed, then the larger FLIP (a failure
-    // without metrics counts as FLIP 2).
-    const double badness = (ok && !*ok ? 10.0 : 0.0) + (verdict && verdict->compare ? verdict->flip_mean : 2.0);
-    if (ok && badness > worst_flip) {
-      worst_flip = badness;
-      worst = i;
-    }
-    const std::string size = ref.image ? std::to_string(ref.image->width) + "x" + std::to_string(ref.image->height) : "-";
-    const bool m = verdict && verdict->compare;
-    std::printf("%-5d %-20llu %-9s %6.2fs %8s %8s %7s  %s%s\n", i, static_cast<unsigned long long>(case_seed),
-                size.c_str(), run.seconds, m ? fixed(verdict->compare->mean_abs_diff, 3).c_str() : "-",
-                m ? fixed(100 * verdict->compare->share_over(), 3).c_str() : "-",
-                m ? fixed(verdict->flip_mean, 4).c_str() : "-", !ok ? "not graded: " : *ok ? "pass: " : "FAIL: ",
-                reason.c_str());
-    cases.push_back(std::move(c));
-  }
-  const int graded = passed + failed;
-  json report = {{"program", program},
-                 {"homework", homework},
-                 {"seed", seed},
-                 {"count", count},
-                 {"time_limit_s", time_limit},
-                 {"generator_version", rt::api::kRandomSceneVersion},
-                 {"references", server.empty() ? "in process" : server},
-                 {"policy", rt::api::policy_to_json(policy)},
-                 {"passed", failed == 0},
-                 {"score", graded > 0 ? json(double(passed) / graded) : json(nullptr)},
-                 {"worst", worst ? json(*worst) : json(nullptr)},
-                 {"work_dir", dir.string()},
-                 {"cases", std::move(cases)}};
-  spit(report_path, report.dump(2) + "\n");
-  std::printf("%d of %d graded cases passed%s; report: %s\n", passed, graded,
-              worst ? (", worst case " + std::to_string(*worst)).c_str() : "", report_path.c_str());
-  return failed == 0 ? 0 : 1;
+  Tally tally;
+  print_header();
+  for (int i = 0; i < args->count; ++i) cases.push_back(grade_case(*args, *dir, i, policy, tally));
+  spit(args->report_path, report_json(*args, policy, tally, *dir, std::move(cases)).dump(2) + "\n");
+  std::printf("%d of %d graded cases passed%s; report: %s\n", tally.passed, tally.passed + tally.failed,
+              tally.worst ? (", worst case " + std::to_string(*tally.worst)).c_str() : "", args->report_path.c_str());
+  return tally.failed == 0 ? 0 : 1;
 }

@@ -74,8 +74,10 @@ std::optional<glm::vec3> parse_colour(std::string_view v) {
   return c;
 }
 
-// One option with its value (argv[i + 1]); false after saying what is wrong.
-bool parse_option(std::string_view a, std::string_view v, Args& out) {
+// An option of the output or of the render (--format, --threads,
+// --depth-limit-color, --variance, --seed) with its value: false after saying
+// what is wrong; nullopt when `a` is none of them.
+std::optional<bool> parse_output_option(std::string_view a, std::string_view v, Args& out) {
   if (a == "--format") {
     out.format = rt::image_format_from_name(v);
     if (!out.format) std::cerr << "rt-render: unknown format '" << v << "'\n";
@@ -100,16 +102,6 @@ bool parse_option(std::string_view a, std::string_view v, Args& out) {
     }
     return true;
   }
-  if (a == "--samples") {
-    int n = 0;
-    const auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), n);
-    if (ec != std::errc() || p != v.data() + v.size() || n < 1 || n > out.decode.limits.max_samples) {
-      std::cerr << "rt-render: --samples takes a number from 1 to " << out.decode.limits.max_samples << "\n";
-      return false;
-    }
-    out.decode.overrides.samples = n;
-    return true;
-  }
   if (a == "--variance") {
     if (v.empty()) {
       std::cerr << "rt-render: --variance takes a file name\n";
@@ -124,6 +116,23 @@ bool parse_option(std::string_view a, std::string_view v, Args& out) {
       std::cerr << "rt-render: --seed takes a number from 0 to 18446744073709551615\n";
       return false;
     }
+    return true;
+  }
+  return std::nullopt;
+}
+
+// An option that overrides the scene (--samples, --size, --ray-depth,
+// --background, --ambient, --integrator) with its value; false after saying
+// what is wrong.
+bool parse_scene_option(std::string_view a, std::string_view v, Args& out) {
+  if (a == "--samples") {
+    int n = 0;
+    const auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), n);
+    if (ec != std::errc() || p != v.data() + v.size() || n < 1 || n > out.decode.limits.max_samples) {
+      std::cerr << "rt-render: --samples takes a number from 1 to " << out.decode.limits.max_samples << "\n";
+      return false;
+    }
+    out.decode.overrides.samples = n;
     return true;
   }
   if (a == "--size") {
@@ -165,6 +174,13 @@ bool parse_option(std::string_view a, std::string_view v, Args& out) {
   }
   out.decode.overrides.integrator = *integrator;
   return true;
+}
+
+
+// One option with its value (argv[i + 1]); false after saying what is wrong.
+bool parse_option(std::string_view a, std::string_view v, Args& out) {
+  if (const std::optional<bool> ok = parse_output_option(a, v, out)) return *ok;
+  return parse_scene_option(a, v, out);
 }
 
 // nullopt: parsed; otherwise the exit code (after --help or a mistake).
@@ -355,8 +371,10 @@ int main(int argc, char** argv) {
   std::mutex progress_mutex;
   rt::RenderStats stats;
   rt::HdrImage variance;
-  const rt::HdrImage hdr = rt::render(*scene, args.options, progress_bar(progress_mutex), nullptr, &stats, {}, {},
-                                      variance_out ? &variance : nullptr);
+  const rt::HdrImage hdr = rt::render(*scene, args.options,
+                                      {.progress = progress_bar(progress_mutex),
+                                       .stats = &stats,
+                                       .variance = variance_out ? &variance : nullptr});
   const std::string bytes = encode(hdr, scene->integrator, *args.format);
   if (variance_out && !variance_out->write(rt::encode_pfm(variance))) return kExitFailure;
 

@@ -52,6 +52,80 @@ void raise_listen_backlog(int port, int backlog) {
   closedir(dir);
 }
 
+// Blocks SIGTERM and SIGINT in the calling thread, to be sigwait()ed for by
+// one thread only: called before any other thread starts, so every thread
+// inherits the mask. Ignores SIGPIPE. The set blocked.
+sigset_t block_stop_signals() {
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+  return signals;
+}
+
+const char* signal_name(int sig) { return sig == SIGTERM ? "SIGTERM" : "SIGINT"; }
+
+// --worker-only: no HTTP; renders tiles (and takes over assembly of orphaned
+// renders) until SIGTERM / SIGINT.
+int run_worker(rt::server::RedisJobService& redis, const sigset_t& signals, rt::server::Log& log) {
+  std::printf("worker ready: %s, %d tile threads, process %s\n", redis.redis_url().c_str(), redis.tile_threads(),
+              redis.process_id().c_str());
+  std::fflush(stdout);
+  int sig = 0;
+  sigwait(&signals, &sig);
+  log.write({{"event", "stop"}, {"signal", signal_name(sig)}});
+  redis.cancel_all_and_stop();
+  log.write({{"event", "exit"}});
+  return 0;
+}
+
+// The HTTP server's threads and timeouts. Idle keep-alive connections wait
+// without a thread (server/http/http_server.h); each costs a descriptor, so
+// they are capped at half the raised limit.
+rt::server::HttpServerOptions http_options(const rt::server::ServerConfig& cfg) {
+  rt::server::HttpServerOptions http;
+  http.threads = static_cast<std::size_t>(cfg.http_threads + cfg.api.max_streams);
+  http.max_idle = std::max<std::size_t>(64, rt::server::raise_open_files_limit() / 2);
+  return http;
+}
+
+void set_limits(rt::server::HttpServer& svr, const rt::server::ServerConfig& cfg) {
+  svr.set_read_timeout(cfg.read_timeout_s, 0);
+  svr.set_write_timeout(cfg.write_timeout_s, 0);
+  svr.set_keep_alive_timeout(cfg.keep_alive_s);
+  svr.set_keep_alive_max_count(1000);
+  svr.set_payload_max_length(cfg.api.max_body_bytes);
+  svr.set_tcp_nodelay(true);
+}
+
+// Binds cfg.host:cfg.port (any free port for port 0); the port, or -1.
+int bind_port(rt::server::HttpServer& svr, const rt::server::ServerConfig& cfg) {
+  if (cfg.port == 0) return svr.bind_to_any_port(cfg.host);
+  return svr.bind_to_port(cfg.host, cfg.port) ? cfg.port : -1;
+}
+
+// On SIGTERM / SIGINT: new jobs get 503, running ones may finish within the
+// grace period, the rest are cancelled; then the server stops.
+void drain_and_stop(int sig, rt::api::JobService& jobs, rt::server::HttpServer& svr,
+                    const rt::server::ServerConfig& cfg, rt::server::Log& log) {
+  log.write({{"event", "drain"}, {"signal", signal_name(sig)}, {"grace_s", cfg.grace_s}});
+  jobs.begin_drain();
+  const bool idle = jobs.wait_idle(std::chrono::steady_clock::now() + std::chrono::seconds(cfg.grace_s));
+  jobs.cancel_all_and_stop();
+  // Requests already being answered (a synchronous render whose job just
+  // finished, a download) get a moment to be written before the sockets close.
+  const auto answer_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  while (std::chrono::steady_clock::now() < answer_deadline) {
+    const auto st = svr.stats();
+    if (st.busy == 0 && st.queued == 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  log.write({{"event", "stop"}, {"finished_in_grace", idle}});
+  svr.stop();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -67,15 +141,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   rt::server::ServerConfig cfg = std::move(*parsed);
-
-  // Signals go to one thread only, which sigwait()s for them; block them
-  // before any other thread starts so every thread inherits the mask.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-  signal(SIGPIPE, SIG_IGN);
+  const sigset_t signals = block_stop_signals();
 
   auto log = std::make_shared<rt::server::Log>(cfg.log_format);
   auto log_fn = [log](const nlohmann::json& r) { log->write(r); };
@@ -92,43 +158,17 @@ int main(int argc, char** argv) {
       std::cerr << "rt-server: " << error << "\n";
       return 1;
     }
-    if (cfg.redis.worker_only) {
-      // No HTTP: render tiles (and take over assembly of orphaned renders) until SIGTERM / SIGINT.
-      std::printf("worker ready: %s, %d tile threads, process %s\n", redis->redis_url().c_str(), redis->tile_threads(),
-                  redis->process_id().c_str());
-      std::fflush(stdout);
-      int sig = 0;
-      sigwait(&signals, &sig);
-      log->write({{"event", "stop"}, {"signal", sig == SIGTERM ? "SIGTERM" : "SIGINT"}});
-      redis->cancel_all_and_stop();
-      log->write({{"event", "exit"}});
-      return 0;
-    }
+    if (cfg.redis.worker_only) return run_worker(*redis, signals, *log);
     service = std::move(redis);
   }
   rt::api::JobService& jobs = *service;
-  // Idle keep-alive connections wait without a thread (server/http/http_server.h);
-  // each costs a descriptor, so they are capped at half the raised limit.
-  const int pool = cfg.http_threads + cfg.api.max_streams;
-  rt::server::HttpServerOptions http;
-  http.threads = static_cast<std::size_t>(pool);
-  http.max_idle = std::max<std::size_t>(64, rt::server::raise_open_files_limit() / 2);
+  const rt::server::HttpServerOptions http = http_options(cfg);
   rt::server::HttpServer svr(http);
   cfg.api.extra_metrics = [&svr] { return rt::server::connection_metrics(svr.stats()); };
-  svr.set_read_timeout(cfg.read_timeout_s, 0);
-  svr.set_write_timeout(cfg.write_timeout_s, 0);
-  svr.set_keep_alive_timeout(cfg.keep_alive_s);
-  svr.set_keep_alive_max_count(1000);
-  svr.set_payload_max_length(cfg.api.max_body_bytes);
-  svr.set_tcp_nodelay(true);
+  set_limits(svr, cfg);
   rt::api::HttpApi api(svr, jobs, cfg.api);
 
-  int port = cfg.port;
-  if (port == 0) {
-    port = svr.bind_to_any_port(cfg.host);
-  } else if (!svr.bind_to_port(cfg.host, port)) {
-    port = -1;
-  }
+  const int port = bind_port(svr, cfg);
   if (port <= 0) {
     std::cerr << "rt-server: cannot listen on " << cfg.host << ":" << cfg.port << "\n";
     return 1;
@@ -137,27 +177,13 @@ int main(int argc, char** argv) {
   std::printf("listening on http://%s:%d\n", cfg.host.c_str(), port);
   std::fflush(stdout);
   log->write({{"event", "start"}, {"host", cfg.host}, {"port", port}, {"render_workers", cfg.queue.workers},
-              {"render_threads", cfg.queue.render_threads}, {"http_threads", pool},
+              {"render_threads", cfg.queue.render_threads}, {"http_threads", static_cast<int>(http.threads)},
               {"auth", cfg.api.token.empty() ? "none" : "bearer"}});
 
   std::thread signal_thread([&] {
     int sig = 0;
     sigwait(&signals, &sig);
-    if (sig == 0) return;
-    log->write({{"event", "drain"}, {"signal", sig == SIGTERM ? "SIGTERM" : "SIGINT"}, {"grace_s", cfg.grace_s}});
-    jobs.begin_drain();
-    const bool idle = jobs.wait_idle(std::chrono::steady_clock::now() + std::chrono::seconds(cfg.grace_s));
-    jobs.cancel_all_and_stop();
-    // Requests already being answered (a synchronous render whose job just
-    // finished, a download) get a moment to be written before the sockets close.
-    const auto answer_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-    while (std::chrono::steady_clock::now() < answer_deadline) {
-      const auto st = svr.stats();
-      if (st.busy == 0 && st.queued == 0) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    log->write({{"event", "stop"}, {"finished_in_grace", idle}});
-    svr.stop();
+    if (sig != 0) drain_and_stop(sig, jobs, svr, cfg, *log);
   });
 
   svr.listen_after_bind();

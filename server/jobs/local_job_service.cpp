@@ -108,7 +108,7 @@ api::SubmitResult LocalJobService::submit(api::SubmitRequest req) {
   std::unique_lock lock(mu_);
   evict_locked();
   api::SubmitResult out;
-  if (draining_ || stopping_) {
+  if (draining() || stopping_) {
     out.outcome = api::SubmitOutcome::shutting_down;
     return out;
   }
@@ -192,13 +192,35 @@ bool LocalJobService::gone_locked(const Job& j) const {
   return j.deleted || (j.render->evicted && !j.cancelled);
 }
 
-api::StatusLookup LocalJobService::status(const std::string& id) {
-  std::lock_guard lock(mu_);
-  evict_locked();
-  auto it = jobs_.find(id);
-  if (it == jobs_.end()) return {gone_.count(id) ? api::Lookup::gone : api::Lookup::unknown, std::nullopt};
-  api::StatusLookup out{api::Lookup::found, status_locked(it->second)};
-  if (gone_locked(it->second)) out.lookup = api::Lookup::gone;
+api::JobLookup LocalJobService::lookup(const std::string& id, api::Want what) {
+  std::shared_ptr<PreviewSnapshot> snap;
+  api::JobLookup out;
+  {
+    std::lock_guard lock(mu_);
+    evict_locked();
+    auto it = jobs_.find(id);
+    if (it == jobs_.end()) return {gone_.count(id) ? api::Lookup::gone : api::Lookup::unknown, std::nullopt};
+    const Job& j = it->second;
+    out.status = status_locked(j);
+    const JobState st = out.status->state;
+    if (gone_locked(j)) out.lookup = api::Lookup::gone;
+    else if (what == api::Want::status) out.lookup = api::Lookup::found;
+    else if (what == api::Want::result) {
+      if (st != JobState::succeeded || !j.render->result) out.lookup = api::Lookup::not_ready;
+      else {
+        out.lookup = api::Lookup::found;
+        out.result = j.render->result;
+      }
+    } else if ((st != JobState::running && st != JobState::succeeded) || !j.render->preview) {
+      out.lookup = api::Lookup::not_ready;
+    } else {
+      snap = j.render->preview;
+    }
+  }
+  if (snap) {
+    out.lookup = api::Lookup::found;
+    out.preview = snap->encoded();  // outside the lock: the first ask encodes
+  }
   return out;
 }
 
@@ -231,7 +253,7 @@ void LocalJobService::release_locked(Render& r) {
   }
 }
 
-api::StatusLookup LocalJobService::cancel(const std::string& id) {
+api::JobLookup LocalJobService::cancel(const std::string& id) {
   std::lock_guard lock(mu_);
   evict_locked();
   auto it = jobs_.find(id);
@@ -258,46 +280,7 @@ api::StatusLookup LocalJobService::cancel(const std::string& id) {
   return {api::Lookup::found, status_locked(j)};
 }
 
-api::ResultLookup LocalJobService::result(const std::string& id) {
-  std::lock_guard lock(mu_);
-  evict_locked();
-  auto it = jobs_.find(id);
-  if (it == jobs_.end()) return {gone_.count(id) ? api::Lookup::gone : api::Lookup::unknown, std::nullopt, nullptr};
-  const Job& j = it->second;
-  api::ResultLookup out;
-  out.status = status_locked(j);
-  if (gone_locked(j)) out.lookup = api::Lookup::gone;
-  else if (out.status->state != JobState::succeeded || !j.render->result) out.lookup = api::Lookup::not_ready;
-  else {
-    out.lookup = api::Lookup::found;
-    out.result = j.render->result;
-  }
-  return out;
-}
-
-api::PreviewLookup LocalJobService::preview(const std::string& id) {
-  std::shared_ptr<PreviewSnapshot> snap;
-  api::PreviewLookup out;
-  {
-    std::lock_guard lock(mu_);
-    evict_locked();
-    auto it = jobs_.find(id);
-    if (it == jobs_.end()) return {gone_.count(id) ? api::Lookup::gone : api::Lookup::unknown, std::nullopt, nullptr};
-    const Job& j = it->second;
-    out.status = status_locked(j);
-    const JobState st = out.status->state;
-    if (gone_locked(j)) out.lookup = api::Lookup::gone;
-    else if ((st != JobState::running && st != JobState::succeeded) || !j.render->preview) out.lookup = api::Lookup::not_ready;
-    else snap = j.render->preview;
-  }
-  if (snap) {
-    out.lookup = api::Lookup::found;
-    out.preview = snap->encoded();  // outside the lock: the first ask encodes
-  }
-  return out;
-}
-
-api::StatusLookup LocalJobService::wait_for_change(const std::string& id, std::uint64_t seen,
+api::JobLookup LocalJobService::wait_for_change(const std::string& id, std::uint64_t seen,
                                                    std::chrono::milliseconds timeout) {
   std::unique_lock lock(mu_);
   const auto deadline = Steady::now() + timeout;
@@ -351,16 +334,6 @@ api::QueueStats LocalJobService::stats() {
   return s;
 }
 
-void LocalJobService::begin_drain() {
-  std::lock_guard lock(mu_);
-  draining_ = true;
-}
-
-bool LocalJobService::draining() const {
-  std::lock_guard lock(mu_);
-  return draining_;
-}
-
 bool LocalJobService::wait_idle(Steady::time_point deadline) {
   std::unique_lock lock(mu_);
   return changed_.wait_until(lock, deadline, [&] { return queue_.empty() && running_ == 0; });
@@ -371,7 +344,7 @@ void LocalJobService::cancel_all_and_stop() {
     std::lock_guard lock(mu_);
     if (stopping_ && workers_.empty()) return;
     stopping_ = true;
-    draining_ = true;
+    begin_drain();
     for (auto& r : queue_) {
       r->cancel.store(true);
       r->state = JobState::cancelled;
@@ -415,55 +388,84 @@ void LocalJobService::worker_loop() {
   }
 }
 
-void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
-  RenderOptions opt = r->options;
+std::shared_ptr<api::RenderResult> LocalJobService::render_image(Render& r, RenderStats& stats) {
+  RenderOptions opt = r.options;
   opt.threads = config_.render_threads;
+  auto progress = [this, raw = &r](int done, int total, std::uint64_t rays) {
+    hold_while_file_exists(config_.hold_renders_while, static_cast<double>(done) / static_cast<double>(total),
+                           raw->cancel);
+    std::lock_guard lock(mu_);
+    raw->progress = static_cast<double>(done) / static_cast<double>(total);
+    raw->rays = std::max(raw->rays, rays);  // tiles finish out of order: keep it monotonic
+    ++raw->version;
+    changed_.notify_all();
+  };
+  PreviewMaker previews(r.scene.width, r.scene.height, kPreviewInterval,
+                        [this, raw = &r](PreviewPixels pixels, int pass, int samples, bool partial) {
+                          api::Preview info;
+                          info.pass = pass;
+                          info.samples = samples;
+                          info.partial = partial;
+                          std::lock_guard lock(mu_);
+                          info.seq = raw->preview_seq + 1;
+                          if (!partial) {
+                            raw->pass = pass;
+                            raw->samples_done = samples;
+                          }
+                          publish_preview_locked(*raw, std::make_shared<PreviewSnapshot>(
+                                                           std::move(pixels), raw->scene.integrator, std::move(info)));
+                        });
+  const int fault = config_.fault_injection ? injected_fault(r.scene) : 0;
+  if (fault != 0 && fault != 4) throw_injected(fault);
+  hold_while_file_exists(config_.hold_renders_while, 0.0, r.cancel);  // a cancel here stops the render at once
+  HdrImage variance;
+  HdrImage hdr = rt::render(
+      r.scene, opt,
+      {.progress = progress,
+       .cancel = &r.cancel,
+       .stats = &stats,
+       .on_pass = [&previews](const PassInfo& info, const HdrImage& mean) { previews.on_pass(info, mean); },
+       .on_tile = [&previews](const PixelRect& rect, SampleRange range,
+                              const HdrImage& sum) { previews.on_tile(rect, range, sum); },
+       .variance = &variance});
+  if (stats.cancelled) return nullptr;
+  if (fault == 4) throw_injected(fault);
+  auto result = std::make_shared<api::RenderResult>();
+  result->ldr = to_8bit(hdr, r.scene.integrator);
+  result->png = encode_png(result->ldr);
+  result->hdr = std::move(hdr);
+  result->variance = std::move(variance);
+  return result;
+}
+
+void LocalJobService::succeed_locked(Render& r, const std::shared_ptr<api::RenderResult>& result, double ms) {
+  r.state = JobState::succeeded;
+  r.progress = 1.0;
+  r.result = result;
+  r.pass = r.passes;
+  r.samples_done = r.scene.samples;
+  // From now on the preview is the final image (the PNG the result holds).
+  api::Preview fin;
+  fin.png = std::shared_ptr<const std::string>(result, &result->png);
+  fin.pass = r.passes;
+  fin.samples = r.scene.samples;
+  fin.seq = ++r.preview_seq;
+  r.preview = std::make_shared<PreviewSnapshot>(std::move(fin));
+  ++renders_total_;
+  const double secs = ms / 1000.0;
+  std::size_t b = 0;
+  while (b < std::size(api::kRenderSecondsBuckets) && secs > api::kRenderSecondsBuckets[b]) ++b;
+  ++seconds_counts_[b];
+  seconds_sum_ += secs;
+}
+
+void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
   RenderStats stats;
   std::shared_ptr<api::RenderResult> result;
   std::optional<api::JobError> error;
   const auto t0 = Steady::now();
   try {
-    auto progress = [this, raw = r.get()](int done, int total, std::uint64_t rays) {
-      hold_while_file_exists(config_.hold_renders_while, static_cast<double>(done) / static_cast<double>(total),
-                             raw->cancel);
-      std::lock_guard lock(mu_);
-      raw->progress = static_cast<double>(done) / static_cast<double>(total);
-      raw->rays = std::max(raw->rays, rays);  // tiles finish out of order: keep it monotonic
-      ++raw->version;
-      changed_.notify_all();
-    };
-    PreviewMaker previews(r->scene.width, r->scene.height, kPreviewInterval,
-                          [this, raw = r.get()](PreviewPixels pixels, int pass, int samples, bool partial) {
-                            api::Preview info;
-                            info.pass = pass;
-                            info.samples = samples;
-                            info.partial = partial;
-                            std::lock_guard lock(mu_);
-                            info.seq = raw->preview_seq + 1;
-                            if (!partial) {
-                              raw->pass = pass;
-                              raw->samples_done = samples;
-                            }
-                            publish_preview_locked(*raw, std::make_shared<PreviewSnapshot>(
-                                                             std::move(pixels), raw->scene.integrator, std::move(info)));
-                          });
-    const int fault = config_.fault_injection ? injected_fault(r->scene) : 0;
-    if (fault != 0 && fault != 4) throw_injected(fault);
-    hold_while_file_exists(config_.hold_renders_while, 0.0, r->cancel);  // a cancel here stops the render at once
-    HdrImage variance;
-    HdrImage hdr = rt::render(
-        r->scene, opt, progress, &r->cancel, &stats,
-        [&previews](const PassInfo& info, const HdrImage& mean) { previews.on_pass(info, mean); },
-        [&previews](const PixelRect& rect, SampleRange range, const HdrImage& sum) { previews.on_tile(rect, range, sum); },
-        &variance);
-    if (!stats.cancelled) {
-      if (fault == 4) throw_injected(fault);
-      result = std::make_shared<api::RenderResult>();
-      result->ldr = to_8bit(hdr, r->scene.integrator);
-      result->png = encode_png(result->ldr);
-      result->hdr = std::move(hdr);
-      result->variance = std::move(variance);
-    }
+    result = render_image(*r, stats);
   } catch (const std::exception& e) {
     error = api::JobError{"/problems/internal", "Render failed", e.what()};
   } catch (...) {
@@ -490,24 +492,7 @@ void LocalJobService::run_render(const std::shared_ptr<Render>& r) {
     r->state = JobState::cancelled;
     if (!r->error) r->error = api::JobError{"/problems/cancelled", "Cancelled", "the render was cancelled"};
   } else {
-    r->state = JobState::succeeded;
-    r->progress = 1.0;
-    r->result = result;
-    r->pass = r->passes;
-    r->samples_done = r->scene.samples;
-    // From now on the preview is the final image (the PNG the result holds).
-    api::Preview fin;
-    fin.png = std::shared_ptr<const std::string>(result, &result->png);
-    fin.pass = r->passes;
-    fin.samples = r->scene.samples;
-    fin.seq = ++r->preview_seq;
-    r->preview = std::make_shared<PreviewSnapshot>(std::move(fin));
-    ++renders_total_;
-    const double secs = ms / 1000.0;
-    std::size_t b = 0;
-    while (b < std::size(api::kRenderSecondsBuckets) && secs > api::kRenderSecondsBuckets[b]) ++b;
-    ++seconds_counts_[b];
-    seconds_sum_ += secs;
+    succeed_locked(*r, result, ms);
   }
   if (r->state != JobState::succeeded || r->refs <= 0) {
     if (auto it = by_key_.find(r->key); it != by_key_.end() && it->second == r) by_key_.erase(it);

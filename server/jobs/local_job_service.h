@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/http/job_service.h"
+#include "core/render/renderer.h"
 #include "server/jobs/preview_image.h"
 
 namespace rt::server {
@@ -62,18 +63,13 @@ class LocalJobService final : public api::JobService {
   LocalJobService& operator=(const LocalJobService&) = delete;
 
   api::SubmitResult submit(api::SubmitRequest request) override;
-  api::StatusLookup status(const std::string& id) override;
+  api::JobLookup lookup(const std::string& id, api::Want what) override;
   std::vector<api::JobStatus> list(std::size_t limit, std::optional<api::JobState> state) override;
-  api::StatusLookup cancel(const std::string& id) override;
-  api::ResultLookup result(const std::string& id) override;
-  api::PreviewLookup preview(const std::string& id) override;
-  api::StatusLookup wait_for_change(const std::string& id, std::uint64_t seen,
-                                    std::chrono::milliseconds timeout) override;
+  api::JobLookup cancel(const std::string& id) override;
+  api::JobLookup wait_for_change(const std::string& id, std::uint64_t seen, std::chrono::milliseconds timeout) override;
   void set_diff(const std::string& id, std::string png) override;
   std::optional<std::string> diff(const std::string& id) override;
   api::QueueStats stats() override;
-  void begin_drain() override;
-  bool draining() const override;
   bool wait_idle(std::chrono::steady_clock::time_point deadline) override;
   void cancel_all_and_stop() override;
 
@@ -118,6 +114,10 @@ class LocalJobService final : public api::JobService {
   void worker_loop();
   void watchdog_loop();
   void run_render(const std::shared_ptr<Render>& r);
+  // The render of r: its result, or null when it was cancelled; throws what the render throws.
+  std::shared_ptr<api::RenderResult> render_image(Render& r, RenderStats& stats);
+  // r succeeded with `result` after `ms` milliseconds: its state, final preview and the render counts.
+  void succeed_locked(Render& r, const std::shared_ptr<api::RenderResult>& result, double ms);
   void publish_preview_locked(Render& r, std::shared_ptr<PreviewSnapshot> p);
   api::JobStatus status_locked(const Job& j) const;
   bool gone_locked(const Job& j) const;
@@ -142,7 +142,6 @@ class LocalJobService final : public api::JobService {
   std::unordered_set<std::string> gone_;               // ids of dropped job records
   std::deque<std::string> gone_order_;
   std::size_t running_ = 0;
-  bool draining_ = false;
   bool stopping_ = false;
   std::uint64_t rays_total_ = 0, renders_total_ = 0, shared_total_ = 0;
   std::vector<std::uint64_t> seconds_counts_;

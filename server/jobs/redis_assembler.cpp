@@ -38,7 +38,7 @@ void RedisJobService::owner_loop() {
     }
     if (now >= next_takeover) {
       next_takeover = now + takeover_every;
-      if (!draining_.load()) take_over(c);
+      if (!draining()) take_over(c);
     }
     if (now >= next_maintenance) {
       next_maintenance = now + std::chrono::seconds(1);

@@ -228,10 +228,10 @@ std::optional<api::JobStatus> RedisJobService::parse_status(const RedisReply& r,
   return s;
 }
 
-api::StatusLookup RedisJobService::fetch_status(RedisClient& c, const std::string& id) {
+api::JobLookup RedisJobService::fetch_status(RedisClient& c, const std::string& id) {
   const RedisReply r = eval(c, lua::kStatus, {id});
   if (r.is_error()) unavailable(r);
-  api::StatusLookup out;
+  api::JobLookup out;
   out.status = parse_status(r, out.lookup);
   if (out.status) {
     out.status->id = id;
@@ -242,9 +242,14 @@ api::StatusLookup RedisJobService::fetch_status(RedisClient& c, const std::strin
   return out;
 }
 
-api::StatusLookup RedisJobService::status(const std::string& id) {
+api::JobLookup RedisJobService::lookup(const std::string& id, api::Want what) {
   auto c = pool_.acquire();
-  return fetch_status(*c, id);
+  switch (what) {
+    case api::Want::status: return fetch_status(*c, id);
+    case api::Want::result: return fetch_result(*c, id);
+    case api::Want::preview: return fetch_preview(*c, id);
+  }
+  return {};
 }
 
 std::vector<api::JobStatus> RedisJobService::list(std::size_t limit, std::optional<JobState> state) {
@@ -276,11 +281,11 @@ std::vector<api::JobStatus> RedisJobService::list(std::size_t limit, std::option
   return out;
 }
 
-api::StatusLookup RedisJobService::cancel(const std::string& id) {
+api::JobLookup RedisJobService::cancel(const std::string& id) {
   auto c = pool_.acquire();
   const RedisReply r = eval(*c, lua::kCancel, {id, std::to_string(now_ms())});
   if (r.is_error()) unavailable(r);
-  api::StatusLookup out = fetch_status(*c, id);
+  api::JobLookup out = fetch_status(*c, id);
   if (out.status) out.status->id = id;
   const std::string what = r.text();
   if (what == "deleted" || what == "cancelled" || what == "over") {
@@ -290,9 +295,9 @@ api::StatusLookup RedisJobService::cancel(const std::string& id) {
   return out;
 }
 
-std::shared_ptr<const api::RenderResult> RedisJobService::fetch_result(RedisClient& c, const std::string& rid,
-                                                                        Integrator integrator, const TileGeometry& g,
-                                                                        int samples) {
+std::shared_ptr<const api::RenderResult> RedisJobService::fetch_render_result(RedisClient& c, const std::string& rid,
+                                                                               Integrator integrator,
+                                                                               const TileGeometry& g, int samples) {
   {
     std::lock_guard lock(results_mu_);
     for (auto it = results_.begin(); it != results_.end(); ++it) {
@@ -345,11 +350,10 @@ std::shared_ptr<const api::RenderResult> RedisJobService::fetch_result(RedisClie
   return res;
 }
 
-api::ResultLookup RedisJobService::result(const std::string& id) {
-  auto c = pool_.acquire();
-  const RedisReply r = eval(*c, lua::kStatus, {id});
+api::JobLookup RedisJobService::fetch_result(RedisClient& c, const std::string& id) {
+  const RedisReply r = eval(c, lua::kStatus, {id});
   if (r.is_error()) unavailable(r);
-  api::ResultLookup out;
+  api::JobLookup out;
   out.status = parse_status(r, out.lookup);
   if (!out.status) return out;
   out.status->id = id;
@@ -368,17 +372,17 @@ api::ResultLookup RedisJobService::result(const std::string& id) {
   g.tile_h = static_cast<int>(to_int(rd.at(17)).value_or(1));
   g.cols = static_cast<int>(to_int(rd.at(18)).value_or(0));
   g.rows = static_cast<int>(to_int(rd.at(19)).value_or(0));
-  out.result = fetch_result(*c, rid, integrator, g, out.status->samples);
+  out.result = fetch_render_result(c, rid, integrator, g, out.status->samples);
   out.lookup = out.result ? api::Lookup::found : api::Lookup::gone;
   return out;
 }
 
-api::StatusLookup RedisJobService::wait_for_change(const std::string& id, std::uint64_t seen,
+api::JobLookup RedisJobService::wait_for_change(const std::string& id, std::uint64_t seen,
                                                    std::chrono::milliseconds timeout) {
   const auto deadline = Steady::now() + timeout;
   auto c = pool_.acquire();
   for (;;) {
-    api::StatusLookup now;
+    api::JobLookup now;
     try {
       now = fetch_status(*c, id);
     } catch (const std::exception&) {
@@ -447,7 +451,7 @@ api::QueueStats RedisJobService::stats() {
 
 api::SubmitResult RedisJobService::submit(api::SubmitRequest req) {
   api::SubmitResult out;
-  if (draining_.load() || stopping_.load()) {
+  if (draining() || stopping_.load()) {
     out.outcome = api::SubmitOutcome::shutting_down;
     return out;
   }
@@ -493,7 +497,7 @@ api::SubmitResult RedisJobService::submit(api::SubmitRequest req) {
   if (static_cast<std::size_t>(to_int(r.at(3)).value_or(0)) > queue_.max_jobs) {
     eval(*c, lua::kTrim, {std::to_string(queue_.max_jobs), std::to_string(kGoneTtlS)});
   }
-  api::StatusLookup st = fetch_status(*c, id);
+  api::JobLookup st = fetch_status(*c, id);
   if (!st.status) throw std::runtime_error("job " + id + " vanished right after it was submitted");
   st.status->id = id;
   out.status = st.status;
@@ -501,10 +505,6 @@ api::SubmitResult RedisJobService::submit(api::SubmitRequest req) {
        {"shared", shared}, {"width", geo.width}, {"height", geo.height}, {"render", rid}, {"tiles", geo.count()}});
   return out;
 }
-
-void RedisJobService::begin_drain() { draining_.store(true); }
-
-bool RedisJobService::draining() const { return draining_.load(); }
 
 bool RedisJobService::wait_idle(Steady::time_point deadline) {
   for (;;) {
@@ -519,7 +519,7 @@ bool RedisJobService::wait_idle(Steady::time_point deadline) {
 
 void RedisJobService::cancel_all_and_stop() {
   const bool first = !stopping_.load();
-  draining_.store(true);
+  begin_drain();
   stopping_.store(true);
   owner_wake_.notify_all();
   // Tiles in progress may finish (they take ~tile_target) before being cut short.

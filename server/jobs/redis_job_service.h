@@ -118,18 +118,13 @@ class RedisJobService final : public api::JobService {
   RedisJobService& operator=(const RedisJobService&) = delete;
 
   api::SubmitResult submit(api::SubmitRequest request) override;
-  api::StatusLookup status(const std::string& id) override;
+  api::JobLookup lookup(const std::string& id, api::Want what) override;
   std::vector<api::JobStatus> list(std::size_t limit, std::optional<api::JobState> state) override;
-  api::StatusLookup cancel(const std::string& id) override;
-  api::ResultLookup result(const std::string& id) override;
-  api::PreviewLookup preview(const std::string& id) override;
-  api::StatusLookup wait_for_change(const std::string& id, std::uint64_t seen,
-                                    std::chrono::milliseconds timeout) override;
+  api::JobLookup cancel(const std::string& id) override;
+  api::JobLookup wait_for_change(const std::string& id, std::uint64_t seen, std::chrono::milliseconds timeout) override;
   void set_diff(const std::string& id, std::string png) override;
   std::optional<std::string> diff(const std::string& id) override;
   api::QueueStats stats() override;
-  void begin_drain() override;
-  bool draining() const override;
   // Waits until this process holds no assembly lease (the renders it
   // accepted or took over are done), up to the deadline.
   bool wait_idle(std::chrono::steady_clock::time_point deadline) override;
@@ -171,11 +166,16 @@ class RedisJobService final : public api::JobService {
   // Runs one of the scripts of jobs/lua/ (lua::k..., by its address), with the key prefix as ARGV[1].
   RedisReply eval(RedisClient& c, const char* script, std::vector<std::string> args);
   [[noreturn]] void unavailable(const RedisReply& r) const;
-  api::StatusLookup fetch_status(RedisClient& c, const std::string& id);
+  // The three kinds of lookup(): the status alone (also remembered for
+  // wait_for_change() during an outage), with the result, with the preview.
+  api::JobLookup fetch_status(RedisClient& c, const std::string& id);
+  api::JobLookup fetch_result(RedisClient& c, const std::string& id);
+  api::JobLookup fetch_preview(RedisClient& c, const std::string& id);
   std::optional<api::JobStatus> parse_status(const RedisReply& r, api::Lookup& lookup) const;
   // `samples` per pixel: above 1 the float32 tiles carry the variance of the mean too.
-  std::shared_ptr<const api::RenderResult> fetch_result(RedisClient& c, const std::string& rid, Integrator integrator,
-                                                         const TileGeometry& geometry, int samples);
+  std::shared_ptr<const api::RenderResult> fetch_render_result(RedisClient& c, const std::string& rid,
+                                                                Integrator integrator, const TileGeometry& geometry,
+                                                                int samples);
   enum class TileRead : std::uint8_t { ok, io_error, bad };
   // Reads the tiles of hash `key` into an image of `pixel_bytes` a pixel, rows top to bottom.
   // With `rendered` (one flag a pixel, zeroed by the caller) a missing tile is
@@ -200,6 +200,16 @@ class RedisJobService final : public api::JobService {
   };
   bool handle_tile(RedisClient& c, const std::string& consumer, const std::string& entry_id, const std::string& rid,
                    int tile, bool reclaimed);
+  // The steps of handle_tile(): a reclaimed tile delivered too often fails
+  // its render (true then); the tile rendered into `t` (which is sized for
+  // its rect); the tile handed back, retrying through Redis hiccups (false
+  // when it gave up).
+  struct RenderedTile;
+  bool over_delivery_limit(RedisClient& c, const std::string& consumer, const std::string& entry_id,
+                           const std::string& rid, int tile);
+  void render_tile(const RenderContext& ctx, RenderedTile& t);
+  bool hand_back(RedisClient& c, const std::string& consumer, const std::string& entry_id, const std::string& rid,
+                 int tile, const RenderedTile& t);
   std::shared_ptr<RenderContext> context(RedisClient& c, const std::string& rid);
   // Fails an active render (no-op for one that is over); acknowledges `entry_id` when given.
   void fail_render(RedisClient& c, const std::string& rid, const std::string& detail, const std::string& entry_id = "",
@@ -226,7 +236,6 @@ class RedisJobService final : public api::JobService {
   RedisPool pool_;
   std::string process_id_;                 // host:pid:random, names consumers and leases
 
-  std::atomic<bool> draining_{false};
   std::atomic<bool> stopping_{false};
   std::atomic<bool> cut_tiles_{false};     // render_rect's cancel token: set late in a stop
   std::atomic<int> live_tile_threads_{0};

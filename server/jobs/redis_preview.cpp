@@ -51,10 +51,9 @@ std::shared_ptr<const api::Preview> RedisJobService::partial_preview(RedisClient
   return p;
 }
 
-api::PreviewLookup RedisJobService::preview(const std::string& id) {
-  api::PreviewLookup out;
-  auto c = pool_.acquire();
-  const RedisReply r = eval(*c, lua::kStatus, {id});
+api::JobLookup RedisJobService::fetch_preview(RedisClient& c, const std::string& id) {
+  api::JobLookup out;
+  const RedisReply r = eval(c, lua::kStatus, {id});
   if (r.is_error()) unavailable(r);
   out.status = parse_status(r, out.lookup);
   if (!out.status) return out;
@@ -63,7 +62,7 @@ api::PreviewLookup RedisJobService::preview(const std::string& id) {
   api::JobStatus& st = *out.status;
   out.lookup = api::Lookup::not_ready;
   if (st.state == JobState::succeeded) {
-    api::ResultLookup res = result(id);
+    api::JobLookup res = fetch_result(c, id);
     out.lookup = res.lookup;
     if (res.status) out.status = std::move(res.status);
     if (res.result) {
@@ -86,7 +85,7 @@ api::PreviewLookup RedisJobService::preview(const std::string& id) {
   g.cols = static_cast<int>(to_int(rd.at(18)).value_or(0));
   g.rows = static_cast<int>(to_int(rd.at(19)).value_or(0));
   if (g.cols <= 0 || g.rows <= 0 || g.tile_w <= 0 || g.tile_h <= 0) return out;
-  out.preview = partial_preview(*c, r.at(1).at(0).text(), st, g);
+  out.preview = partial_preview(c, r.at(1).at(0).text(), st, g);
   if (out.preview) out.lookup = api::Lookup::found;
   return out;
 }

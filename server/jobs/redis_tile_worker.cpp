@@ -69,23 +69,103 @@ void RedisJobService::fail_render(RedisClient& c, const std::string& rid, const 
   }
 }
 
-bool RedisJobService::handle_tile(RedisClient& c, const std::string& consumer, const std::string& entry_id,
-                                  const std::string& rid, int tile, bool reclaimed) {
-  if (reclaimed) {
-    // XAUTOCLAIM counted this delivery; past the limit the tile fails its job.
-    const RedisReply p = c.command({"XPENDING", k("tiles"), kGroup, entry_id, entry_id, "1"});
-    const auto deliveries = to_int(p.at(0).at(3)).value_or(1);
-    log({{"event", "tile_reclaimed"}, {"render", rid}, {"tile", tile}, {"deliveries", deliveries},
-         {"consumer", consumer}});
-    if (deliveries > config_.max_deliveries) {
-      const std::string detail = "tile " + std::to_string(tile) + " of this render was delivered to workers " +
-                                 std::to_string(deliveries - 1) + " time(s) and no worker finished it: each " +
-                                 "stopped while rendering it (crashed or was killed); the limit is " +
-                                 std::to_string(config_.max_deliveries) + " (--max-deliveries)";
-      fail_render(c, rid, detail, entry_id);
-      return true;
+bool RedisJobService::over_delivery_limit(RedisClient& c, const std::string& consumer, const std::string& entry_id,
+                                          const std::string& rid, int tile) {
+  // XAUTOCLAIM counted this delivery; past the limit the tile fails its job.
+  const RedisReply p = c.command({"XPENDING", k("tiles"), kGroup, entry_id, entry_id, "1"});
+  const auto deliveries = to_int(p.at(0).at(3)).value_or(1);
+  log({{"event", "tile_reclaimed"}, {"render", rid}, {"tile", tile}, {"deliveries", deliveries},
+       {"consumer", consumer}});
+  if (deliveries <= config_.max_deliveries) return false;
+  const std::string detail = "tile " + std::to_string(tile) + " of this render was delivered to workers " +
+                             std::to_string(deliveries - 1) + " time(s) and no worker finished it: each " +
+                             "stopped while rendering it (crashed or was killed); the limit is " +
+                             std::to_string(config_.max_deliveries) + " (--max-deliveries)";
+  fail_render(c, rid, detail, entry_id);
+  return true;
+}
+
+// A tile as the tile-done script takes it. A tile is all of its pixels'
+// samples in one render_rect, so its sums and sums of squares are whole:
+// the worker forms the mean and the variance of the mean itself (the same
+// floats as render(), core/render/pixel_variance.h), and with more than one
+// sample a pixel the float32 tile carries 6 floats a pixel: the mean's RGB,
+// then the variance's RGB (fetch_render_result splits them).
+struct RedisJobService::RenderedTile {
+  RenderedTile(const PixelRect& r, int samples_per_pixel)
+      : rect(r),
+        samples(samples_per_pixel),
+        pixels(pixel_count() * (samples > 1 ? 6 : 3) * sizeof(float), '\0'),
+        ldr(pixel_count() * 3, '\0') {}
+  [[nodiscard]] std::size_t pixel_count() const {
+    return static_cast<std::size_t>(rect.x1 - rect.x0) * static_cast<std::size_t>(rect.y1 - rect.y0);
+  }
+
+  PixelRect rect;
+  int samples;
+  std::string pixels;  // float32 (host order): the mean's RGB, then with samples > 1 its variance's
+  std::string ldr;     // 8-bit RGB
+  RectStats stats;
+  double sample = 0.0;  // ns per cost unit of this tile, for tile sizing
+  Steady::duration render_wall{};
+};
+
+void RedisJobService::render_tile(const RenderContext& ctx, RenderedTile& t) {
+  const int w = t.rect.x1 - t.rect.x0;
+  const int h = t.rect.y1 - t.rect.y0;
+  const std::size_t n = static_cast<std::size_t>(w) * h * 3;
+  const int samples = t.samples;
+  const std::size_t floats_per_pixel = samples > 1 ? 6 : 3;
+  std::vector<float> buf(n);
+  std::vector<float> sq(samples > 1 ? n : 0);
+  // CPU time, not wall time: a worker sharing its core with others must
+  // not make the cluster cut every tile smaller.
+  const double cpu0 = thread_cpu_ns();
+  const auto t0 = Steady::now();
+  // All of the tile's samples, then their mean (core/render/renderer.h: the same
+  // floats as render()).
+  t.stats = render_rect(*ctx.world, ctx.options, t.rect, SampleRange{0, samples}, buf.data(),
+                        static_cast<std::size_t>(w) * 3, &cut_tiles_, samples > 1 ? sq.data() : nullptr);
+  std::vector<float> out(n * floats_per_pixel / 3);
+  for (std::size_t p = 0; p < n / 3; ++p) {
+    for (std::size_t ch = 0; ch < 3; ++ch) {
+      const std::size_t i = p * 3 + ch;
+      if (samples > 1) {
+        out[p * 6 + 3 + ch] = variance_of_mean(buf[i], sq[i], samples);
+        buf[i] /= static_cast<float>(samples);
+        out[p * 6 + ch] = buf[i];
+      } else {
+        out[i] = buf[i];
+      }
     }
   }
+  t.render_wall = Steady::now() - t0;
+  t.sample = std::clamp((thread_cpu_ns() - cpu0) / (static_cast<double>(w) * h * ctx.units), 0.1, 1e6);
+  std::memcpy(t.pixels.data(), out.data(), t.pixels.size());
+  for (std::size_t i = 0; i < buf.size(); ++i) t.ldr[i] = static_cast<char>(encode_channel(buf[i], ctx.scene.integrator));
+}
+
+bool RedisJobService::hand_back(RedisClient& c, const std::string& consumer, const std::string& entry_id,
+                                const std::string& rid, int tile, const RenderedTile& t) {
+  // Handing the tile back is idempotent (HSETNX, XACK): retry through a Redis hiccup.
+  const auto give_up = Steady::now() + std::max(config_.claim_idle * 2, std::chrono::milliseconds(10000));
+  const InFlight keep(*this, consumer, entry_id);  // still ours while we hand it back
+  for (;;) {
+    const RedisReply done = eval(c, lua::kTileDone,
+                                {rid, std::to_string(tile), t.pixels, t.ldr, std::to_string(t.stats.rays), entry_id,
+                                 std::to_string(t.sample)});
+    if (!done.io_failed()) break;
+    if (stopping_.load() || Steady::now() >= give_up) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  tiles_rendered_.fetch_add(1);
+  render_ns_.fetch_add(static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(t.render_wall).count()));
+  return true;
+}
+
+bool RedisJobService::handle_tile(RedisClient& c, const std::string& consumer, const std::string& entry_id,
+                                  const std::string& rid, int tile, bool reclaimed) {
+  if (reclaimed && over_delivery_limit(c, consumer, entry_id, rid, tile)) return true;
   auto ctx = context(c, rid);
   if (!ctx) {
     ack(c, entry_id);  // the render is over or gone: nothing to do for its tiles
@@ -107,72 +187,20 @@ bool RedisJobService::handle_tile(RedisClient& c, const std::string& consumer, c
   rect.y0 = (tile / g.cols) * g.tile_h;
   rect.x1 = std::min(rect.x0 + g.tile_w, g.width);
   rect.y1 = std::min(rect.y0 + g.tile_h, g.height);
-  const int w = rect.x1 - rect.x0;
-  const int h = rect.y1 - rect.y0;
-  const std::size_t n = static_cast<std::size_t>(w) * h * 3;
-  const int samples = std::max(1, ctx->scene.samples);
-  // A tile is all of its pixels' samples in one render_rect, so its sums and
-  // sums of squares are whole: the worker forms the mean and the variance of
-  // the mean itself (the same floats as render(), core/render/pixel_variance.h), and
-  // with more than one sample a pixel the float32 tile carries 6 floats a
-  // pixel: the mean's RGB, then the variance's RGB (fetch_result splits them).
-  const std::size_t floats_per_pixel = samples > 1 ? 6 : 3;
-  std::string pixels(static_cast<std::size_t>(w) * h * floats_per_pixel * sizeof(float), '\0');
-  std::string ldr(n, '\0');
-  // At shutdown a tile still running after a grace period is cut short: it
-  // stays pending and is reclaimed elsewhere.
-  std::optional<InFlight> busy;
-  busy.emplace(*this, consumer, entry_id);
-  RectStats rs;
-  double sample = 0.0;  // ns per cost unit of this tile, for tile sizing
-  Steady::duration render_wall{};
-  try {
-    std::vector<float> buf(n);
-    std::vector<float> sq(samples > 1 ? n : 0);
-    // CPU time, not wall time: a worker sharing its core with others must
-    // not make the cluster cut every tile smaller.
-    const double cpu0 = thread_cpu_ns();
-    const auto t0 = Steady::now();
-    // All of the tile's samples, then their mean (core/render/renderer.h: the same
-    // floats as render()).
-    rs = render_rect(*ctx->world, ctx->options, rect, SampleRange{0, samples}, buf.data(),
-                     static_cast<std::size_t>(w) * 3, &cut_tiles_, samples > 1 ? sq.data() : nullptr);
-    std::vector<float> out(n * floats_per_pixel / 3);
-    for (std::size_t p = 0; p < n / 3; ++p) {
-      for (std::size_t ch = 0; ch < 3; ++ch) {
-        const std::size_t i = p * 3 + ch;
-        if (samples > 1) {
-          out[p * 6 + 3 + ch] = variance_of_mean(buf[i], sq[i], samples);
-          buf[i] /= static_cast<float>(samples);
-          out[p * 6 + ch] = buf[i];
-        } else {
-          out[i] = buf[i];
-        }
-      }
+  RenderedTile t(rect, std::max(1, ctx->scene.samples));
+  {
+    // At shutdown a tile still running after a grace period is cut short: it
+    // stays pending and is reclaimed elsewhere.
+    const InFlight busy(*this, consumer, entry_id);
+    try {
+      render_tile(*ctx, t);
+    } catch (const std::exception& e) {
+      fail_render(c, rid, std::string("rendering a tile failed: ") + e.what(), entry_id);
+      return true;
     }
-    render_wall = Steady::now() - t0;
-    sample = std::clamp((thread_cpu_ns() - cpu0) / (static_cast<double>(w) * h * ctx->units), 0.1, 1e6);
-    std::memcpy(pixels.data(), out.data(), pixels.size());
-    for (std::size_t i = 0; i < buf.size(); ++i) ldr[i] = static_cast<char>(encode_channel(buf[i], ctx->scene.integrator));
-  } catch (const std::exception& e) {
-    fail_render(c, rid, std::string("rendering a tile failed: ") + e.what(), entry_id);
-    return true;
   }
-  busy.reset();
-  if (rs.cancelled) return true;
-  // Handing the tile back is idempotent (HSETNX, XACK): retry through a Redis hiccup.
-  const auto give_up = Steady::now() + std::max(config_.claim_idle * 2, std::chrono::milliseconds(10000));
-  const InFlight keep(*this, consumer, entry_id);  // still ours while we hand it back
-  for (;;) {
-    const RedisReply done = eval(c, lua::kTileDone,
-                                {rid, std::to_string(tile), pixels, ldr, std::to_string(rs.rays), entry_id, std::to_string(sample)});
-    if (!done.io_failed()) break;
-    if (stopping_.load() || Steady::now() >= give_up) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  tiles_rendered_.fetch_add(1);
-  render_ns_.fetch_add(static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(render_wall).count()));
-  return true;
+  if (t.stats.cancelled) return true;
+  return hand_back(c, consumer, entry_id, rid, tile, t);
 }
 
 RedisJobService::InFlight::InFlight(RedisJobService& s, const std::string& consumer, const std::string& entry_id)

@@ -106,7 +106,7 @@ struct Harness {
 
   // The id of a succeeded job, rendered again if an input deleted it.
   const std::string& known_job() {
-    const auto s = job_id.empty() ? rt::api::StatusLookup{} : jobs->status(job_id);
+    const auto s = job_id.empty() ? rt::api::JobLookup{} : jobs->status(job_id);
     if (s.lookup == rt::api::Lookup::found && s.status && s.status->state == rt::api::JobState::succeeded) return job_id;
     rt::api::SubmitRequest req;
     req.scene.width = 8;

@@ -334,7 +334,7 @@ TEST_F(Cli, variance_pfm_is_the_library_variance) {
   RenderOptions o;
   o.seed = 9;
   HdrImage var;
-  (void)render(s, o, {}, nullptr, nullptr, {}, {}, &var);
+  (void)render(s, o, {.variance = &var});
   ASSERT_EQ(var.width, 96);
   EXPECT_EQ(*pfm, encode_pfm(var));
   // Anti-aliased edges are where 4 samples of a Whitted pixel differ.

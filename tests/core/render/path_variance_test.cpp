@@ -72,7 +72,7 @@ HdrImage render_with_variance(Scene s, int samples, std::uint64_t seed, HdrImage
   o.tile_size = tile;
   PassFn on_pass;
   if (passes) on_pass = [](const PassInfo&, const HdrImage&) {};
-  return render(s, o, {}, nullptr, nullptr, on_pass, {}, &variance);
+  return render(s, o, {.on_pass = on_pass, .variance = &variance});
 }
 
 TEST(PixelVariance, FormulaOfTheMean) {

@@ -135,11 +135,10 @@ TEST(Samples, progressive_passes_give_the_single_pass_image_bit_for_bit) {
   const HdrImage single = render(scene, options(2));
   std::vector<PassInfo> seen;
   HdrImage last_mean;
-  const HdrImage progressive = render(scene, options(2, 13), {}, nullptr, nullptr,
-                                      [&](const PassInfo& p, const HdrImage& mean) {
+  const HdrImage progressive = render(scene, options(2, 13), {.on_pass = [&](const PassInfo& p, const HdrImage& mean) {
                                         seen.push_back(p);
                                         last_mean = mean;
-                                      });
+                                      }});
   EXPECT_TRUE(same_bits(single, progressive));
   EXPECT_TRUE(same_bits(single, last_mean)) << "the last pass's mean is the image";
   ASSERT_EQ(seen.size(), 4u);
@@ -157,9 +156,9 @@ TEST(Samples, a_pass_mean_is_the_render_with_that_many_samples) {
   // 4-sample pass of a 16-sample render is the 4-sample render.
   const Scene scene = small("practice2", 64, 36, 16);
   HdrImage after4;
-  (void)render(scene, options(2), {}, nullptr, nullptr, [&](const PassInfo& p, const HdrImage& mean) {
+  (void)render(scene, options(2), {.on_pass = [&](const PassInfo& p, const HdrImage& mean) {
     if (p.samples_done == 4) after4 = mean;
-  });
+  }});
   Scene four = scene;
   four.samples = 4;
   EXPECT_TRUE(same_bits(after4, render(four, options(1))));
@@ -186,13 +185,14 @@ TEST(Samples, progress_counts_tile_samples_up_to_the_total) {
   int last_done = 0, total = 0, calls = 0;
   (void)render(
       scene, options(2, 32),
-      [&](int done, int all, std::uint64_t) {
-        const std::lock_guard<std::mutex> lock(m);
-        last_done = std::max(last_done, done);
-        total = all;
-        ++calls;
-      },
-      nullptr, nullptr, [](const PassInfo&, const HdrImage&) {});
+      {.progress =
+           [&](int done, int all, std::uint64_t) {
+             const std::lock_guard<std::mutex> lock(m);
+             last_done = std::max(last_done, done);
+             total = all;
+             ++calls;
+           },
+       .on_pass = [](const PassInfo&, const HdrImage&) {}});
   const int tiles = 4 * 2;  // 100x60 in 32-pixel tiles
   EXPECT_EQ(total, tiles * 16);
   EXPECT_EQ(last_done, total);
