@@ -129,135 +129,174 @@ class Builder {
     return self;
   }
 
-  // Partitions by the cheapest binned SAH plane and returns the start of the
-  // right half, or 0 when a leaf is cheaper or the centres cannot be split.
-  std::uint32_t sah_split(const Aabb& box, const Aabb& centers, std::uint32_t first, std::uint32_t count) {
-    float best_cost = leaf_cost(count);
-    int best_axis = -1, best_bin = 0;
-    const float parent_area = box.half_area();
-    // One pass over the primitives bins them on all three axes at once (an
-    // axis that cannot be split bins everything into bin 0 and is skipped
-    // below). The bins are min/max and counts: the same whatever the order.
-    alignas(16) float axis_lo[4] = {}, axis_scale[4] = {};
-    bool splittable[3];
-    for (int axis = 0; axis < 3; ++axis) {
-      axis_lo[axis] = centers.lo[axis];
-      const float extent = centers.hi[axis] - axis_lo[axis];
-      splittable[axis] = extent > 0.0f;
-      axis_scale[axis] = splittable[axis] ? static_cast<float>(kBins) / extent : 0.0f;
-    }
-    const __m128 lo4 = _mm_load_ps(axis_lo), scale4 = _mm_load_ps(axis_scale);
-    const __m128 half = _mm_set1_ps(0.5f), last_bin = _mm_set1_ps(static_cast<float>(kBins - 1));
-    const __m128 inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
-    const __m128 minus_inf = _mm_sub_ps(_mm_setzero_ps(), inf);
-    // Two sets of bins, for even and odd primitives, merged before the
-    // sweep: neighbours in the array often fall into the same bins, and with
-    // one set each min/max would wait for the store of the one before. (The
-    // merge can only change which of -0 and +0 a bound keeps, which changes
-    // no area.) Small nodes use one set: their merge would cost more.
-    const int sets = count >= 32 ? 2 : 1;
-    __m128 bin_lo[2][3][kBins], bin_hi[2][3][kBins];
-    std::uint32_t bin_counts[2][3][kBins] = {};
-    for (int set = 0; set < sets; ++set) {
+  // Each axis's bins of one node's primitives: a bin's box (SSE lanes x, y,
+  // z) and how many centres fall in it. The bins are min/max and counts: the
+  // same whatever order the primitives are binned in.
+  struct AxisBins {
+    __m128 lo[3][kBins], hi[3][kBins];
+    std::uint32_t count[3][kBins];
+
+    void clear() {
+      const __m128 inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+      const __m128 minus_inf = _mm_sub_ps(_mm_setzero_ps(), inf);
       for (int axis = 0; axis < 3; ++axis) {
         for (int b = 0; b < kBins; ++b) {
-          bin_lo[set][axis][b] = inf;
-          bin_hi[set][axis][b] = minus_inf;
+          lo[axis][b] = inf;
+          hi[axis][b] = minus_inf;
+          count[axis][b] = 0;
         }
       }
     }
-    auto bin_one = [&](const BuildRef& r, int set) {
+  };
+
+  // Where a centre falls on each axis: bin (c - lo) * scale, capped at the
+  // last (lanes x, y, z; the fourth is 0). An axis whose centres all share
+  // one coordinate cannot be split: its scale is 0, so every centre bins
+  // into bin 0.
+  struct BinMap {
+    __m128 lo, scale;
+    bool splittable[3];
+  };
+
+  static BinMap bin_map(const Aabb& centers) {
+    alignas(16) float axis_lo[4] = {}, axis_scale[4] = {};
+    BinMap map{};
+    for (int axis = 0; axis < 3; ++axis) {
+      axis_lo[axis] = centers.lo[axis];
+      const float extent = centers.hi[axis] - axis_lo[axis];
+      map.splittable[axis] = extent > 0.0f;
+      axis_scale[axis] = map.splittable[axis] ? static_cast<float>(kBins) / extent : 0.0f;
+    }
+    map.lo = _mm_load_ps(axis_lo);
+    map.scale = _mm_load_ps(axis_scale);
+    return map;
+  }
+
+  // Bins refs_[first, first + count) on all three axes in one pass. Two sets
+  // of bins, for even and odd primitives, merged at the end: neighbours in
+  // the array often fall into the same bins, and with one set each min/max
+  // would wait for the store of the one before. (The merge can only change
+  // which of -0 and +0 a bound keeps, which changes no area.) Small nodes use
+  // one set: their merge would cost more.
+  void bin_refs(const BinMap& map, std::uint32_t first, std::uint32_t count, AxisBins& bins) const {
+    const bool two_sets = count >= 32;
+    AxisBins odd;
+    bins.clear();
+    if (two_sets) odd.clear();
+    const __m128 half = _mm_set1_ps(0.5f), last_bin = _mm_set1_ps(static_cast<float>(kBins - 1));
+    auto bin_one = [&](const BuildRef& r, AxisBins& set) {
       const __m128 lo = ref_lo(r), hi = ref_hi(r);
       const __m128 c = _mm_mul_ps(_mm_add_ps(lo, hi), half);
       // The bin of static_cast<int>((c - lo) * scale) capped at the last:
       // capping before the truncation gives the same bin (and maps a NaN to
       // the last bin rather than out of range).
-      const __m128 f = _mm_max_ps(_mm_min_ps(_mm_mul_ps(_mm_sub_ps(c, lo4), scale4), last_bin), _mm_setzero_ps());
+      const __m128 f = _mm_max_ps(_mm_min_ps(_mm_mul_ps(_mm_sub_ps(c, map.lo), map.scale), last_bin), _mm_setzero_ps());
       alignas(16) std::int32_t bin[4];
       _mm_store_si128(reinterpret_cast<__m128i*>(bin), _mm_cvttps_epi32(f));
       for (int axis = 0; axis < 3; ++axis) {
         const int b = bin[axis];
-        bin_lo[set][axis][b] = _mm_min_ps(lo, bin_lo[set][axis][b]);
-        bin_hi[set][axis][b] = _mm_max_ps(hi, bin_hi[set][axis][b]);
-        ++bin_counts[set][axis][b];
+        set.lo[axis][b] = _mm_min_ps(lo, set.lo[axis][b]);
+        set.hi[axis][b] = _mm_max_ps(hi, set.hi[axis][b]);
+        ++set.count[axis][b];
       }
     };
     std::uint32_t i = first;
     const std::uint32_t end = first + count;
-    if (sets == 2) {
+    if (two_sets) {
       for (; i + 1 < end; i += 2) {
-        bin_one(refs_[i], 0);
-        bin_one(refs_[i + 1], 1);
+        bin_one(refs_[i], bins);
+        bin_one(refs_[i + 1], odd);
       }
     }
-    for (; i < end; ++i) bin_one(refs_[i], 0);
-    if (sets == 2) {
-      for (int axis = 0; axis < 3; ++axis) {
-        for (int b = 0; b < kBins; ++b) {
-          bin_lo[0][axis][b] = _mm_min_ps(bin_lo[1][axis][b], bin_lo[0][axis][b]);
-          bin_hi[0][axis][b] = _mm_max_ps(bin_hi[1][axis][b], bin_hi[0][axis][b]);
-          bin_counts[0][axis][b] += bin_counts[1][axis][b];
-        }
-      }
-    }
-    const float area_scale = std::max(parent_area, 1e-30f);
+    for (; i < end; ++i) bin_one(refs_[i], bins);
+    if (!two_sets) return;
     for (int axis = 0; axis < 3; ++axis) {
-      if (!splittable[axis]) continue;
-      // left_*[b]: bins 0..b; right_*[b]: bins b..kBins-1. The boxes grow in
-      // the order of Aabb::grow over the bins, so the areas are those of
-      // half_area() on the same boxes.
-      alignas(16) float left_area[kBins], right_area[kBins + 1];
-      alignas(16) std::uint32_t left_n[kBins], right_n[kBins];
-      __m128 extent[kBins];
-      __m128 acc_lo = inf, acc_hi = minus_inf;
-      std::uint32_t n = 0;
       for (int b = 0; b < kBins; ++b) {
-        acc_lo = _mm_min_ps(bin_lo[0][axis][b], acc_lo);
-        acc_hi = _mm_max_ps(bin_hi[0][axis][b], acc_hi);
-        extent[b] = _mm_sub_ps(acc_hi, acc_lo);
-        left_n[b] = n += bin_counts[0][axis][b];
+        bins.lo[axis][b] = _mm_min_ps(odd.lo[axis][b], bins.lo[axis][b]);
+        bins.hi[axis][b] = _mm_max_ps(odd.hi[axis][b], bins.hi[axis][b]);
+        bins.count[axis][b] += odd.count[axis][b];
       }
-      half_areas(extent, left_area);
-      acc_lo = inf;
-      acc_hi = minus_inf;
-      n = 0;
-      for (int b = kBins - 1; b >= 0; --b) {
-        acc_lo = _mm_min_ps(bin_lo[0][axis][b], acc_lo);
-        acc_hi = _mm_max_ps(bin_hi[0][axis][b], acc_hi);
-        extent[b] = _mm_sub_ps(acc_hi, acc_lo);
-        right_n[b] = n += bin_counts[0][axis][b];
-      }
-      half_areas(extent, right_area);
-      // The plane after bin b, for each of the kBins - 1 planes: the costs
-      // four at a time (the same operations in the same order as one at a
-      // time), then the scan for the cheapest in plane order.
-      alignas(16) float left_leaf[kBins], right_leaf[kBins + 1], cost[kBins];
-      if (lanes_shift_ >= 0) {
-        // leaf_cost() four at a time: the same groups (counts < 2^31, so the
-        // signed conversion is the unsigned one) times the same factor.
-        const __m128i round_up = _mm_set1_epi32(static_cast<int>(lanes_ - 1));
-        const __m128i shift = _mm_cvtsi32_si128(lanes_shift_);
-        const __m128 per_group = _mm_set1_ps(kPrimitiveCost);
-        for (int b = 0; b < kBins; b += 4) {
-          const __m128i l = _mm_load_si128(reinterpret_cast<const __m128i*>(left_n + b));
-          const __m128i r = _mm_load_si128(reinterpret_cast<const __m128i*>(right_n + b));
-          _mm_store_ps(left_leaf + b, _mm_mul_ps(per_group, _mm_cvtepi32_ps(_mm_srl_epi32(_mm_add_epi32(l, round_up), shift))));
-          _mm_store_ps(right_leaf + b, _mm_mul_ps(per_group, _mm_cvtepi32_ps(_mm_srl_epi32(_mm_add_epi32(r, round_up), shift))));
-        }
-      } else {
-        for (int b = 0; b < kBins; ++b) {
-          left_leaf[b] = leaf_cost(left_n[b]);
-          right_leaf[b] = leaf_cost(right_n[b]);
-        }
-      }
-      right_leaf[kBins] = 0.0f;
-      right_area[kBins] = 0.0f;
-      const __m128 traversal = _mm_set1_ps(kTraversalCost), scale = _mm_set1_ps(area_scale);
-      for (int b = 0; b < kBins; b += 4) {
-        const __m128 left = _mm_mul_ps(_mm_load_ps(left_area + b), _mm_load_ps(left_leaf + b));
-        const __m128 right = _mm_mul_ps(_mm_loadu_ps(right_area + b + 1), _mm_loadu_ps(right_leaf + b + 1));
-        _mm_store_ps(cost + b, _mm_add_ps(traversal, _mm_div_ps(_mm_add_ps(left, right), scale)));
-      }
+    }
+  }
+
+  // The SAH cost of the plane after bin b of `axis`, cost[b] for b <
+  // kBins - 1 (relative to one node test; area_scale is the parent's half
+  // area), and left_n[b], the primitives left of it. The boxes grow in the
+  // order of Aabb::grow over the bins, so the areas are those of
+  // half_area() on the same boxes; the costs are computed four at a time,
+  // the same operations in the same order as one at a time.
+  void plane_costs(const AxisBins& bins, int axis, float area_scale, float (&cost)[kBins],
+                   std::uint32_t (&left_n)[kBins]) const {
+    const __m128 inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+    const __m128 minus_inf = _mm_sub_ps(_mm_setzero_ps(), inf);
+    // left_*[b]: bins 0..b; right_*[b]: bins b..kBins-1.
+    alignas(16) float left_area[kBins], right_area[kBins + 1];
+    alignas(16) std::uint32_t right_n[kBins];
+    __m128 extent[kBins];
+    __m128 acc_lo = inf, acc_hi = minus_inf;
+    std::uint32_t n = 0;
+    for (int b = 0; b < kBins; ++b) {
+      acc_lo = _mm_min_ps(bins.lo[axis][b], acc_lo);
+      acc_hi = _mm_max_ps(bins.hi[axis][b], acc_hi);
+      extent[b] = _mm_sub_ps(acc_hi, acc_lo);
+      left_n[b] = n += bins.count[axis][b];
+    }
+    half_areas(extent, left_area);
+    acc_lo = inf;
+    acc_hi = minus_inf;
+    n = 0;
+    for (int b = kBins - 1; b >= 0; --b) {
+      acc_lo = _mm_min_ps(bins.lo[axis][b], acc_lo);
+      acc_hi = _mm_max_ps(bins.hi[axis][b], acc_hi);
+      extent[b] = _mm_sub_ps(acc_hi, acc_lo);
+      right_n[b] = n += bins.count[axis][b];
+    }
+    half_areas(extent, right_area);
+    alignas(16) float left_leaf[kBins], right_leaf[kBins + 1];
+    leaf_costs(left_n, left_leaf);
+    leaf_costs(right_n, right_leaf);
+    right_leaf[kBins] = 0.0f;
+    right_area[kBins] = 0.0f;
+    const __m128 traversal = _mm_set1_ps(kTraversalCost), scale = _mm_set1_ps(area_scale);
+    for (int b = 0; b < kBins; b += 4) {
+      const __m128 left = _mm_mul_ps(_mm_load_ps(left_area + b), _mm_load_ps(left_leaf + b));
+      const __m128 right = _mm_mul_ps(_mm_loadu_ps(right_area + b + 1), _mm_loadu_ps(right_leaf + b + 1));
+      _mm_store_ps(cost + b, _mm_add_ps(traversal, _mm_div_ps(_mm_add_ps(left, right), scale)));
+    }
+  }
+
+  // out[b] = leaf_cost(n[b]) for every bin (16-byte aligned arrays).
+  void leaf_costs(const std::uint32_t (&n)[kBins], float* out) const {
+    if (lanes_shift_ < 0) {
+      for (int b = 0; b < kBins; ++b) out[b] = leaf_cost(n[b]);
+      return;
+    }
+    // leaf_cost() four at a time: the same groups (counts < 2^31, so the
+    // signed conversion is the unsigned one) times the same factor.
+    const __m128i round_up = _mm_set1_epi32(static_cast<int>(lanes_ - 1));
+    const __m128i shift = _mm_cvtsi32_si128(lanes_shift_);
+    const __m128 per_group = _mm_set1_ps(kPrimitiveCost);
+    for (int b = 0; b < kBins; b += 4) {
+      const __m128i c = _mm_load_si128(reinterpret_cast<const __m128i*>(n + b));
+      _mm_store_ps(out + b, _mm_mul_ps(per_group, _mm_cvtepi32_ps(_mm_srl_epi32(_mm_add_epi32(c, round_up), shift))));
+    }
+  }
+
+  // Partitions by the cheapest binned SAH plane and returns the start of the
+  // right half, or 0 when a leaf is cheaper or the centres cannot be split.
+  std::uint32_t sah_split(const Aabb& box, const Aabb& centers, std::uint32_t first, std::uint32_t count) {
+    float best_cost = leaf_cost(count);
+    int best_axis = -1, best_bin = 0;
+    const BinMap map = bin_map(centers);
+    AxisBins bins;
+    bin_refs(map, first, count, bins);
+    const float area_scale = std::max(box.half_area(), 1e-30f);
+    for (int axis = 0; axis < 3; ++axis) {
+      if (!map.splittable[axis]) continue;
+      alignas(16) float cost[kBins];
+      alignas(16) std::uint32_t left_n[kBins];
+      plane_costs(bins, axis, area_scale, cost, left_n);
+      // The cheapest plane in plane order (the first of equal costs).
       for (int b = 0; b < kBins - 1; ++b) {
         if (left_n[b] == 0 || left_n[b] == count) continue;
         if (cost[b] < best_cost) {
