@@ -62,10 +62,10 @@ void quarter_split(std::span<BuildRef> refs, std::size_t cut[5], unsigned thread
 // quarter_split, built on up to four threads, under one root node (the
 // same tree for any thread count; the top two levels are median splits
 // rather than SAH ones, which for a mesh of many small triangles costs
-// little). Smaller meshes: one SAH build.
-Bvh4 TriangleBvh::build_tree(std::span<BuildRef> refs) {
+// little). Smaller meshes: one SAH build. `threads` >= 1.
+Bvh4 TriangleBvh::build_tree(std::span<BuildRef> refs, unsigned threads) {
   if (refs.size() < kParallelMin) return Bvh4::build(refs, kLeafLanes);
-  const unsigned threads = std::min(4u, std::max(1u, std::thread::hardware_concurrency()));
+  threads = std::min(4u, threads);
   std::size_t cut[5];
   quarter_split(refs, cut, threads);
   Bvh4 part[4];
@@ -111,14 +111,34 @@ Bvh4 TriangleBvh::build_tree(std::span<BuildRef> refs) {
 }
 
 TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count, const std::uint32_t* indices,
-                         std::size_t triangle_count, Layout layout)
+                         std::size_t triangle_count, Layout layout, unsigned threads)
     : positions_(positions) {
-  // The boxes of the kept triangles in mesh order, indexed by triangle, in
-  // two halves on two threads when there are (each half compacted at its
-  // own start, then the second moved down behind the first: the same array
-  // for any thread count). No value-initialisation: every kept slot is
-  // written, and the pages are first touched by the thread that fills them.
-  const std::unique_ptr<BuildRef[]> ref_store(new BuildRef[triangle_count]);
+  threads = std::max(1u, threads);
+  const KeptRefs kept = kept_refs(positions, position_count, indices, triangle_count, threads);
+  bounds_ = kept.bounds;
+  const std::span<BuildRef> refs(kept.store.get(), kept.count);
+  tree_ = build_tree(refs, threads);
+  assert(tree_.stack_needed() <= kTraversalStack);
+  if (layout == Layout::automatic) layout = refs.size() <= kCopyLimit ? Layout::copied : Layout::indexed;
+  if (layout == Layout::indexed) {
+    index_leaves(refs, indices);
+  } else {
+    copy_leaves(refs, positions, indices);
+  }
+  tree_.nodes.shrink_to_fit();
+}
+
+// The boxes of the kept triangles in mesh order, indexed by triangle, in two
+// halves on two threads when there are (each half compacted at its own
+// start, then the second moved down behind the first: the same array for
+// any thread count). No value-initialisation: every kept slot is written,
+// and the pages are first touched by the thread that fills them.
+TriangleBvh::KeptRefs TriangleBvh::kept_refs(const glm::vec3* positions, std::size_t position_count,
+                                             const std::uint32_t* indices, std::size_t triangle_count,
+                                             unsigned threads) {
+  KeptRefs out;
+  out.store.reset(new BuildRef[triangle_count]);
+  BuildRef* const store = out.store.get();
   const std::size_t half = triangle_count / 2;
   std::size_t kept[2] = {0, 0};
   Aabb half_bounds[2];
@@ -139,11 +159,11 @@ TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count,
       box.grow(b);
       box.grow(c);
       half_bounds[h].grow(box);
-      ref_store[n++] = BuildRef::of(box, static_cast<std::uint32_t>(i));
+      store[n++] = BuildRef::of(box, static_cast<std::uint32_t>(i));
     }
     kept[h] = n - begin;
   };
-  if (triangle_count >= kParallelMin && std::thread::hardware_concurrency() > 1) {
+  if (triangle_count >= kParallelMin && threads > 1) {
     std::thread second(fill, 1);
     fill(0);
     second.join();
@@ -151,56 +171,58 @@ TriangleBvh::TriangleBvh(const glm::vec3* positions, std::size_t position_count,
     fill(0);
     fill(1);
   }
-  if (kept[0] < half) std::copy(&ref_store[half], &ref_store[half] + kept[1], &ref_store[kept[0]]);
+  if (kept[0] < half) std::copy(store + half, store + half + kept[1], store + kept[0]);
+  out.count = kept[0] + kept[1];
   // Growing by the first half's box then the second's keeps the bounds the
   // one pass in order would (on ties, min/max keep the earlier value).
-  bounds_.grow(half_bounds[0]);
-  bounds_.grow(half_bounds[1]);
-  const std::span<BuildRef> refs(ref_store.get(), kept[0] + kept[1]);
-  tree_ = build_tree(refs);
-  assert(tree_.stack_needed() <= kTraversalStack);
-  if (layout == Layout::automatic) layout = refs.size() <= kCopyLimit ? Layout::copied : Layout::indexed;
-  if (layout == Layout::indexed) {
-    records_.resize(refs.size());
-    for (std::size_t slot = 0; slot < refs.size(); ++slot) {
-      const std::uint32_t t = refs[slot].index;
-      records_[slot] = TriangleRecord{{indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]}, t};
-    }
-  } else {
-    // Each leaf placed so that it spans as few blocks as it can (a leaf of
-    // up to four in one block, a larger one from a block's start): one
-    // kernel call a block. Unused lanes keep all-zero vertices (zero area,
-    // never hit; the leaf's lane mask drops them anyway).
-    std::size_t cursor = 0;
-    std::vector<std::pair<std::uint32_t*, std::size_t>> moves;  // leaf code, its new first slot
-    for (Bvh4Node& node : tree_.nodes) {
-      for (std::uint32_t& code : node.child) {
-        if ((code & kLeafBit) == 0) continue;
-        const std::uint32_t count = (code & ~kLeafBit) >> kCountShift;
-        if (count > 4 || cursor % 4 + count > 4) cursor = (cursor + 3) / 4 * 4;
-        moves.emplace_back(&code, cursor);
-        cursor += count;
-      }
-    }
-    blocks_.assign((cursor + 3) / 4, TriangleBlock{});
-    for (const auto& [code, slot0] : moves) {
-      const std::uint32_t first = *code & kFirstMask, count = (*code & ~kLeafBit) >> kCountShift;
-      for (std::uint32_t i = 0; i < count; ++i) {
-        const std::uint32_t t = refs[first + i].index;
-        const std::size_t slot = slot0 + i;
-        TriangleBlock& b = blocks_[slot / 4];
-        const std::size_t lane = slot % 4;
-        for (int k = 0; k < 3; ++k) {
-          const glm::vec3& p = positions[indices[3 * t + static_cast<std::size_t>(k)]];
-          for (int a = 0; a < 3; ++a) b.v[k * 3 + a][lane] = p[a];
-        }
-        b.prim[lane] = t;
-      }
-      assert(slot0 <= kFirstMask);
-      *code = kLeafBit | count << kCountShift | static_cast<std::uint32_t>(slot0);
+  out.bounds.grow(half_bounds[0]);
+  out.bounds.grow(half_bounds[1]);
+  return out;
+}
+
+void TriangleBvh::index_leaves(std::span<const BuildRef> refs, const std::uint32_t* indices) {
+  records_.resize(refs.size());
+  for (std::size_t slot = 0; slot < refs.size(); ++slot) {
+    const std::uint32_t t = refs[slot].index;
+    records_[slot] = TriangleRecord{{indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]}, t};
+  }
+}
+
+// Each leaf placed so that it spans as few blocks as it can (a leaf of up to
+// four in one block, a larger one from a block's start): one kernel call a
+// block. Unused lanes keep all-zero vertices (zero area, never hit; the
+// leaf's lane mask drops them anyway). The leaf codes are rewritten to name
+// their new first slot.
+void TriangleBvh::copy_leaves(std::span<const BuildRef> refs, const glm::vec3* positions,
+                              const std::uint32_t* indices) {
+  std::size_t cursor = 0;
+  std::vector<std::pair<std::uint32_t*, std::size_t>> moves;  // leaf code, its new first slot
+  for (Bvh4Node& node : tree_.nodes) {
+    for (std::uint32_t& code : node.child) {
+      if ((code & kLeafBit) == 0) continue;
+      const std::uint32_t count = (code & ~kLeafBit) >> kCountShift;
+      if (count > 4 || cursor % 4 + count > 4) cursor = (cursor + 3) / 4 * 4;
+      moves.emplace_back(&code, cursor);
+      cursor += count;
     }
   }
-  tree_.nodes.shrink_to_fit();
+  blocks_.assign((cursor + 3) / 4, TriangleBlock{});
+  for (const auto& [code, slot0] : moves) {
+    const std::uint32_t first = *code & kFirstMask, count = (*code & ~kLeafBit) >> kCountShift;
+    for (std::uint32_t i = 0; i < count; ++i) {
+      const std::uint32_t t = refs[first + i].index;
+      const std::size_t slot = slot0 + i;
+      TriangleBlock& b = blocks_[slot / 4];
+      const std::size_t lane = slot % 4;
+      for (int k = 0; k < 3; ++k) {
+        const glm::vec3& p = positions[indices[3 * t + static_cast<std::size_t>(k)]];
+        for (int a = 0; a < 3; ++a) b.v[k * 3 + a][lane] = p[a];
+      }
+      b.prim[lane] = t;
+    }
+    assert(slot0 <= kFirstMask);
+    *code = kLeafBit | count << kCountShift | static_cast<std::uint32_t>(slot0);
+  }
 }
 
 std::size_t TriangleBvh::bytes() const {

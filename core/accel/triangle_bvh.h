@@ -10,6 +10,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -45,14 +46,17 @@ class TriangleBvh {
   // bytes a triangle with its Mesh.
   enum class Layout : std::uint8_t { automatic, copied, indexed };
   static constexpr std::size_t kCopyLimit = std::size_t{1} << 19;
-  // From this many triangles the build runs on up to four threads.
+  // From this many triangles the build runs on up to four threads (of the
+  // `threads` it is given).
   static constexpr std::size_t kParallelMin = std::size_t{1} << 16;
 
   // Over triangles [0, triangle_count) of `indices` (3 a triangle) into
   // `positions` (which must outlive the BVH); a triangle with an index
   // >= position_count is left out too (the codecs refuse those).
+  // `threads`: how many threads the build may use (0 counts as 1); the
+  // tree, records and blocks are the same for any count.
   TriangleBvh(const glm::vec3* positions, std::size_t position_count, const std::uint32_t* indices,
-              std::size_t triangle_count, Layout layout = Layout::automatic);
+              std::size_t triangle_count, Layout layout = Layout::automatic, unsigned threads = 1);
 
   // nodes()[0] is the root; leaf codes are kLeafBit | count << kCountShift |
   // first record. Null when no triangle has area.
@@ -66,6 +70,7 @@ class TriangleBvh {
     return records_.empty() ? blocks_[slot / 4].prim[slot % 4] : records_[slot].prim;
   }
   [[nodiscard]] std::size_t record_count() const { return records_.size(); }
+  [[nodiscard]] std::size_t block_count() const { return blocks_.size(); }
   [[nodiscard]] std::size_t node_count() const { return tree_.nodes.size(); }
   [[nodiscard]] const glm::vec3* positions() const { return positions_; }
   // The box of every kept triangle (empty if none).
@@ -75,8 +80,22 @@ class TriangleBvh {
   [[nodiscard]] std::size_t bytes() const;
 
  private:
-  // Reorders refs (see Bvh4::build).
-  [[nodiscard]] static Bvh4 build_tree(std::span<BuildRef> refs);
+  // The construction steps, in order. The kept triangles' build refs (in
+  // mesh order, `count` of them at the start of `store`) and their box.
+  struct KeptRefs {
+    std::unique_ptr<BuildRef[]> store;
+    std::size_t count = 0;
+    Aabb bounds;
+  };
+  [[nodiscard]] static KeptRefs kept_refs(const glm::vec3* positions, std::size_t position_count,
+                                          const std::uint32_t* indices, std::size_t triangle_count,
+                                          unsigned threads);
+  // Reorders refs (see Bvh4::build) on up to `threads` threads (>= 1).
+  [[nodiscard]] static Bvh4 build_tree(std::span<BuildRef> refs, unsigned threads);
+  // The leaves as records_ (Layout::indexed) or blocks_ (Layout::copied),
+  // from refs in leaf order.
+  void index_leaves(std::span<const BuildRef> refs, const std::uint32_t* indices);
+  void copy_leaves(std::span<const BuildRef> refs, const glm::vec3* positions, const std::uint32_t* indices);
 
   const glm::vec3* positions_;
   Bvh4 tree_;

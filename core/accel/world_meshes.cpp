@@ -95,18 +95,20 @@ void World::prepare_triangles(TriangleBvh::Layout layout) {
 
   // 2. The BVHs, each by one thread (so each is the same for any thread
   // count): a glTF scene has tens of meshes.
+  // Each BVH may use every hardware thread too (a large mesh's build takes up to four).
+  const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   std::atomic<std::size_t> next{0};
   auto work = [&] {
     for (std::size_t j = next++; j < jobs.size(); j = next++) {
       const Mesh& m = *jobs[j].mesh;
       jobs[j].bvh = std::make_unique<TriangleBvh>(m.positions.data(), m.positions.size(), m.indices.data(),
-                                                  m.triangle_count(), layout);
+                                                  m.triangle_count(), layout, threads);
     }
   };
-  const std::size_t threads = std::min<std::size_t>(jobs.size(), std::max(1u, std::thread::hardware_concurrency()));
-  if (threads > 1) {
+  const std::size_t pool_size = std::min<std::size_t>(jobs.size(), threads);
+  if (pool_size > 1) {
     std::vector<std::thread> pool;
-    for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work);
+    for (std::size_t t = 1; t < pool_size; ++t) pool.emplace_back(work);
     work();
     for (std::thread& t : pool) t.join();
   } else {

@@ -17,6 +17,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <glm/geometric.hpp>
@@ -105,14 +106,18 @@ int main(int argc, char** argv) {
   std::vector<int> levels;
   for (int i = 1; i < argc; ++i) levels.push_back(std::atoi(argv[i]));
   if (levels.empty()) levels = {5, 7, 8};
+  // Every hardware thread, as a render with the default thread count builds.
+  const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   for (const int level : levels) {
     const rt::Mesh mesh = rt::test::icosphere(level);
     const std::string name = "ico" + std::to_string(level);
     const std::size_t tris = mesh.triangle_count();
     const double build_ms = best_of(3, [&] {
-      const rt::TriangleBvh bvh(mesh.positions.data(), mesh.positions.size(), mesh.indices.data(), tris);
+      const rt::TriangleBvh bvh(mesh.positions.data(), mesh.positions.size(), mesh.indices.data(), tris,
+                                rt::TriangleBvh::Layout::automatic, threads);
     }, true);
-    const rt::TriangleBvh bvh(mesh.positions.data(), mesh.positions.size(), mesh.indices.data(), tris);
+    const rt::TriangleBvh bvh(mesh.positions.data(), mesh.positions.size(), mesh.indices.data(), tris,
+                              rt::TriangleBvh::Layout::automatic, threads);
     const std::size_t mesh_bytes = mesh.positions.size() * sizeof(glm::vec3) + mesh.indices.size() * 4;
     row(name, tris, "ours-build", build_ms, bvh.bytes());
     std::printf("# ours-build: %.1f ms of CPU in all threads\n", g_build_cpu);

@@ -403,6 +403,36 @@ TEST(Triangles, bvh_leaves_cover_each_triangle_once_inside_their_boxes) {
   }
 }
 
+// The build is deterministic: 1, 2, 3, 4 or 8 threads make the same nodes,
+// leaf records and blocks to the byte (past kParallelMin, where the boxes
+// are filled in two halves and the four subtrees are built in parallel).
+TEST(Triangles, bvh_is_the_same_for_any_thread_count) {
+  const Mesh m = icosphere(6);
+  ASSERT_GE(m.triangle_count(), TriangleBvh::kParallelMin);
+  for (const auto layout : {TriangleBvh::Layout::indexed, TriangleBvh::Layout::copied}) {
+    const TriangleBvh one(m.positions.data(), m.positions.size(), m.indices.data(), m.triangle_count(), layout, 1);
+    ASSERT_NE(one.nodes(), nullptr);
+    for (const unsigned threads : {2u, 3u, 4u, 8u}) {
+      const TriangleBvh many(m.positions.data(), m.positions.size(), m.indices.data(), m.triangle_count(), layout,
+                             threads);
+      ASSERT_EQ(many.node_count(), one.node_count()) << threads << " threads";
+      EXPECT_EQ(std::memcmp(many.nodes(), one.nodes(), one.node_count() * sizeof(Bvh4Node)), 0) << threads;
+      ASSERT_EQ(many.record_count(), one.record_count());
+      ASSERT_EQ(many.records() == nullptr, one.records() == nullptr);
+      if (one.records() != nullptr) {
+        EXPECT_EQ(std::memcmp(many.records(), one.records(), one.record_count() * sizeof(TriangleRecord)), 0);
+      }
+      ASSERT_EQ(many.block_count(), one.block_count());
+      if (one.blocks() != nullptr) {
+        EXPECT_EQ(std::memcmp(many.blocks(), one.blocks(), one.block_count() * sizeof(TriangleBlock)), 0);
+      }
+      EXPECT_EQ(many.depth(), one.depth());
+      EXPECT_EQ(many.bounds().lo, one.bounds().lo);
+      EXPECT_EQ(many.bounds().hi, one.bounds().hi);
+    }
+  }
+}
+
 // Past kParallelMin the boxes are computed in two halves and the second
 // moved down behind the first: with zero-area and out-of-range triangles
 // left out of both halves, every other triangle is still in exactly one
