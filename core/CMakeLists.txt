@@ -21,13 +21,14 @@ add_library(rt_core STATIC
   render/renderer.cpp
   integrators/whitted_integrator.cpp
   accel/world.cpp
+  simd/isa_strategy.cpp
   simd/world_avx2.cpp
   simd/world_avx512.cpp
   accel/world_queries.cpp
-  accel/world_records.cpp
-  accel/world_tree.cpp
-  accel/world_meshes.cpp
-  accel/world_triangles.cpp
+  accel/analytic_objects.cpp
+  accel/analytic_objects_queries.cpp
+  accel/triangle_instances.cpp
+  accel/triangle_instances_queries.cpp
   accel/triangle_bvh.cpp
 )
 # Only this file may use AVX2 (World calls it after checking the CPU); the

@@ -8,7 +8,7 @@
 // (lane type V of core/simd/lanes.h; F8 is instantiated in world_avx2.cpp only).
 // Every box test scales the exit distance by kBoxSlack, so the walk is
 // conservative and the answer does not depend on the order of visits.
-// The analytic object tree (core/accel/world_queries.cpp, world_avx2.cpp) walks
+// The analytic object tree (core/accel/analytic_objects_queries.cpp, world_avx2.cpp) walks
 // with the same functions and Slack = false: its exact slab test, and a
 // popped subtree kept while its entry is within best_t itself.
 

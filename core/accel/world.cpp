@@ -1,32 +1,39 @@
-// World: the composition of its parts. The scene's records are prepared in
-// world_records.cpp, the acceleration structures built in world_tree.cpp,
-// and the queries answered in world_queries.cpp.
+// World, construction: the ISA strategy chosen once, then the parts.
 #include "core/accel/world.h"
+
+#include <algorithm>
+#include <thread>
 
 #include <glm/geometric.hpp>
 
 namespace rt {
 
-bool lanes::avx2_available() { return __builtin_cpu_supports("avx2") != 0; }
-bool lanes::avx512_available() {
-  return __builtin_cpu_supports("avx512f") != 0 && __builtin_cpu_supports("avx512dq") != 0;
+World::World(const Scene& scene, Mode mode, TriangleBvh::Layout layout, int build_threads)
+    : scene_(scene),
+      isa_(isa_for(mode)),
+      objects_(scene, mode != Mode::tree && AnalyticObjects::packet_cost(scene) <= AnalyticObjects::kPacketMaxCost,
+               isa_),
+      triangles_(scene, layout, resolve_threads(build_threads), mode != Mode::tree, isa_),
+      lights_(scene.lights) {
+  for (Light& l : lights_) l.direction = glm::normalize(l.direction);
 }
 
-World::World(const Scene& scene, Mode mode, TriangleBvh::Layout layout) : scene_(scene) {
-  const bool packets = mode != Mode::tree && packet_cost(scene) <= kPacketMaxCost;
-  const bool wide = (mode == Mode::best || mode == Mode::packets8) && lanes::avx2_available();
-  wide_ = packets && wide;
-  wide16_ = wide_ && mode == Mode::best && lanes::avx512_available();
-  const Bounded bounded = prepare_records(packets);
-  build_tree(bounded);
-  tree_wide_ = !packets && wide;
-  if (tree_wide_) build_tree_view();
-  prepare_triangles(layout);
-  triangle_packets_ = mode != Mode::tree && !instances_.empty();
-  triangle_wide_ = triangle_packets_ && wide;
-  triangle_wide16_ = triangle_wide_ && mode == Mode::best && lanes::avx512_available();
-  lights_ = scene.lights;
-  for (Light& l : lights_) l.direction = glm::normalize(l.direction);
+// `best` runs the widest the CPU has; `packets8` stops at AVX2, `packets4`
+// at SSE; `tree` has no packets (its tree walks one ray at a time).
+IsaStrategy World::isa_for(Mode mode) {
+  switch (mode) {
+    case Mode::best: return IsaStrategy::widest(IsaStrategy::Isa::avx512);
+    case Mode::packets8: return IsaStrategy::widest(IsaStrategy::Isa::avx2);
+    case Mode::packets4:
+    case Mode::tree: break;
+  }
+  return IsaStrategy{IsaStrategy::Isa::sse};
+}
+
+// RenderOptions::threads' convention: 0 (or less) is every hardware thread.
+unsigned World::resolve_threads(int build_threads) {
+  if (build_threads > 0) return static_cast<unsigned>(build_threads);
+  return std::max(1u, std::thread::hardware_concurrency());
 }
 
 }  // namespace rt

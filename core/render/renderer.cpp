@@ -164,7 +164,7 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
   img.height = scene.height;
   allocate_framebuffer(img.rgb, static_cast<std::size_t>(scene.width) * scene.height * 3);
 
-  const World world(scene);
+  const World world(scene, World::Mode::best, TriangleBvh::Layout::automatic, options.threads);
   const int tile = std::max(1, options.tile_size);
   const TileGrid grid{tile, (scene.width + tile - 1) / tile, (scene.height + tile - 1) / tile};
 

@@ -35,7 +35,7 @@ struct PacketObject {
 };
 
 // Where a test reads an object's numbers: a PacketObject's, or the same
-// fields of World's per-object record (to_local, position, size in a row).
+// fields of AnalyticObjects' per-object record (to_local, position, size in a row).
 struct ShapeRef {
   const float* m;         // 9 floats, m[c * 3 + r] = to_local[c][r]
   const float* position;  // 3 floats
@@ -194,7 +194,7 @@ template <class V, class S>
 // code, so every width and both sources give the same bits; the scalar
 // early returns become masks.
 
-// shapes::intersect_plane of World::plane_t: -dot(n, o - p) / dot(n, d),
+// shapes::intersect_plane of AnalyticObjects::plane_t: -dot(n, o - p) / dot(n, d),
 // the normal in world space (size).
 template <class V, class S>
 [[gnu::always_inline]] inline V plane_lanes(const S& p, const V* o, const V* d, V t_min, V t_max) {
@@ -288,7 +288,7 @@ inline V object_t(const ShapeRef& o, const RayLanes<V>& r, V t_min, V t_max) {
     case ShapeType::plane: return plane_t(o, r, t_min, t_max);
     case ShapeType::ellipsoid: return ellipsoid_t(o, r, t_min, t_max);
     case ShapeType::box:
-    case ShapeType::triangle:  // never a PacketObject (core/accel/world_triangles.cpp)
+    case ShapeType::triangle:  // never a PacketObject (core/accel/triangle_instances.h)
     case ShapeType::mesh: break;
   }
   return box_t(o, r, t_min, t_max);
@@ -377,7 +377,7 @@ inline RayLanes<F4> load4(const RayArrays& rays, int n) {
 }
 
 // What the tree's packet traversal reads of a World, as plain arrays.
-// Records are World::Prim: 16 floats, to_local (9), position (3), size (3)
+// Records are AnalyticObjects::Prim: 16 floats, to_local (9), position (3), size (3)
 // and the tag (a uint32: scene index | shape << kRecordShapeShift).
 struct TreeView {
   const Bvh4Node* nodes = nullptr;
@@ -394,7 +394,7 @@ inline constexpr int kRecordShapeShift = 30;
 // block records (1) or planes (2); -1 for none.
 inline constexpr int kKindShift = 28;
 
-// Whether this CPU runs the AVX2 packets below (checked once per World).
+// Whether this CPU runs the AVX2 packets below (checked once per World: IsaStrategy::widest).
 [[nodiscard]] bool avx2_available();
 // Whether it runs the AVX-512 (F and DQ) packets of core/simd/world_avx512.cpp
 // (nearest16 / occluded16 below; lanes::triangles_nearest16, core/simd/triangle_packets.h).
@@ -416,7 +416,7 @@ void nearest16(const PacketObject* objects, std::size_t count, const Ray* rays, 
                              int n);
 [[nodiscard]] int occluded16(const PacketObject* objects, std::size_t count, const RayArrays& rays,
                              const float* t_max, int n);
-// nearest16 with each hit's Hit built in the lanes, as World::make_hit
+// nearest16 with each hit's Hit built in the lanes, as AnalyticObjects::make_hit
 // builds it bit for bit: out[l] for l < n.
 void nearest16_hits(const PacketObject* objects, std::size_t count, const Ray* rays, int n,
                     std::optional<Hit>* out);

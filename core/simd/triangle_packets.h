@@ -1,7 +1,7 @@
 #pragma once
 // The triangle queries for a packet of rays, one ray a lane, written once
-// for any lane type V (F4: world_triangles.cpp; F8: world_avx2.cpp). Each
-// lane gets exactly its single ray's answer (World::triangles_nearest):
+// for any lane type V (F4: triangle_instances_queries.cpp; F8: world_avx2.cpp). Each
+// lane gets exactly its single ray's answer (TriangleInstances::nearest):
 // the same ray transform, the same per-triangle arithmetic
 // (core/geometry/triangle.h), the same acceptance rule (nearer t, or equal t and a
 // lower (object, primitive)), and conservative culling, so only the order

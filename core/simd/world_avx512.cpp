@@ -143,7 +143,7 @@ int occluded16(const PacketObject* objects, std::size_t count, const Ray* rays, 
 namespace {
 
 // The normals of the lanes in `lanes` that hit object o (its scalars
-// broadcast), by World::make_hit's expressions in their order: local =
+// broadcast), by AnalyticObjects::make_hit's expressions in their order: local =
 // to_local * (point - position) (glm's mat3 * vec3: (m[0][i] x + m[1][i] y)
 // + m[2][i] z), the ellipsoid's local * inv_r * inv_r or the box's signed
 // axis of the largest |local / size|, rotated back by transpose(to_local)

@@ -433,6 +433,34 @@ TEST(Triangles, bvh_is_the_same_for_any_thread_count) {
   }
 }
 
+// A World built on one thread answers as one built on several (the meshes'
+// BVHs are built one a thread, each the same for any count).
+TEST(Triangles, world_is_the_same_for_any_build_thread_count) {
+  const Mesh big = icosphere(6), small = icosphere(3);
+  Scene s = mesh_scene(big, {});
+  s.meshes.push_back(std::make_shared<const Mesh>(small));
+  for (int k = 0; k < 6; ++k) {
+    Object o = mesh_object(k % 2 == 0 ? 0 : 1);
+    o.position = glm::vec3(2.5f * static_cast<float>(k) - 6.0f, 0.0f, 0.0f);
+    s.objects.push_back(o);
+  }
+  const World one(s, World::Mode::best, TriangleBvh::Layout::automatic, 1);
+  const World many(s, World::Mode::best, TriangleBvh::Layout::automatic, 3);
+  EXPECT_EQ(many.triangle_bytes(), one.triangle_bytes());
+  EXPECT_EQ(many.mesh_instances(), one.mesh_instances());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int i = 0; i < 2000; ++i) {
+    const Ray ray{{u(rng) * 8.0f, u(rng) * 2.0f, 6.0f}, glm::normalize(glm::vec3(u(rng) * 0.3f, u(rng) * 0.3f, -1.0f))};
+    const auto a = one.intersect(ray), b = many.intersect(ray);
+    ASSERT_EQ(a.has_value(), b.has_value()) << i;
+    if (!a) continue;
+    EXPECT_EQ(bits(a->t), bits(b->t)) << i;
+    EXPECT_EQ(a->object, b->object);
+    EXPECT_EQ(a->primitive, b->primitive);
+  }
+}
+
 // Past kParallelMin the boxes are computed in two halves and the second
 // moved down behind the first: with zero-area and out-of-range triangles
 // left out of both halves, every other triangle is still in exactly one

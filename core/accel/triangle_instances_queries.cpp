@@ -1,7 +1,7 @@
-// World, part 5: the triangle queries (single rays with four triangles in
-// SSE lanes; packets of four rays when AVX2 is not there) and the public
-// queries that combine them with the analytic objects' (world_queries.cpp):
-// the objects first, then the triangles bounded by the objects' hit.
+// TriangleInstances, queries: single rays with four triangles in SSE lanes
+// through the top tree and each instance's BVH; the batch queries in
+// packets of 16 (AVX-512), 8 (AVX2) or 4 coherent rays (the walks of
+// core/simd/triangle_packets.h), the others ray by ray.
 #include <immintrin.h>
 
 #include <algorithm>
@@ -14,9 +14,11 @@
 #include <glm/geometric.hpp>
 
 #include "core/accel/bvh_traverse.h"
+#include "core/accel/box_ray.h"
+#include "core/accel/triangle_instances.h"
+#include "core/geometry/interval.h"
 #include "core/geometry/triangle.h"
 #include "core/simd/triangle_packets.h"
-#include "core/accel/world.h"
 
 namespace rt {
 namespace {
@@ -155,7 +157,7 @@ bool coherent(const Ray* rays, int m) {
 
 }  // namespace
 
-void World::triangles_nearest(const Ray& ray, float t_min, float t_max, HitRecord& best) const {
+void TriangleInstances::nearest(const Ray& ray, float t_min, float t_max, HitRecord& best) const {
   const BoxRay top(ray);
   const F4 t_min4 = F4::splat(t_min), t_max4 = F4::splat(t_max);
   traverse::nearest1(instance_tree_.nodes.data(), top, t_min, best.t, [&](std::uint32_t code) {
@@ -191,7 +193,7 @@ void World::triangles_nearest(const Ray& ray, float t_min, float t_max, HitRecor
   });
 }
 
-bool World::triangles_occluded(const Ray& ray, float t_max) const {
+bool TriangleInstances::occluded(const Ray& ray, float t_max) const {
   const BoxRay top(ray);
   const F4 zero = F4::zero(), t_max4 = F4::splat(t_max);
   return traverse::any1(instance_tree_.nodes.data(), top, t_max, [&](std::uint32_t code) {
@@ -214,7 +216,10 @@ bool World::triangles_occluded(const Ray& ray, float t_max) const {
   });
 }
 
-void World::make_triangle_hit(const MeshInstance& mi, std::uint32_t prim, const Ray& ray, float t, Hit& h) const {
+void TriangleInstances::complete_hit(const HitRecord& record, const Ray& ray, Hit& h) const {
+  const MeshInstance& mi = instances_[static_cast<std::size_t>(record.instance)];
+  const std::uint32_t prim = record.record;
+  const float t = record.t;
   h.t = t;
   h.point = ray_at(ray, t);
   h.object = mi.group ? mi.object + prim : mi.object;
@@ -273,97 +278,79 @@ void World::make_triangle_hit(const MeshInstance& mi, std::uint32_t prim, const 
   }
 }
 
-std::optional<Hit> World::intersect(const Ray& ray, Interval range) const {
-  HitRecord best = trace_objects(ray, range);
-  if (!instances_.empty()) {
-    if (!best.hit()) best.t = range.max;
-    triangles_nearest(ray, range.min, range.max, best);
-  }
-  if (!best.hit()) return std::nullopt;
-  std::optional<Hit> hit(std::in_place);
-  complete_hit(best, ray, *hit);
-  return hit;
+// 16-wide where 9 or more coherent rays fill the packet (`wide16`); else 8
+// (or 4) at a time, as without AVX-512.
+[[gnu::always_inline]] inline int TriangleInstances::packet_size(const Ray* rays, int left, bool& wide16) const {
+  const int m = std::min(16, left);
+  wide16 = isa_.avx512() && m > 8 && coherent_checked(rays, m);
+  return wide16 ? m : std::min(isa_.avx2() ? 8 : 4, left);
 }
 
-bool World::occluded(const Ray& ray, float t_max) const {
-  if (occluded_objects(ray, t_max)) return true;
-  return !instances_.empty() && triangles_occluded(ray, t_max);
-}
-
-void World::trace_n(const Ray* rays, int n, HitRecord* out) const {
-  trace_objects_n(rays, n, out);
-  if (instances_.empty()) return;
+void TriangleInstances::nearest_n(const Ray* rays, int n, HitRecord* out) const {
   int i = 0;
-  if (triangle_packets_) {
-    const int width = triangle_wide_ ? 8 : 4;
+  if (packets_) {
     while (n - i >= 2) {
-      // 16-wide where 9 or more coherent rays fill the packet; else 8 (or
-      // 4) at a time, as without AVX-512.
-      int m = std::min(16, n - i);
-      const bool wide16 = triangle_wide16_ && m > 8 && coherent_checked(rays + i, m);
-      if (!wide16) m = std::min(width, n - i);
-      if (!wide16 && !coherent_checked(rays + i, m)) {
-        for (int l = 0; l < m; ++l) nearest_single(rays[i + l], out[i + l]);
-        i += m;
-        continue;
-      }
-      // The packet's best so far (the analytic objects' hits; a miss is
-      // t = +inf, object kNone) in lanes; lanes past m repeat the last ray's.
-      alignas(64) float t[16];
-      alignas(64) std::int32_t object[16], primitive[16], instance[16], record[16];
-      for (int l = 0, lanes = wide16 ? 16 : 8; l < lanes; ++l) {
-        const HitRecord& h = out[i + std::min(l, m - 1)];
-        t[l] = h.t;
-        object[l] = static_cast<std::int32_t>(h.object);
-        primitive[l] = 0;
-        instance[l] = -1;
-        record[l] = 0;
-      }
-      if (wide16) {
-        lanes::triangles_nearest16(triangle_view_, rays + i, m, t, object, primitive, instance, record);
-      } else if (triangle_wide_) {
-        lanes::triangles_nearest8(triangle_view_, rays + i, m, t, object, primitive, instance, record);
+      bool wide16;
+      const int m = packet_size(rays + i, n - i, wide16);
+      if (wide16 || coherent_checked(rays + i, m)) {
+        nearest_packet(rays + i, m, wide16, out + i);
       } else {
-        const lanes::RayLanes<F4> r = lanes::gather4(rays + i, m);
-        tri::PacketBest<F4> best;
-        best.t = F4{_mm_load_ps(t)};
-        best.object = F4{_mm_castsi128_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(object)))};
-        best.primitive = F4::zero();
-        best.instance = F4::index(-1);
-        best.record = F4::zero();
-        tri::nearest_packet(triangle_view_, r, F4::from_mask((1 << m) - 1), best);
-        store(t, best.t);
-        _mm_store_si128(reinterpret_cast<__m128i*>(object), _mm_castps_si128(best.object.v));
-        _mm_store_si128(reinterpret_cast<__m128i*>(primitive), _mm_castps_si128(best.primitive.v));
-        _mm_store_si128(reinterpret_cast<__m128i*>(instance), _mm_castps_si128(best.instance.v));
-        _mm_store_si128(reinterpret_cast<__m128i*>(record), _mm_castps_si128(best.record.v));
-      }
-      for (int l = 0; l < m; ++l) {
-        if (instance[l] < 0) continue;  // no triangle beat the analytic answer
-        out[i + l] = HitRecord{t[l], static_cast<std::uint32_t>(object[l]), static_cast<std::uint32_t>(primitive[l]),
-                               instance[l], static_cast<std::uint32_t>(record[l])};
+        for (int l = 0; l < m; ++l) nearest(rays[i + l], Interval{}.min, Interval{}.max, out[i + l]);
       }
       i += m;
     }
   }
-  for (; i < n; ++i) nearest_single(rays[i], out[i]);
+  // A miss's t is +inf = Interval{}.max.
+  for (; i < n; ++i) nearest(rays[i], Interval{}.min, Interval{}.max, out[i]);
 }
 
-void World::nearest_single(const Ray& ray, HitRecord& best) const {
-  triangles_nearest(ray, Interval{}.min, Interval{}.max, best);  // a miss's t is +inf = Interval{}.max
+// One packet of m coherent rays (16 wide if `wide16`, else as wide as isa_
+// allows up to 8), its best so far out[0, m) replaced where a triangle is nearer.
+void TriangleInstances::nearest_packet(const Ray* rays, int m, bool wide16, HitRecord* out) const {
+  // The packet's best so far (the analytic objects' hits; a miss is
+  // t = +inf, object kNone) in lanes; lanes past m repeat the last ray's.
+  alignas(64) float t[16];
+  alignas(64) std::int32_t object[16], primitive[16], instance[16], record[16];
+  for (int l = 0, lanes = wide16 ? 16 : 8; l < lanes; ++l) {
+    const HitRecord& h = out[std::min(l, m - 1)];
+    t[l] = h.t;
+    object[l] = static_cast<std::int32_t>(h.object);
+    primitive[l] = 0;
+    instance[l] = -1;
+    record[l] = 0;
+  }
+  if (wide16) {
+    lanes::triangles_nearest16(view_, rays, m, t, object, primitive, instance, record);
+  } else if (isa_.avx2()) {
+    lanes::triangles_nearest8(view_, rays, m, t, object, primitive, instance, record);
+  } else {
+    const lanes::RayLanes<F4> r = lanes::gather4(rays, m);
+    tri::PacketBest<F4> best;
+    best.t = F4{_mm_load_ps(t)};
+    best.object = F4{_mm_castsi128_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(object)))};
+    best.primitive = F4::zero();
+    best.instance = F4::index(-1);
+    best.record = F4::zero();
+    tri::nearest_packet(view_, r, F4::from_mask((1 << m) - 1), best);
+    store(t, best.t);
+    _mm_store_si128(reinterpret_cast<__m128i*>(object), _mm_castps_si128(best.object.v));
+    _mm_store_si128(reinterpret_cast<__m128i*>(primitive), _mm_castps_si128(best.primitive.v));
+    _mm_store_si128(reinterpret_cast<__m128i*>(instance), _mm_castps_si128(best.instance.v));
+    _mm_store_si128(reinterpret_cast<__m128i*>(record), _mm_castps_si128(best.record.v));
+  }
+  for (int l = 0; l < m; ++l) {
+    if (instance[l] < 0) continue;  // no triangle beat the analytic answer
+    out[l] = HitRecord{t[l], static_cast<std::uint32_t>(object[l]), static_cast<std::uint32_t>(primitive[l]),
+                       instance[l], static_cast<std::uint32_t>(record[l])};
+  }
 }
 
-void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const {
-  occluded_objects_n(rays, t_max, n, blocked);
-  if (instances_.empty()) return;
+void TriangleInstances::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked) const {
   int i = 0;
-  if (triangle_packets_) {
-    const int width = triangle_wide_ ? 8 : 4;
+  if (packets_) {
     while (n - i >= 2) {
-      // As trace_n: 16 coherent rays (9 or more) a packet, else 8 or 4.
-      int m = std::min(16, n - i);
-      const bool wide16 = triangle_wide16_ && m > 8 && coherent_checked(rays + i, m);
-      if (!wide16) m = std::min(width, n - i);
+      bool wide16;
+      const int m = packet_size(rays + i, n - i, wide16);
       const int first = i;
       i += m;
       int done = 0;
@@ -372,27 +359,27 @@ void World::occluded_n(const Ray* rays, const float* t_max, int n, bool* blocked
       if (done == all) continue;
       if (!wide16 && !coherent_checked(rays + first, m)) {
         for (int l = 0; l < m; ++l) {
-          if (!blocked[first + l]) blocked[first + l] = triangles_occluded(rays[first + l], t_max[first + l]);
+          if (!blocked[first + l]) blocked[first + l] = occluded(rays[first + l], t_max[first + l]);
         }
         continue;
       }
-      int mask;
-      if (wide16) {
-        mask = lanes::triangles_occluded16(triangle_view_, rays + first, t_max + first, m, done);
-      } else if (triangle_wide_) {
-        mask = lanes::triangles_occluded8(triangle_view_, rays + first, t_max + first, m, done);
-      } else {
-        alignas(16) float limit[4];
-        for (int l = 0; l < 4; ++l) limit[l] = t_max[first + std::min(l, m - 1)];
-        mask = tri::occluded_packet(triangle_view_, lanes::gather4(rays + first, m), F4{_mm_load_ps(limit)}, all,
-                                    done);
-      }
+      const int mask = occluded_packet(rays + first, t_max + first, m, wide16, done);
       for (int l = 0; l < m; ++l) blocked[first + l] = ((mask >> l) & 1) != 0;
     }
   }
   for (; i < n; ++i) {
-    if (!blocked[i]) blocked[i] = triangles_occluded(rays[i], t_max[i]);
+    if (!blocked[i]) blocked[i] = occluded(rays[i], t_max[i]);
   }
+}
+
+// One packet of m coherent shadow rays, as nearest_packet: the mask of
+// blocked lanes, those in `done` (blocked already) included.
+int TriangleInstances::occluded_packet(const Ray* rays, const float* t_max, int m, bool wide16, int done) const {
+  if (wide16) return lanes::triangles_occluded16(view_, rays, t_max, m, done);
+  if (isa_.avx2()) return lanes::triangles_occluded8(view_, rays, t_max, m, done);
+  alignas(16) float limit[4];
+  for (int l = 0; l < 4; ++l) limit[l] = t_max[std::min(l, m - 1)];
+  return tri::occluded_packet(view_, lanes::gather4(rays, m), F4{_mm_load_ps(limit)}, (1 << m) - 1, done);
 }
 
 }  // namespace rt
