@@ -193,7 +193,7 @@ class TiledRender {
         options_(options),
         hooks_(hooks),
         img_(unwritten_image(scene.width, scene.height)),
-        world_(scene),
+        world_(scene, World::Mode::best, TriangleBvh::Layout::automatic, options.threads),
         grid_(tile_grid(scene, options)),
         threads_(thread_count(options, grid_.count())),
         samples_(std::max(1, scene.samples)),
