@@ -15,6 +15,7 @@
 #include "api/codecs/nearest_name.h"
 #include "api/codecs/number_format.h"
 #include "api/codecs/scene_checks.h"
+#include "core/integrators/integrator_traits.h"
 
 namespace rt::api {
 
@@ -621,11 +622,11 @@ class TextDecoder {
     // SCENE.md §8 before §1: homework 3's commands without homework 2's lights.
     if (path_hint_ && !light_hint_) scene_.integrator = Integrator::path;
     else scene_.integrator = whitted_hint_ ? Integrator::whitted : Integrator::flat;
-    // A path-traced primitive without COLOR is black, as the course's
-    // renderer has it: practice3_3's light has no COLOR, and its reference
-    // matches a black one (block-MAD 0.89 at 256 samples) and not a white
-    // one (3.19, every region 2-5 units too bright).
-    if (scene_.integrator == Integrator::path) {
+    // Under an integrator lit by emission (path) a primitive without COLOR
+    // is black, as the course's renderer has it: practice3_3's light has no
+    // COLOR, and its reference matches a black one (block-MAD 0.89 at 256
+    // samples) and not a white one (3.19, every region 2-5 units too bright).
+    if (traits(scene_.integrator).emission) {
       for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
         if (!object_color_[i]) scene_.objects[i].color = glm::vec3(0.0f);
       }
@@ -726,7 +727,10 @@ void properties(std::string& o, const Object& ob, Integrator integrator) {
   o += "ROTATION " + format_float(q.x) + " " + format_float(q.y) + " " + format_float(q.z) + " " +
        format_float(q.w) + "\n";
   o += "COLOR " + v3(ob.color) + "\n";
-  if (integrator != Integrator::flat && ob.emission != glm::vec3(0.0f)) o += "EMISSION " + v3(ob.emission) + "\n";
+  // EMISSION where the integrator reads it, and where the AMBIENT_LIGHT
+  // written keeps it from implying path (whitted keeps it for the round trip).
+  const IntegratorTraits& t = traits(integrator);
+  if ((t.emission || t.ambient) && ob.emission != glm::vec3(0.0f)) o += "EMISSION " + v3(ob.emission) + "\n";
   if (ob.material == Material::metallic) o += "METALLIC\n";
   if (ob.material == Material::dielectric) o += "DIELECTRIC\n";
   // IOR is kept on any material (the decoder reads it anywhere), so the
@@ -765,10 +769,12 @@ std::string encode_text_scene(const Scene& s) {
   // scene writes SAMPLES and no AMBIENT_LIGHT (nor lights, which it ignores);
   // a flat one, neither SAMPLES nor EMISSION (the text cannot say "flat with
   // samples": that is the one JSON scene the text cannot hold).
-  const bool path = s.integrator == Integrator::path;
-  if (s.integrator != Integrator::flat) o += "RAY_DEPTH " + std::to_string(s.ray_depth) + "\n";
-  if (s.integrator == Integrator::whitted) o += "AMBIENT_LIGHT " + v3(s.ambient) + "\n";
-  if (path || (s.integrator == Integrator::whitted && s.samples != 1)) {
+  // SAMPLES implies path unless a light command (the AMBIENT_LIGHT written
+  // for an integrator with ambient light) says otherwise.
+  const IntegratorTraits& t = traits(s.integrator);
+  if (t.ray_depth) o += "RAY_DEPTH " + std::to_string(s.ray_depth) + "\n";
+  if (t.ambient) o += "AMBIENT_LIGHT " + v3(s.ambient) + "\n";
+  if (t.noisy || (t.ambient && s.samples != 1)) {
     o += "SAMPLES " + std::to_string(s.samples) + "\n";
   }
   o += "CAMERA_POSITION " + v3(s.camera.position) + "\n";
@@ -777,7 +783,7 @@ std::string encode_text_scene(const Scene& s) {
   o += "CAMERA_FORWARD " + v3(s.camera.forward) + "\n";
   o += "CAMERA_FOV_X " + format_float(s.camera.fov_x) + "\n";
   for (const Light& l : s.lights) {
-    if (path) break;
+    if (t.emission && !t.lights) break;  // lit by emission alone: a NEW_LIGHT would imply whitted
     o += "\nNEW_LIGHT\n";
     o += "LIGHT_INTENSITY " + v3(l.intensity) + "\n";
     if (l.type == LightType::directional) {

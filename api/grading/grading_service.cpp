@@ -11,6 +11,7 @@
 #include "api/grading/random_scene.h"
 #include "api/codecs/scene_codec.h"
 #include "core/image/image_io.h"
+#include "core/integrators/integrator_traits.h"
 #include "core/sampling/rng.h"
 
 namespace rt::api {
@@ -44,7 +45,8 @@ struct GradingService::Grading {
     std::string reason;                      // failed / not graded: why
     nlohmann::json errors;                   // a bad scene's issues
     std::optional<CaseVerdict> verdict;
-    bool noisy = false;                      // path-traced: judged by the reference's noise
+    bool noisy = false;                      // Monte Carlo (traits): judged by the reference's noise
+    Integrator integrator = Integrator::whitted;  // the scene's: the tone map of a noisy grading
   };
   std::mutex mutex;
   std::string id;
@@ -149,11 +151,12 @@ std::variant<std::string, Problem> GradingService::create(const nlohmann::json& 
       k.reason = "scene: " + (d.errors.empty() ? std::string("does not decode") : describe(d.errors.front()));
       k.errors = nlohmann::json::array();
       for (const auto& e : d.errors) k.errors.push_back(issue_to_json(e));
-    } else if (d.scene->integrator == Integrator::path && d.scene->samples <= 1) {
+    } else if (traits(d.scene->integrator).noisy && d.scene->samples <= 1) {
       k.state = CaseState::not_graded;
       k.reason = "a path-traced scene of one sample a pixel has no noise estimate to grade by (SAMPLES 2 or more)";
     } else if (k.state == CaseState::pending) {
-      k.noisy = d.scene->integrator == Integrator::path;
+      k.noisy = traits(d.scene->integrator).noisy;
+      k.integrator = d.scene->integrator;
       SubmitRequest req;
       req.key = scene_key(*d.scene, req.options);
       req.scene = std::move(*d.scene);
@@ -241,7 +244,7 @@ void GradingService::advance(Grading& g) {
         c.reason = "the reference of job " + c.job_id + " has no variance image to grade by";
         continue;
       }
-      c.verdict = grade_noisy(ref.ldr, ref.hdr, ref.variance, Integrator::path, *c.candidate, g.policy);
+      c.verdict = grade_noisy(ref.ldr, ref.hdr, ref.variance, c.integrator, *c.candidate, g.policy);
     } else {
       c.verdict = grade_images(ref.ldr, *c.candidate, g.policy);
     }

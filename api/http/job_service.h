@@ -45,7 +45,7 @@ struct JobStatus {
   std::optional<Clock::time_point> finished_at;
   std::optional<double> render_ms;
   std::uint64_t rays = 0;             // rays traced so far (updated per tile)
-  std::string integrator = "whitted"; // "whitted" or "flat"
+  std::string integrator = "whitted"; // integrator_name(): "whitted", "flat" or "path"
   std::vector<SceneIssue> warnings;   // what lenient reading skipped
   std::optional<JobError> error;
   // Progressive rendering (issue 12): the render runs in passes of growing

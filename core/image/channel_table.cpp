@@ -2,9 +2,9 @@
 
 namespace rt {
 
-ChannelTable::ChannelTable(Integrator integrator) : integrator_(integrator) {
-  const auto byte_at = [integrator](std::uint32_t u) {
-    return static_cast<int>(encode_channel(std::bit_cast<float>(u), integrator));
+ChannelTable::ChannelTable(ToneMap tone_map) : tone_map_(tone_map) {
+  const auto byte_at = [tone_map](std::uint32_t u) {
+    return static_cast<int>(encode_channel(std::bit_cast<float>(u), tone_map));
   };
   bool exact = true;
   first_[0] = fuzzy_[0] = 0;
@@ -76,23 +76,16 @@ ChannelTable::ChannelTable(Integrator integrator) : integrator_(integrator) {
   exact_only_ = !exact;
 }
 
-const ChannelTable& ChannelTable::of(Integrator integrator) {
-  switch (integrator) {
-    case Integrator::whitted: {
-      static const ChannelTable whitted(Integrator::whitted);
-      return whitted;
-    }
-    case Integrator::flat: {
-      static const ChannelTable flat(Integrator::flat);
-      return flat;
-    }
-    case Integrator::path: {
-      static const ChannelTable path(Integrator::path);
-      return path;
-    }
+const ChannelTable& ChannelTable::of(ToneMap tone_map) {
+  if (tone_map == ToneMap::clamp) {
+    static const ChannelTable clamp(ToneMap::clamp);
+    return clamp;
   }
-  return of(Integrator::whitted);  // unreachable: every enumerator is listed above
+  static const ChannelTable aces_gamma(ToneMap::aces_gamma);
+  return aces_gamma;
 }
+
+const ChannelTable& ChannelTable::of(Integrator integrator) { return of(traits(integrator).tone_map); }
 
 void ChannelTable::encode(const float* in, std::size_t n, std::uint8_t* out) const {
   for (std::size_t i = 0; i < n; ++i) out[i] = (*this)(in[i]);

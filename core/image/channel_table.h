@@ -38,18 +38,20 @@ namespace rt {
 
 class ChannelTable {
  public:
-  explicit ChannelTable(Integrator integrator);
+  explicit ChannelTable(ToneMap tone_map);
 
-  // One table per integrator, built on first use (thread-safe, ~1 ms).
+  // One table per tone map, built on first use (thread-safe, ~1 ms); an
+  // integrator's is its traits' tone map's.
+  [[nodiscard]] static const ChannelTable& of(ToneMap tone_map);
   [[nodiscard]] static const ChannelTable& of(Integrator integrator);
 
-  // encode_channel(v, integrator) for the integrator the table was built for.
+  // encode_channel(v, tone_map) for the tone map the table was built for.
   [[nodiscard]] std::uint8_t operator()(float v) const {
     const auto u = std::bit_cast<std::uint32_t>(v);
-    if (u >= kEnd || exact_only_) return encode_channel(v, integrator_);
+    if (u >= kEnd || exact_only_) return encode_channel(v, tone_map_);
     const std::uint32_t base = bucket_start_[(std::max(u, kLow) - kLow) >> kShift];
     const std::uint32_t byte = base + (u >= first_[base + 1] ? 1u : 0u) + (u >= first_[base + 2] ? 1u : 0u);
-    if (u >= fuzzy_[byte + 1]) return encode_channel(v, integrator_);  // inside the next step's zone
+    if (u >= fuzzy_[byte + 1]) return encode_channel(v, tone_map_);  // inside the next step's zone
     return static_cast<std::uint8_t>(byte);
   }
 
@@ -72,7 +74,7 @@ class ChannelTable {
   static constexpr std::uint32_t kCleanRun = 256;
 
  private:
-  Integrator integrator_;
+  ToneMap tone_map_;
   bool exact_only_ = false;
   // [0] = 0; [k], k = 1..255, as above; [256], [257] = kNever, so that the
   // lookup may read two past any byte.

@@ -13,12 +13,14 @@ float aces(float x) {
   return std::clamp((x * (a * x + b)) / (x * (c * x + d) + e), 0.0f, 1.0f);
 }
 
-std::uint8_t encode_channel(float v, Integrator integrator) {
-  if (integrator != Integrator::flat) v = std::pow(aces(v), 1.0f / 2.2f);  // whitted and path
+std::uint8_t encode_channel(float v, ToneMap tone_map) {
+  if (tone_map == ToneMap::aces_gamma) v = std::pow(aces(v), 1.0f / 2.2f);
   if (!(v > 0.0f)) v = 0.0f;  // also maps NaN to 0
   if (v > 1.0f) v = 1.0f;
   return static_cast<std::uint8_t>(std::lround(v * 255.0f));
 }
+
+std::uint8_t encode_channel(float v, Integrator integrator) { return encode_channel(v, traits(integrator).tone_map); }
 
 Image8 to_8bit(const HdrImage& hdr, Integrator integrator) {
   Image8 out;

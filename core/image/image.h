@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/image/frame_pool.h"
+#include "core/integrators/integrator_traits.h"
 #include "core/scene/scene.h"
 
 namespace rt {
@@ -68,13 +69,15 @@ struct Image8 {
   std::vector<std::uint8_t> rgb;
 };
 
-// Whitted: ACES (lecture 2's rational fit, clamped) -> gamma 1/2.2 -> round(255 v).
-// Flat: round(255 clamp(v)), no tone mapping, no gamma.
+// Each integrator's images use the tone map its traits name
+// (core/integrators/integrator_traits.h): ToneMap::aces_gamma (whitted, path)
+// or ToneMap::clamp (flat).
 // to_8bit gives encode_channel's byte for every channel, through a table
 // (core/image/channel_table.h) rather than a powf per channel.
 [[nodiscard]] Image8 to_8bit(const HdrImage& hdr, Integrator integrator);
 
 [[nodiscard]] float aces(float x);
-[[nodiscard]] std::uint8_t encode_channel(float linear, Integrator integrator);
+[[nodiscard]] std::uint8_t encode_channel(float linear, ToneMap tone_map);
+[[nodiscard]] std::uint8_t encode_channel(float linear, Integrator integrator);  // its traits' tone map
 
 }  // namespace rt

@@ -1,6 +1,6 @@
 // The one registry of integrators (core/integrators/radiance_integrator.h): a new
-// integrator is one more case here and one more name in
-// core/integrators/integrator_name.h, nothing else in the renderer changes.
+// integrator is one more case here and one more row of
+// core/integrators/integrator_traits.h, nothing else in the renderer changes.
 #include <memory>
 
 #include "core/integrators/flat_integrator.h"

@@ -9,7 +9,7 @@ namespace {
 
 // The 8-bit encode of image.cpp before its rounding, 0..255.
 double encode_continuous(double v, Integrator integrator) {
-  if (integrator != Integrator::flat) v = std::pow(static_cast<double>(aces(static_cast<float>(v))), 1.0 / 2.2);
+  if (traits(integrator).tone_map == ToneMap::aces_gamma) v = std::pow(static_cast<double>(aces(static_cast<float>(v))), 1.0 / 2.2);
   if (!(v > 0.0)) v = 0.0;
   if (v > 1.0) v = 1.0;
   return 255.0 * v;

@@ -33,6 +33,7 @@
 #include "api/grading/random_scene.h"
 #include "api/codecs/scene_text.h"
 #include "core/image/image_io.h"
+#include "core/integrators/integrator_traits.h"
 #include "core/render/renderer.h"
 #include "server/cli/program_run.h"
 
@@ -77,7 +78,7 @@ Reference render_here(const std::string& text) {
     ref.error = "the scene does not decode: " + rt::api::describe(d.errors.front());
     return ref;
   }
-  if (d.scene->integrator == rt::Integrator::path) {
+  if (rt::traits(d.scene->integrator).noisy) {
     ref.path_traced = true;
     return ref;
   }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/integrators/integrator_traits.h"
 #include "server/jobs/redis_job_internal.h"
 
 namespace rt::server {
@@ -20,7 +21,7 @@ double RedisJobService::cost_units(const Scene& s) {
   // scenes to within a factor of 2 or so (docs/SCALE_OUT.md).
   const double objects = static_cast<double>(s.objects.size());
   const double bvh = 1.0 + std::log2(1.0 + objects) / 4.0;
-  if (s.integrator == Integrator::flat) return bvh;
+  if (!traits(s.integrator).ray_depth) return bvh;  // one nearest hit a sample
   const double depth = std::clamp(s.ray_depth, 1, 16);
   const double lights = static_cast<double>(std::max<std::size_t>(1, s.lights.size()));
   const auto dielectrics = std::count_if(s.objects.begin(), s.objects.end(),
