@@ -65,7 +65,7 @@ void divide_rect(const FloatBuffer& sum, FloatBuffer& mean, const PixelRect& rec
 }  // namespace
 
 RectStats render_rect(const World& world, const RenderOptions& options, const PixelRect& rect, SampleRange range,
-                      float* sum, std::size_t stride, const std::atomic<bool>* cancel, float* sum_sq) {
+                      float* sum, std::size_t stride, const std::atomic<bool>* cancel, SampleMoments* moments) {
   assert(range.first >= 0 && range.count >= 0);
   constexpr int kBatch = RadianceIntegrator::kBatch;
   const Scene& scene = world.scene();
@@ -99,21 +99,16 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
         d[2] += c.b;
       }
     }
-    if (sum_sq != nullptr) {
-      // The same pixel slot in the squares' buffer: sum_sq sits at the same
+    if (moments != nullptr) {
+      // The same pixel slot in the moments' buffer: it sits at the same
       // offset from its origin as dest from `sum`.
       for (int i = 0; i < n; ++i) {
-        float* q = sum_sq + (dest[static_cast<std::size_t>(i)] - sum);
+        SampleMoments* m = moments + (dest[static_cast<std::size_t>(i)] - sum);
         const glm::vec3& c = colors[static_cast<std::size_t>(i)];
-        if (ids[static_cast<std::size_t>(i)].sample == 0) {
-          q[0] = c.r * c.r;
-          q[1] = c.g * c.g;
-          q[2] = c.b * c.b;
-        } else {
-          q[0] += c.r * c.r;
-          q[1] += c.g * c.g;
-          q[2] += c.b * c.b;
-        }
+        const int k = static_cast<int>(ids[static_cast<std::size_t>(i)].sample) + 1;
+        add_sample(m[0], c.r, k);
+        add_sample(m[1], c.g, k);
+        add_sample(m[2], c.b, k);
       }
     }
     n = 0;
@@ -173,10 +168,11 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
   threads = std::clamp(threads, 1, std::max(1, grid.count()));
 
   const int samples = std::max(1, scene.samples);
-  // The squares beside the sums, only when asked for and meaningful.
-  FloatBuffer sum_sq;
+  // The moments beside the sums, only when asked for and meaningful; first
+  // touched by the tiles (SampleMoments has no initialiser).
+  std::unique_ptr<SampleMoments[]> moments;
   const bool want_variance = variance != nullptr && samples > 1;
-  if (want_variance) allocate_framebuffer(sum_sq, img.rgb.size());
+  if (want_variance) moments.reset(new SampleMoments[img.rgb.size()]);
   // Without a listener there is nothing to show between passes: one pass.
   const std::vector<int> schedule = on_pass ? pass_schedule(samples) : std::vector<int>{samples};
   // Progress in tile-samples, scaled so that the total fits an int.
@@ -189,13 +185,13 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
   bool divided = false;
   HdrImage mean;  // the mean so far of a pass before the last (with on_pass)
   if (variance != nullptr) *variance = HdrImage{};
-  // From the sums of all the samples: before the in-place division by their count.
+  // From the moments of all the samples.
   auto finish_variance = [&] {
     if (!want_variance) return;
     variance->width = img.width;
     variance->height = img.height;
-    variance->rgb.resize(sum_sq.size());
-    variance_of_mean(img.rgb.data(), sum_sq.data(), sum_sq.size(), samples, variance->rgb.data());
+    variance->rgb.resize(img.rgb.size());
+    variance_of_mean(moments.get(), img.rgb.size(), samples, variance->rgb.data());
   };
 
   int samples_done = 0;
@@ -221,7 +217,7 @@ HdrImage render(const Scene& scene, const RenderOptions& options, const Progress
         const std::size_t offset = (static_cast<std::size_t>(rect.y0) * scene.width + rect.x0) * 3;
         const RectStats rs = render_rect(world, options, rect, range, &img.rgb[offset],
                                          static_cast<std::size_t>(scene.width) * 3, cancel,
-                                         want_variance ? &sum_sq[offset] : nullptr);
+                                         want_variance ? &moments[offset] : nullptr);
         const std::uint64_t total_rays = rays.fetch_add(rs.rays, std::memory_order_relaxed) + rs.rays;
         if (rs.cancelled) {
           stopped.store(true, std::memory_order_relaxed);

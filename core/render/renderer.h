@@ -11,6 +11,7 @@
 #include <functional>
 
 #include "core/image/image.h"
+#include "core/render/pixel_variance.h"
 #include "core/render/render_options.h"
 #include "core/scene/scene.h"
 
@@ -54,12 +55,13 @@ struct RectStats {
 // passes summed in order give the same floats as one pass, and the same
 // floats as render() before its division by the sample count: this is what
 // render() runs per tile and pass, and what a distributed worker runs per tile.
-// `cancel` (optional) is polled per pixel. `sum_sq` (optional, laid out as
-// `sum`) gets the squares of the same radiances, summed the same way: with
-// the sums, what core/render/pixel_variance.h turns into the variance of the mean.
+// `cancel` (optional) is polled per pixel. `moments` (optional, laid out as
+// `sum`: one per float of it) gets the same radiances in double, in the same
+// order (add_sample, core/render/pixel_variance.h): what becomes the variance
+// of the mean.
 RectStats render_rect(const World& world, const RenderOptions& options, const PixelRect& rect, SampleRange range,
                       float* sum, std::size_t stride, const std::atomic<bool>* cancel = nullptr,
-                      float* sum_sq = nullptr);
+                      SampleMoments* moments = nullptr);
 
 // After each pass of a progressive render: pass is 1-based, of `passes`;
 // samples_done of samples_total per pixel are in.

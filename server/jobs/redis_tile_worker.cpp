@@ -112,7 +112,7 @@ bool RedisJobService::handle_tile(RedisClient& c, const std::string& consumer, c
   const std::size_t n = static_cast<std::size_t>(w) * h * 3;
   const int samples = std::max(1, ctx->scene.samples);
   // A tile is all of its pixels' samples in one render_rect, so its sums and
-  // sums of squares are whole: the worker forms the mean and the variance of
+  // moments are whole: the worker forms the mean and the variance of
   // the mean itself (the same floats as render(), core/render/pixel_variance.h), and
   // with more than one sample a pixel the float32 tile carries 6 floats a
   // pixel: the mean's RGB, then the variance's RGB (fetch_result splits them).
@@ -128,7 +128,7 @@ bool RedisJobService::handle_tile(RedisClient& c, const std::string& consumer, c
   Steady::duration render_wall{};
   try {
     std::vector<float> buf(n);
-    std::vector<float> sq(samples > 1 ? n : 0);
+    std::vector<SampleMoments> moments(samples > 1 ? n : 0);
     // CPU time, not wall time: a worker sharing its core with others must
     // not make the cluster cut every tile smaller.
     const double cpu0 = thread_cpu_ns();
@@ -136,13 +136,13 @@ bool RedisJobService::handle_tile(RedisClient& c, const std::string& consumer, c
     // All of the tile's samples, then their mean (core/render/renderer.h: the same
     // floats as render()).
     rs = render_rect(*ctx->world, ctx->options, rect, SampleRange{0, samples}, buf.data(),
-                     static_cast<std::size_t>(w) * 3, &cut_tiles_, samples > 1 ? sq.data() : nullptr);
+                     static_cast<std::size_t>(w) * 3, &cut_tiles_, samples > 1 ? moments.data() : nullptr);
     std::vector<float> out(n * floats_per_pixel / 3);
     for (std::size_t p = 0; p < n / 3; ++p) {
       for (std::size_t ch = 0; ch < 3; ++ch) {
         const std::size_t i = p * 3 + ch;
         if (samples > 1) {
-          out[p * 6 + 3 + ch] = variance_of_mean(buf[i], sq[i], samples);
+          out[p * 6 + 3 + ch] = variance_of_mean(moments[i], samples);
           buf[i] /= static_cast<float>(samples);
           out[p * 6 + ch] = buf[i];
         } else {

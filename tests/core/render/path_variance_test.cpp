@@ -75,11 +75,79 @@ HdrImage render_with_variance(Scene s, int samples, std::uint64_t seed, HdrImage
   return render(s, o, {}, nullptr, nullptr, on_pass, {}, &variance);
 }
 
+SampleMoments moments_of(const std::vector<float>& xs) {
+  SampleMoments m{};
+  for (std::size_t i = 0; i < xs.size(); ++i) add_sample(m, xs[i], static_cast<int>(i) + 1);
+  return m;
+}
+
 TEST(PixelVariance, FormulaOfTheMean) {
   // Samples 1, 2, 3, 4: sample variance 5/3, of the mean 5/12.
-  EXPECT_FLOAT_EQ(variance_of_mean(10.0f, 30.0f, 4), 5.0f / 12.0f);
-  EXPECT_EQ(variance_of_mean(8.0f, 16.0f, 4), 0.0f);           // all 2: exactly 0
-  EXPECT_EQ(variance_of_mean(0.3f, 0.03f - 1e-9f, 3), 0.0f);  // a rounding below 0 clamps
+  EXPECT_FLOAT_EQ(variance_of_mean(moments_of({1.0f, 2.0f, 3.0f, 4.0f}), 4), 5.0f / 12.0f);
+  EXPECT_EQ(variance_of_mean(moments_of({2.0f, 2.0f, 2.0f, 2.0f}), 4), 0.0f);  // all 2: exactly 0
+  EXPECT_EQ(variance_of_mean(SampleMoments{0.1, -1e-18}, 3), 0.0f);          // a rounding below 0 clamps
+  EXPECT_EQ(variance_of_mean(SampleMoments{0.1, std::nan("")}, 3), 0.0f);
+  // Sample 1 starts over: a buffer reused for the next render needs no clearing.
+  SampleMoments m = moments_of({5.0f, 9.0f});
+  add_sample(m, 1.0f, 1);
+  add_sample(m, 3.0f, 2);
+  EXPECT_FLOAT_EQ(variance_of_mean(m, 2), 1.0f);  // samples 1, 3: sample variance 2, of the mean 1
+}
+
+// A quiet bright pixel at thousands of samples (issue 30 item 8): 4096
+// samples 1000 +- a, a = 2^-7, alternating, so the sample mean is exactly
+// 1000 and the unbiased sample variance a^2 n / (n - 1): the variance of the
+// mean is a^2 / (n - 1) = 2^-14 / 4095 ~ 1.49e-8. Every sample is exact in
+// float (a float's spacing at 1000 is 2^-14).
+//
+// Float sums cannot see it: sum ~ 4.1e6 has a spacing of 0.25 > a, and
+// sum_sq ~ 4.1e9 one of 512, so sum_sq - sum^2 / n is pure rounding
+// (hundreds, or clamped to 0) where the sum of squared deviations is
+// n a^2 = 0.25.
+//
+// Welford in double: each update rounds the running mean (~1000) by at most
+// 2^-53 * 1000 ~ 1.1e-13, which biases M2 by n * (1.1e-13)^2, nothing, and
+// each M2 increment (~a^2 = 6.1e-5) by a relative 2^-52 or so; over n = 4096
+// updates M2 is within a relative ~4096 * 2^-52 ~ 1e-12. The result is then
+// rounded to float (relative 2^-24 ~ 6e-8): a relative tolerance of 1e-6
+// covers both with a margin of 10x and is far below what float sums give.
+TEST(PixelVariance, QuietBrightPixelAtThousandsOfSamples) {
+  constexpr int n = 4096;
+  constexpr float a = 1.0f / 128.0f;
+  std::vector<float> xs(n);
+  for (int i = 0; i < n; ++i) xs[static_cast<std::size_t>(i)] = 1000.0f + (i % 2 == 0 ? a : -a);
+  const double expected = static_cast<double>(a) * a / (n - 1);
+  const double tolerance = 1e-6 * expected;
+
+  EXPECT_NEAR(variance_of_mean(moments_of(xs), n), expected, tolerance);
+
+  // What the float sums the renderer kept before gave, for the record: not
+  // within the tolerance (0 or wildly off).
+  float sum = 0.0f, sum_sq = 0.0f;
+  for (float x : xs) {
+    sum += x;
+    sum_sq += x * x;
+  }
+  const double centred = static_cast<double>(sum_sq) - static_cast<double>(sum) * sum / n;
+  const double float_estimate = centred > 0.0 ? centred / ((n - 1.0) * n) : 0.0;
+  EXPECT_GT(std::abs(float_estimate - expected), 100.0 * tolerance) << float_estimate;
+}
+
+// The renderer's variance image is the moments' (not float sums of squares):
+// an empty path scene at 4096 samples in passes, every sample the
+// background (1000, 0.5, 3) exactly, has a variance of exactly 0 (float sums
+// of 1000^2 leave rounding past 1073 samples), and its mean is the background.
+TEST(PixelVariance, RendererUsesTheMoments) {
+  Scene s = occlusion_scene(4);
+  s.objects.clear();
+  s.background = glm::vec3(1000.0f, 0.5f, 3.0f);
+  HdrImage var;
+  const HdrImage img = render_with_variance(s, 4096, 1, var, 2, 2, true);
+  ASSERT_EQ(var.rgb.size(), img.rgb.size());
+  for (std::size_t i = 0; i < var.rgb.size(); ++i) {
+    EXPECT_EQ(var.rgb[i], 0.0f) << i;
+    EXPECT_EQ(img.rgb[i], s.background[static_cast<int>(i % 3)]) << i;
+  }
 }
 
 TEST(PixelVariance, OneSampleHasNone) {
