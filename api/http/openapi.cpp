@@ -4,6 +4,7 @@
 #include <string_view>
 
 #include "api/schemas/openapi_documents.h"
+#include "core/integrators/integrator_traits.h"
 #include "core/scene/limits.h"
 #include "core/version.h"
 
@@ -43,6 +44,14 @@ void rebase_refs(json& j, std::string_view from, const std::string& to) {
   }
 }
 
+// The integrator names, in the traits table's order: every integrator enum of
+// both documents is this list.
+json integrator_names() {
+  json names = json::array();
+  for (const IntegratorTraits& t : kIntegratorTraits) names.push_back(std::string(t.name));
+  return names;
+}
+
 void append_description(json& schema, const std::string& more) {
   schema["description"] = schema.value("description", std::string()) + " " + more;
 }
@@ -53,6 +62,7 @@ json build_scene_schema() {
   // defaults, do not enforce them in the schema.
   const SceneLimits limits;
   auto& p = s["properties"];
+  p["integrator"]["enum"] = integrator_names();
   append_description(p["width"], "Server limit (413 over it, configurable): " + std::to_string(limits.max_width) +
                                      " by default, and width × height at most " +
                                      std::to_string(limits.max_pixels) + ".");
@@ -85,6 +95,8 @@ json build_openapi() {
   scene.erase("$id");
   rebase_refs(scene, "#/$defs/", "#/components/schemas/Scene/$defs/");
   doc["components"]["schemas"]["Scene"] = std::move(scene);
+  doc["components"]["schemas"]["JobStatus"]["properties"]["integrator"]["enum"] = integrator_names();
+  doc["components"]["parameters"]["Integrator"]["schema"]["enum"] = integrator_names();
   doc["info"]["x-renderer-version"] = kRendererVersion;
   return doc;
 }

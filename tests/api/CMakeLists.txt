@@ -7,7 +7,8 @@
 # rt_api (job_to_json, problems) when the tree has it: the tests then also
 # check the bodies the server writes against their schemas.
 set(RT_OPENAPI_TEST_LIBS rt_scene_codecs)
-set(RT_OPENAPI_TEST_DEFS RT_TEST_DATA="${RT_TEST_DATA}" RT_API_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+set(RT_OPENAPI_TEST_DEFS RT_TEST_DATA="${RT_TEST_DATA}" RT_API_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    RT_SCHEMAS_DIR="${PROJECT_SOURCE_DIR}/api/schemas")
 if(TARGET rt_api)
   list(APPEND RT_OPENAPI_TEST_LIBS rt_api)
   list(APPEND RT_OPENAPI_TEST_DEFS RT_HAVE_RT_API=1)
@@ -24,15 +25,8 @@ target_link_libraries(rt-dump-openapi PRIVATE ${RT_OPENAPI_TEST_LIBS} rt_warning
 target_compile_definitions(rt-dump-openapi PRIVATE ${RT_OPENAPI_TEST_DEFS})
 set_target_properties(rt-dump-openapi PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
-# Debian's python3-jsonschema is installed for the system interpreter.
-if(EXISTS /usr/bin/python3)
-  set(RT_OPENAPI_PYTHON /usr/bin/python3)
-else()
-  find_package(Python3 REQUIRED COMPONENTS Interpreter)
-  set(RT_OPENAPI_PYTHON ${Python3_EXECUTABLE})
-endif()
 add_test(NAME openapi.jsonschema
-  COMMAND ${RT_OPENAPI_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validate_openapi.py
+  COMMAND ${RT_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validate_openapi.py
     --tool $<TARGET_FILE:rt-dump-openapi>
     --work ${CMAKE_CURRENT_BINARY_DIR}/openapi-check
     --data ${CMAKE_CURRENT_SOURCE_DIR}/data
@@ -46,7 +40,7 @@ set_tests_properties(openapi.jsonschema PROPERTIES TIMEOUT 300 LABELS api)
 find_program(RT_NODE node)
 if(RT_NODE)
   add_test(NAME openapi.redocly_lint
-    COMMAND ${RT_OPENAPI_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/redocly_lint.py
+    COMMAND ${RT_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/redocly_lint.py
       --tool $<TARGET_FILE:rt-dump-openapi>
       --work ${CMAKE_CURRENT_BINARY_DIR}/redocly-lint
       --redocly ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/.bin/redocly

@@ -23,6 +23,17 @@ target_compile_definitions(rt_server_tests PRIVATE
 add_dependencies(rt_server_tests rt-server rt-render rt-grade)
 gtest_discover_tests(rt_server_tests PROPERTIES TIMEOUT 120 LABELS server)
 
+# Real responses of every operation of the served OpenAPI document against
+# its response schemas (status, content type, JSON bodies with $refs, event
+# data, headers): python3-jsonschema, as tests/api/validate_openapi.py.
+add_test(NAME server.openapi_responses
+  COMMAND ${RT_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/openapi_responses.py
+    --server $<TARGET_FILE:rt-server>
+    --examples ${PROJECT_SOURCE_DIR}/server/examples
+    --web ${PROJECT_SOURCE_DIR}/server/web
+    --work ${RT_TEST_ARTIFACTS}/openapi-responses)
+set_tests_properties(server.openapi_responses PROPERTIES TIMEOUT 300 LABELS server)
+
 # The wrk load test of scripts/load.sh, short form (10 s; the 60 s figures are
 # in docs/RELIABILITY.md). Alone on the machine: its latencies are measured.
 find_program(RT_WRK wrk)

@@ -21,6 +21,7 @@
 #include "api/http/route_table.h"
 #include "api/codecs/scene_json.h"
 #include "api/codecs/scene_text.h"
+#include "core/integrators/integrator_traits.h"
 
 #ifdef RT_HAVE_RT_API
 #include "api/http/job_json.h"
@@ -365,6 +366,45 @@ TEST(OpenApi, SceneComponentIsTheSceneSchema) {
   };
   unbase(component);
   EXPECT_EQ(component, expected);
+}
+
+// Every "integrator" member of `j` that is a schema with an enum, or a
+// parameter whose schema has one: (location, enum).
+void collect_integrator_enums(const json& j, const std::string& at, std::vector<std::pair<std::string, json>>& out) {
+  if (j.is_object()) {
+    const auto name = j.find("name");
+    if (name != j.end() && *name == "integrator" && j.contains("schema") && j["schema"].contains("enum")) {
+      out.emplace_back(at + "/schema", j["schema"]["enum"]);
+    }
+    for (const auto& [k, v] : j.items()) {
+      if (k == "integrator" && v.is_object() && v.contains("enum")) out.emplace_back(at + "/" + k, v["enum"]);
+      collect_integrator_enums(v, at + "/" + k, out);
+    }
+  } else if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) collect_integrator_enums(j[i], at + "/" + std::to_string(i), out);
+  }
+}
+
+// The integrator enums (JobStatus.integrator, the integrator parameter, the
+// scene's integrator) list exactly the traits table's names, in its order:
+// in the served documents and in the files they are built from.
+TEST(OpenApi, IntegratorEnumsAreTheTraitsTablesNames) {
+  json names = json::array();
+  for (const rt::IntegratorTraits& t : rt::kIntegratorTraits) names.push_back(std::string(t.name));
+  // (document, how many integrator enums it has): the served OpenAPI
+  // document has JobStatus's, the parameter's and the Scene component's.
+  const std::vector<std::tuple<std::string, json, std::size_t>> docs = {
+      {"served openapi.json", openapi_document(), 3},
+      {"served scene.schema.json", scene_json_schema(), 1},
+      {"api/schemas/openapi.json", json::parse(read_text(RT_SCHEMAS_DIR "/openapi.json")), 2},
+      {"api/schemas/scene.schema.json", json::parse(read_text(RT_SCHEMAS_DIR "/scene.schema.json")), 1},
+  };
+  for (const auto& [name, doc, count] : docs) {
+    std::vector<std::pair<std::string, json>> enums;
+    collect_integrator_enums(doc, "", enums);
+    EXPECT_EQ(enums.size(), count) << name;
+    for (const auto& [at, e] : enums) EXPECT_EQ(e, names) << name << " " << at;
+  }
 }
 
 TEST(OpenApi, JobStatusSchemaNamesEveryFieldJobToJsonWrites) {
