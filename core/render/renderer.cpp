@@ -65,7 +65,7 @@ void divide_rect(const FloatBuffer& sum, FloatBuffer& mean, const PixelRect& rec
 }  // namespace
 
 RectStats render_rect(const World& world, const RenderOptions& options, const PixelRect& rect, SampleRange range,
-                      float* sum, std::size_t stride, const std::atomic<bool>* cancel, float* sum_sq) {
+                      float* sum, std::size_t stride, const std::atomic<bool>* cancel, SampleMoments* moments) {
   assert(range.first >= 0 && range.count >= 0);
   constexpr int kBatch = RadianceIntegrator::kBatch;
   const Scene& scene = world.scene();
@@ -99,21 +99,16 @@ RectStats render_rect(const World& world, const RenderOptions& options, const Pi
         d[2] += c.b;
       }
     }
-    if (sum_sq != nullptr) {
-      // The same pixel slot in the squares' buffer: sum_sq sits at the same
+    if (moments != nullptr) {
+      // The same pixel slot in the moments' buffer: it sits at the same
       // offset from its origin as dest from `sum`.
       for (int i = 0; i < n; ++i) {
-        float* q = sum_sq + (dest[static_cast<std::size_t>(i)] - sum);
+        SampleMoments* m = moments + (dest[static_cast<std::size_t>(i)] - sum);
         const glm::vec3& c = colors[static_cast<std::size_t>(i)];
-        if (ids[static_cast<std::size_t>(i)].sample == 0) {
-          q[0] = c.r * c.r;
-          q[1] = c.g * c.g;
-          q[2] = c.b * c.b;
-        } else {
-          q[0] += c.r * c.r;
-          q[1] += c.g * c.g;
-          q[2] += c.b * c.b;
-        }
+        const int k = static_cast<int>(ids[static_cast<std::size_t>(i)].sample) + 1;
+        add_sample(m[0], c.r, k);
+        add_sample(m[1], c.g, k);
+        add_sample(m[2], c.b, k);
       }
     }
     n = 0;
@@ -202,8 +197,9 @@ class TiledRender {
         schedule_(hooks.on_pass ? pass_schedule(samples_) : std::vector<int>{samples_}),
         total_work_(static_cast<long long>(grid_.count()) * samples_),
         work_scale_(total_work_ / INT_MAX + 1) {
-    // The squares beside the sums, only when asked for and meaningful.
-    if (want_variance_) allocate_framebuffer(sum_sq_, img_.rgb.size());
+    // The moments beside the sums, only when asked for and meaningful; first
+    // touched by the tiles (SampleMoments has no initialiser).
+    if (want_variance_) moments_.reset(new SampleMoments[img_.rgb.size()]);
     if (hooks.variance != nullptr) *hooks.variance = HdrImage{};
   }
 
@@ -273,7 +269,7 @@ class TiledRender {
       const std::size_t offset = (static_cast<std::size_t>(rect.y0) * scene_.width + rect.x0) * 3;
       const RectStats rs = render_rect(world_, options_, rect, range, &img_.rgb[offset],
                                        static_cast<std::size_t>(scene_.width) * 3, hooks_.cancel,
-                                       want_variance_ ? &sum_sq_[offset] : nullptr);
+                                       want_variance_ ? &moments_[offset] : nullptr);
       const std::uint64_t total_rays = rays_.fetch_add(rs.rays, std::memory_order_relaxed) + rs.rays;
       if (rs.cancelled) {
         stopped_.store(true, std::memory_order_relaxed);
@@ -291,14 +287,14 @@ class TiledRender {
     }
   }
 
-  // From the sums of all the samples: before the in-place division by their count.
+  // From the moments of all the samples.
   void finish_variance() {
     if (!want_variance_) return;
     HdrImage& variance = *hooks_.variance;
     variance.width = img_.width;
     variance.height = img_.height;
-    variance.rgb.resize(sum_sq_.size());
-    variance_of_mean(img_.rgb.data(), sum_sq_.data(), sum_sq_.size(), samples_, variance.rgb.data());
+    variance.rgb.resize(img_.rgb.size());
+    variance_of_mean(moments_.get(), img_.rgb.size(), samples_, variance.rgb.data());
   }
 
   void write_stats() const {
@@ -323,7 +319,7 @@ class TiledRender {
   // Progress in tile-samples, scaled so that the total fits an int.
   const long long total_work_;
   const long long work_scale_;
-  FloatBuffer sum_sq_;  // the sums of squares, laid out as img_.rgb (with want_variance_)
+  std::unique_ptr<SampleMoments[]> moments_;  // per float of img_.rgb, in double (with want_variance_)
   HdrImage mean_;    // the mean so far of a pass before the last (with on_pass)
   std::atomic<long long> work_done_{0};
   std::atomic<std::uint64_t> rays_{0};

@@ -117,7 +117,7 @@ void RedisJobService::render_tile(const RenderContext& ctx, RenderedTile& t) {
   const int samples = t.samples;
   const std::size_t floats_per_pixel = samples > 1 ? 6 : 3;
   std::vector<float> buf(n);
-  std::vector<float> sq(samples > 1 ? n : 0);
+  std::vector<SampleMoments> moments(samples > 1 ? n : 0);
   // CPU time, not wall time: a worker sharing its core with others must
   // not make the cluster cut every tile smaller.
   const double cpu0 = thread_cpu_ns();
@@ -125,13 +125,13 @@ void RedisJobService::render_tile(const RenderContext& ctx, RenderedTile& t) {
   // All of the tile's samples, then their mean (core/render/renderer.h: the same
   // floats as render()).
   t.stats = render_rect(*ctx.world, ctx.options, t.rect, SampleRange{0, samples}, buf.data(),
-                        static_cast<std::size_t>(w) * 3, &cut_tiles_, samples > 1 ? sq.data() : nullptr);
+                        static_cast<std::size_t>(w) * 3, &cut_tiles_, samples > 1 ? moments.data() : nullptr);
   std::vector<float> out(n * floats_per_pixel / 3);
   for (std::size_t p = 0; p < n / 3; ++p) {
     for (std::size_t ch = 0; ch < 3; ++ch) {
       const std::size_t i = p * 3 + ch;
       if (samples > 1) {
-        out[p * 6 + 3 + ch] = variance_of_mean(buf[i], sq[i], samples);
+        out[p * 6 + 3 + ch] = variance_of_mean(moments[i], samples);
         buf[i] /= static_cast<float>(samples);
         out[p * 6 + ch] = buf[i];
       } else {
