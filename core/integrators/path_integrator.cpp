@@ -83,8 +83,8 @@ void PathIntegrator::li_batch(const Ray* rays, const PixelSample* ids, int n, gl
           // the BSDF-only 2 (which made practice3_2's distant floor 3x too
           // bright).
           if (towards_light && !(light_pdf > 0.0f)) continue;
-          const float pdf = 0.5f * bsdf.pdf(w) + 0.5f * light_pdf;
-          beta *= bsdf.weight(w, pdf);
+          const float pdf = 0.5f * bsdf.pdf_at_cos(cos_w) + 0.5f * light_pdf;
+          beta *= bsdf.weight_at_cos(cos_w, pdf);
         }
         ray = Ray{probe.origin, w};
       }

@@ -103,22 +103,31 @@ class Bsdf {
     return color_ * std::numbers::inv_pi_v<float>;
   }
 
-  [[nodiscard]] float pdf(const glm::vec3& wi) const {
+  [[nodiscard]] float pdf(const glm::vec3& wi) const { return pdf_at_cos(glm::dot(wi, n_)); }
+  // pdf() given cos_wi = dot(wi, normal()), which a caller that culled by it has already.
+  [[nodiscard]] float pdf_at_cos(float cos_wi) const {
     if (kind_ != BsdfKind::lambert) return 0.0f;
-    return glm::dot(wi, n_) * std::numbers::inv_pi_v<float>;  // the cosine lobe (negative below: callers cull first)
+    return cos_wi * std::numbers::inv_pi_v<float>;  // the cosine lobe (negative below: callers cull first)
   }
 
   // f |cos| / pdf_used for a non-delta lobe and a direction wi above the
   // surface drawn with density pdf_used: (cos / pi) / pdf_used times the
   // albedo, in that order (the order the path integrator's mixture used).
   [[nodiscard]] glm::vec3 weight(const glm::vec3& wi, float pdf_used) const {
-    return color_ * (glm::dot(wi, n_) * std::numbers::inv_pi_v<float> / pdf_used);
+    return weight_at_cos(glm::dot(wi, n_), pdf_used);
+  }
+  [[nodiscard]] glm::vec3 weight_at_cos(float cos_wi, float pdf_used) const {
+    return color_ * (cos_wi * std::numbers::inv_pi_v<float> / pdf_used);
   }
 
   // d: the incoming ray's direction; u_lobe picks a delta lobe (the
   // dielectric's reflection with probability R), u the direction of a
   // non-delta lobe (two uniforms in [0, 1)).
-  [[nodiscard]] BsdfSample sample(const glm::vec3& d, float u_lobe, const glm::vec2& u) const {
+  // Always inlined: at a call site that has tested is_delta() the switch
+  // folds to the one case, and what the caller does not read (a pdf, a
+  // weight) is not computed (without it: +8 % of practice3_3's
+  // instructions under callgrind).
+  [[nodiscard, gnu::always_inline]] BsdfSample sample(const glm::vec3& d, float u_lobe, const glm::vec2& u) const {
     BsdfSample s;
     switch (kind_) {
       case BsdfKind::lambert:
