@@ -88,22 +88,30 @@ class Bsdf {
     return Bsdf(BsdfKind::course_dielectric, tint, n, eta1, eta2, tint_transmitted);
   }
 
+  // A Bsdf views its colour and normal: temporaries would dangle.
+  static Bsdf lambert(const glm::vec3&&, const glm::vec3&) = delete;
+  static Bsdf lambert(const glm::vec3&, const glm::vec3&&) = delete;
+  static Bsdf mirror(const glm::vec3&&, const glm::vec3&) = delete;
+  static Bsdf mirror(const glm::vec3&, const glm::vec3&&) = delete;
+  static Bsdf course_dielectric(const glm::vec3&&, const glm::vec3&, float, float, bool) = delete;
+  static Bsdf course_dielectric(const glm::vec3&, const glm::vec3&&, float, float, bool) = delete;
+
   [[nodiscard]] BsdfKind kind() const { return kind_; }
   [[nodiscard]] bool is_delta() const { return kind_ != BsdfKind::lambert; }
   // lambert: the albedo; mirror: its tint; dielectric: the transmission tint.
-  [[nodiscard]] const glm::vec3& color() const { return color_; }
-  [[nodiscard]] const glm::vec3& normal() const { return n_; }
+  [[nodiscard]] const glm::vec3& color() const { return *color_; }
+  [[nodiscard]] const glm::vec3& normal() const { return *n_; }
   // The media indices (1, 1 for anything but a dielectric).
   [[nodiscard]] float eta1() const { return eta1_; }
   [[nodiscard]] float eta2() const { return eta2_; }
   [[nodiscard]] bool tints_transmission() const { return tint_; }
 
   [[nodiscard]] glm::vec3 f(const glm::vec3& wi) const {
-    if (kind_ != BsdfKind::lambert || !(glm::dot(wi, n_) > 0.0f)) return glm::vec3(0.0f);  // delta: 0 off its lobe
-    return color_ * std::numbers::inv_pi_v<float>;
+    if (kind_ != BsdfKind::lambert || !(glm::dot(wi, *n_) > 0.0f)) return glm::vec3(0.0f);  // delta: 0 off its lobe
+    return *color_ * std::numbers::inv_pi_v<float>;
   }
 
-  [[nodiscard]] float pdf(const glm::vec3& wi) const { return pdf_at_cos(glm::dot(wi, n_)); }
+  [[nodiscard]] float pdf(const glm::vec3& wi) const { return pdf_at_cos(glm::dot(wi, *n_)); }
   // pdf() given cos_wi = dot(wi, normal()), which a caller that culled by it has already.
   [[nodiscard]] float pdf_at_cos(float cos_wi) const {
     if (kind_ != BsdfKind::lambert) return 0.0f;
@@ -114,10 +122,10 @@ class Bsdf {
   // surface drawn with density pdf_used: (cos / pi) / pdf_used times the
   // albedo, in that order (the order the path integrator's mixture used).
   [[nodiscard]] glm::vec3 weight(const glm::vec3& wi, float pdf_used) const {
-    return weight_at_cos(glm::dot(wi, n_), pdf_used);
+    return weight_at_cos(glm::dot(wi, *n_), pdf_used);
   }
   [[nodiscard]] glm::vec3 weight_at_cos(float cos_wi, float pdf_used) const {
-    return color_ * (cos_wi * std::numbers::inv_pi_v<float> / pdf_used);
+    return *color_ * (cos_wi * std::numbers::inv_pi_v<float> / pdf_used);
   }
 
   // d: the incoming ray's direction; u_lobe picks a delta lobe (the
@@ -131,26 +139,26 @@ class Bsdf {
     BsdfSample s;
     switch (kind_) {
       case BsdfKind::lambert:
-        s.wi = cosine_direction(n_, u.x, u.y);
-        s.weight = color_ * 1.0f;  // (albedo / pi) cos / (cos / pi)
-        s.pdf = cosine_pdf(n_, s.wi);
+        s.wi = cosine_direction(*n_, u.x, u.y);
+        s.weight = *color_ * 1.0f;  // (albedo / pi) cos / (cos / pi)
+        s.pdf = cosine_pdf(*n_, s.wi);
         return s;
       case BsdfKind::mirror:
-        s.wi = optics::reflect(d, n_);
-        s.weight = color_;
+        s.wi = optics::reflect(d, *n_);
+        s.weight = *color_;
         s.delta = true;
         return s;
       case BsdfKind::course_dielectric: {
         // One of the two rays, reflection with probability R: the estimator
         // R L_r / R + (1 - R) L_t / (1 - R) keeps the mean of Whitted's sum.
         s.delta = true;
-        const optics::Refraction refr = optics::refract(d, n_, eta1_ / eta2_);
+        const optics::Refraction refr = optics::refract(d, *n_, eta1_ / eta2_);
         if (refr.total_internal || u_lobe < optics::schlick(refr.cos_theta1, eta1_, eta2_)) {
-          s.wi = optics::reflect(d, n_);
+          s.wi = optics::reflect(d, *n_);
           s.weight = glm::vec3(1.0f);
         } else {
           s.wi = refr.direction;
-          s.weight = tint_ ? color_ : glm::vec3(1.0f);
+          s.weight = tint_ ? *color_ : glm::vec3(1.0f);
           s.transmitted = true;
         }
         return s;
@@ -161,10 +169,14 @@ class Bsdf {
 
  private:
   Bsdf(BsdfKind kind, const glm::vec3& color, const glm::vec3& n, float eta1, float eta2, bool tint)
-      : color_(color), n_(n), eta1_(eta1), eta2_(eta2), kind_(kind), tint_(tint) {}
+      : color_(&color), n_(&n), eta1_(eta1), eta2_(eta2), kind_(kind), tint_(tint) {}
 
-  glm::vec3 color_;
-  glm::vec3 n_;  // the shading normal, facing the incoming ray
+  // A view of the object's colour and the hit's shading normal, not copies
+  // (copying them cost the path integrator ~3 % of its instructions): a Bsdf
+  // is valid while what it was made from is, which in the integrators is
+  // the hit it is asked about.
+  const glm::vec3* color_;
+  const glm::vec3* n_;  // the shading normal, facing the incoming ray
   float eta1_, eta2_;
   BsdfKind kind_;
   bool tint_;
@@ -172,20 +184,29 @@ class Bsdf {
 
 // The scene's material model (SCENE.md §1, §8) mapped onto the seam: the
 // course's three materials at a hit (lighting and scattering by the shading
-// normal; a dielectric's media by which side the ray came from).
-[[nodiscard]] inline Bsdf make_bsdf(const Object& obj, const SurfaceInteraction& si) {
+// normal; a dielectric's media by which side the ray came from). The Bsdf
+// views `obj`'s colour and `shading`: both must outlive it.
+[[nodiscard]] inline Bsdf make_bsdf(const Object& obj, const glm::vec3& shading, bool inside) {
   switch (obj.material) {
-    case Material::metallic: return Bsdf::mirror(obj.color, si.shading);
+    case Material::metallic: return Bsdf::mirror(obj.color, shading);
     case Material::dielectric:
-      return Bsdf::course_dielectric(obj.color, si.shading, si.inside ? obj.ior : 1.0f, si.inside ? 1.0f : obj.ior,
-                                     !si.inside);
+      return Bsdf::course_dielectric(obj.color, shading, inside ? obj.ior : 1.0f, inside ? 1.0f : obj.ior, !inside);
     case Material::diffuse: break;
   }
-  return Bsdf::lambert(obj.color, si.shading);
+  return Bsdf::lambert(obj.color, shading);
 }
 
+Bsdf make_bsdf(const Object&, const glm::vec3&&, bool) = delete;  // the Bsdf would view a temporary
+
+[[nodiscard]] inline Bsdf make_bsdf(const Object& obj, const SurfaceInteraction& si) {
+  return make_bsdf(obj, si.shading, si.inside);
+}
+
+Bsdf make_bsdf(const Object&, const SurfaceInteraction&&) = delete;
+Bsdf make_bsdf(const Object&, const Hit&&) = delete;
+
 [[nodiscard]] inline Bsdf make_bsdf(const Object& obj, const Hit& hit) {
-  return make_bsdf(obj, surface_interaction(hit));
+  return make_bsdf(obj, hit.shading, hit.inside);
 }
 
 }  // namespace rt

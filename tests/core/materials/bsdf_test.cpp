@@ -30,7 +30,8 @@ glm::vec3 spherical(float cos_theta, float phi, const glm::vec3& n) {
 
 TEST(Bsdf, lambert_value_and_density_integrate_over_the_hemisphere) {
   const glm::vec3 n = glm::normalize(glm::vec3(0.3f, -0.5f, 0.8f));
-  const Bsdf b = Bsdf::lambert(glm::vec3(0.8f, 0.5f, 0.2f), n);
+  const glm::vec3 rho(0.8f, 0.5f, 0.2f);
+  const Bsdf b = Bsdf::lambert(rho, n);
   // Midpoint quadrature in (cos theta, phi): d omega = d cos d phi.
   constexpr int kCos = 400, kPhi = 400;
   double pdf_sum = 0.0, albedo = 0.0;
@@ -54,7 +55,8 @@ TEST(Bsdf, lambert_value_and_density_integrate_over_the_hemisphere) {
 // cells in (cos theta, phi) matches what pdf() integrates to in each cell.
 TEST(Bsdf, lambert_sampling_matches_its_density_chi_square) {
   const glm::vec3 n = glm::normalize(glm::vec3(-0.2f, 0.9f, 0.1f));
-  const Bsdf b = Bsdf::lambert(glm::vec3(1.0f), n);
+  const glm::vec3 white(1.0f);
+  const Bsdf b = Bsdf::lambert(white, n);
   const Basis basis = tangent_basis(n);
   constexpr int kCos = 10, kPhi = 20, kSamples = 200000;
   std::vector<double> observed(kCos * kPhi, 0.0);
@@ -93,7 +95,8 @@ TEST(Bsdf, lambert_sampling_matches_its_density_chi_square) {
 
 TEST(Bsdf, mixture_weight_is_f_cos_over_the_mixture_density) {
   const glm::vec3 n(0.0f, 0.0f, 1.0f);
-  const Bsdf b = Bsdf::lambert(glm::vec3(0.5f, 0.25f, 1.0f), n);
+  const glm::vec3 albedo(0.5f, 0.25f, 1.0f);
+  const Bsdf b = Bsdf::lambert(albedo, n);
   const glm::vec3 wi = glm::normalize(glm::vec3(0.3f, 0.4f, 0.6f));
   const float mix = 0.5f * b.pdf(wi) + 0.5f * 2.0f;
   const glm::vec3 expect = b.f(wi) * glm::dot(wi, n) / mix;
@@ -103,7 +106,8 @@ TEST(Bsdf, mixture_weight_is_f_cos_over_the_mixture_density) {
 
 TEST(Bsdf, mirror_reflects_with_its_tint) {
   const glm::vec3 n(0.0f, 1.0f, 0.0f);
-  const Bsdf b = Bsdf::mirror(glm::vec3(0.9f, 0.6f, 0.3f), n);
+  const glm::vec3 tint(0.9f, 0.6f, 0.3f);
+  const Bsdf b = Bsdf::mirror(tint, n);
   const glm::vec3 d = glm::normalize(glm::vec3(1.0f, -1.0f, 0.5f));
   const BsdfSample s = b.sample(d, 0.7f, glm::vec2(0.2f, 0.9f));
   EXPECT_TRUE(s.delta);
@@ -119,7 +123,8 @@ TEST(Bsdf, mirror_reflects_with_its_tint) {
 TEST(Bsdf, dielectric_reflects_with_schlicks_probability_and_refracts_by_snell) {
   const glm::vec3 n(0.0f, 0.0f, 1.0f);
   const float eta1 = 1.0f, eta2 = 1.5f;
-  const Bsdf b = Bsdf::course_dielectric(glm::vec3(0.2f, 0.7f, 0.9f), n, eta1, eta2, true);
+  const glm::vec3 tint(0.2f, 0.7f, 0.9f);
+  const Bsdf b = Bsdf::course_dielectric(tint, n, eta1, eta2, true);
   const float theta1 = 1.1f;  // radians from the normal
   const glm::vec3 d(std::sin(theta1), 0.0f, -std::cos(theta1));
   // Schlick by hand (lecture 2): R0 = ((n1 - n2) / (n1 + n2))^2, R = R0 + (1 - R0)(1 - cos)^5.
@@ -143,7 +148,8 @@ TEST(Bsdf, dielectric_reflects_with_schlicks_probability_and_refracts_by_snell) 
   }
   EXPECT_NEAR(static_cast<double>(reflected) / kN, r, 2.0 / kN);
   // From inside past the critical angle (asin(1 / 1.5) = 0.73): always reflected.
-  const Bsdf inside = Bsdf::course_dielectric(glm::vec3(1.0f), n, 1.5f, 1.0f, false);
+  const glm::vec3 clear(1.0f);
+  const Bsdf inside = Bsdf::course_dielectric(clear, n, 1.5f, 1.0f, false);
   for (float u : {0.0f, 0.5f, 0.999f}) {
     const BsdfSample s = inside.sample(d, u, glm::vec2(0.0f));
     EXPECT_FALSE(s.transmitted);
