@@ -87,14 +87,8 @@ LightSampler::LightSampler(const Scene& scene) {
   if (!lights_.empty()) inv_count_ = 1.0f / static_cast<float>(lights_.size());
 }
 
-glm::vec3 LightSampler::sample(const glm::vec3& x, const float u[4]) const {
-  const std::size_t count = lights_.size();
-  const auto i = std::min(static_cast<std::size_t>(u[0] * static_cast<float>(count)), count - 1);
-  return glm::normalize(point_on(i, u + 1) - x);
-}
-
-glm::vec3 LightSampler::point_on(std::size_t i, const float u[3]) const {
-  const Emitter& e = lights_[i];
+// Inlined into sample(), the path integrator's per-bounce call.
+[[gnu::always_inline]] inline glm::vec3 LightSampler::point_of(const Emitter& e, const float u[3]) {
   glm::vec3 p;
   if (e.shape == ShapeType::triangle) {
     // Uniform by area: a = 1 - sqrt(u1), b = sqrt(u1) (1 - u2), c = sqrt(u1) u2.
@@ -119,6 +113,14 @@ glm::vec3 LightSampler::point_on(std::size_t i, const float u[3]) const {
   }
   return e.position + e.to_world * p;
 }
+
+glm::vec3 LightSampler::sample(const glm::vec3& x, const float u[4]) const {
+  const std::size_t count = lights_.size();
+  const auto i = std::min(static_cast<std::size_t>(u[0] * static_cast<float>(count)), count - 1);
+  return glm::normalize(point_of(lights_[i], u + 1) - x);
+}
+
+glm::vec3 LightSampler::point_on(std::size_t i, const float u[3]) const { return point_of(lights_[i], u); }
 
 float LightSampler::pdf_of(std::size_t i, const glm::vec3& x, const glm::vec3& d) const {
   const Emitter& e = lights_[i];

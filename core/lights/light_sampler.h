@@ -69,6 +69,7 @@ class LightSampler {
   };
   void add_triangle(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c, const glm::vec3& emission);
   [[nodiscard]] static float pdf_one(const Emitter& e, const glm::vec3& o, const glm::vec3& d);
+  [[nodiscard]] static glm::vec3 point_of(const Emitter& e, const float u[3]);
 
   std::vector<Emitter> lights_;
   float inv_count_ = 0.0f;
