@@ -6,7 +6,7 @@
 #   asan  the unit and server tests under ASan + UBSan (build-asan/)
 #   tsan  the same under ThreadSanitizer (build-tsan/)
 # Each stage prints how long it took; a failed stage does not stop the
-# others, and the script fails if any did. About 39 min on 2 cores from
+# others, and the script fails if any did. About 33 min on 2 cores from
 # a clean clone (README: "Testing").
 #
 #   ./test.sh                        every stage
