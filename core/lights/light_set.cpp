@@ -8,6 +8,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "core/integrators/integrator_traits.h"
 #include "core/sampling/unit_circle.h"
 
 namespace rt {
@@ -50,7 +51,8 @@ LightSet::LightSet(const Scene& scene, std::vector<Light> punctual)
     : punctual_(std::move(punctual)),
       area_(scene),
       background_color_(scene.background),
-      background_(scene.integrator == Integrator::path && scene.background != glm::vec3(0.0f)),
+      // The background lights a scene whose emitters are its lights (the path integrator).
+      background_(traits(scene.integrator).emission && scene.background != glm::vec3(0.0f)),
       scene_radius_(bounding_radius(scene)) {}
 
 LightKind LightSet::kind(std::size_t i) const {
