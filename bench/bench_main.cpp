@@ -41,6 +41,7 @@
 #include <string>
 #include <thread>
 #include <vector>
+#include <variant>
 
 #include "api/codecs/scene_text.h"
 #if __has_include("api/codecs/gltf/gltf_scene.h")
@@ -320,9 +321,8 @@ void usage() {
                "                1 and all threads): the A/B of a pass-schedule change\n");
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+// The command line (usage() lists it).
+struct Flags {
   int runs = 7;
   std::string data = RT_BENCH_DATA;
   std::vector<std::string> only;
@@ -331,180 +331,233 @@ int main(int argc, char** argv) {
   bool samples_only = false;
   bool trace_only = false;
   bool embree_rows = true;
+};
+
+// The flags, or the exit code (0 for --help, 1 for anything unknown).
+std::variant<Flags, int> parse_flags(int argc, char** argv) {
+  Flags f;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--runs" && i + 1 < argc) {
-      runs = std::max(5, std::atoi(argv[++i]));
+      f.runs = std::max(5, std::atoi(argv[++i]));
     } else if (a == "--scene" && i + 1 < argc) {
-      only.emplace_back(argv[++i]);
+      f.only.emplace_back(argv[++i]);
     } else if (a == "--clock" && i + 1 < argc) {
       g_cpu_clock = std::string(argv[++i]) == "cpu";
     } else if (a == "--no-trace") {
-      trace = false;
+      f.trace = false;
     } else if (a == "--trace-only") {
-      trace_only = true;
+      f.trace_only = true;
     } else if (a == "--no-embree") {
-      embree_rows = false;
+      f.embree_rows = false;
     } else if (a == "--no-mesh") {
-      meshes = false;
+      f.meshes = false;
     } else if (a == "--samples-only") {
-      samples_only = true;
+      f.samples_only = true;
     } else if (a == "--data" && i + 1 < argc) {
-      data = argv[++i];
+      f.data = argv[++i];
     } else {
       usage();
       return a == "-h" || a == "--help" ? 0 : 1;
     }
   }
+  return f;
+}
 
+std::vector<BenchScene> bench_scenes() {
   const auto asteroid = [](long triangles) {
     return [triangles](rt::Scene) { return rt::bench::asteroid_scene(rt::bench::asteroid_grid_for(triangles)); };
   };
-  const std::vector<BenchScene> scenes = {
-      {"practice2", "course/practice2.txt", {}},
-      {"anchor", "bench/anchor.txt", {}},
-      {"stress-1k", "bench/stress-1k.txt", {}},
-      {"stress-10k", "bench/stress-10k.txt", {}},
-      {"practice3_1", "course/practice3_1.txt", {}},
-      {"practice3_2", "course/practice3_2.txt", {}},
-      {"practice3_3", "course/practice3_3.txt", {}},
-      {"mesh-dragon-10k", "course/practice5_dragon_10k.txt", rt::bench::whitted_dragon},
-      {"mesh-100k", "", asteroid(100'000)},
-      {"mesh-1m", "", asteroid(1'000'000)},
-      {"mesh-engine", kEngineGlb, {}}};
-  const int all_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return {{"practice2", "course/practice2.txt", {}},
+          {"anchor", "bench/anchor.txt", {}},
+          {"stress-1k", "bench/stress-1k.txt", {}},
+          {"stress-10k", "bench/stress-10k.txt", {}},
+          {"practice3_1", "course/practice3_1.txt", {}},
+          {"practice3_2", "course/practice3_2.txt", {}},
+          {"practice3_3", "course/practice3_3.txt", {}},
+          {"mesh-dragon-10k", "course/practice5_dragon_10k.txt", rt::bench::whitted_dragon},
+          {"mesh-100k", "", asteroid(100'000)},
+          {"mesh-1m", "", asteroid(1'000'000)},
+          {"mesh-engine", kEngineGlb, {}}};
+}
+
+// A bench scene's Scene; nullopt with `fatal` false: skip it (a mesh that is
+// not installed or does not decode); with `fatal` true: rt-bench fails.
+std::optional<rt::Scene> load_scene(const BenchScene& bs, const std::string& data, bool& fatal) {
+  fatal = false;
+  rt::Scene decoded_scene;
+  if (!bs.path.empty()) {
+    const std::string file = glb(bs.path) ? bs.path : data + "/" + bs.path;
+    std::ifstream in(file, std::ios::binary);
+    if (!in && glb(bs.path)) {
+      std::fprintf(stderr, "rt-bench: cannot read %s (skipped: apt-get install assimp-testmodels)\n", file.c_str());
+      return std::nullopt;
+    }
+    if (!in) {
+      std::fprintf(stderr, "rt-bench: cannot read %s\n", file.c_str());
+      fatal = true;
+      return std::nullopt;
+    }
+    const std::string text(std::istreambuf_iterator<char>(in), {});
+    rt::api::SceneDecode decoded = glb(bs.path) ? decode_model(text) : rt::api::decode_text_scene(text);
+    if (!decoded.ok()) {
+      std::fprintf(stderr, "rt-bench: %s does not decode: %s%s\n", bs.path.c_str(),
+                   decoded.errors.empty() ? "" : rt::api::describe(decoded.errors.front()).c_str(),
+                   bs.mesh() ? " (skipped)" : "");
+      fatal = !bs.mesh();
+      return std::nullopt;
+    }
+    decoded_scene = std::move(*decoded.scene);
+  }
+  return bs.make ? bs.make(std::move(decoded_scene)) : std::move(decoded_scene);
+}
+
+// What every row goes into, and the machine's thread count.
+struct Bench {
+  const Flags& flags;
+  int all_threads = 1;
   std::vector<Result> results;
   std::vector<std::string> notes;
 
-  for (const BenchScene& bs : scenes) {
-    if (!only.empty() && std::find(only.begin(), only.end(), bs.name) == only.end()) continue;
-    if (only.empty() && bs.mesh() && !meshes) continue;
-    rt::Scene decoded_scene;
-    if (!bs.path.empty()) {
-      const std::string file = glb(bs.path) ? bs.path : data + "/" + bs.path;
-      std::ifstream in(file, std::ios::binary);
-      if (!in && glb(bs.path)) {
-        std::fprintf(stderr, "rt-bench: cannot read %s (skipped: apt-get install assimp-testmodels)\n",
-                     file.c_str());
-        continue;
-      }
-      if (!in) {
-        std::fprintf(stderr, "rt-bench: cannot read %s\n", file.c_str());
-        return 1;
-      }
-      const std::string text(std::istreambuf_iterator<char>(in), {});
-      rt::api::SceneDecode decoded = glb(bs.path) ? decode_model(text) : rt::api::decode_text_scene(text);
-      if (!decoded.ok()) {
-        std::fprintf(stderr, "rt-bench: %s does not decode: %s%s\n", bs.path.c_str(),
-                     decoded.errors.empty() ? "" : rt::api::describe(decoded.errors.front()).c_str(),
-                     bs.mesh() ? " (skipped)" : "");
-        if (bs.mesh()) continue;
-        return 1;
-      }
-      decoded_scene = std::move(*decoded.scene);
-    }
-    const rt::Scene scene = bs.make ? bs.make(std::move(decoded_scene)) : std::move(decoded_scene);
-    // A path-traced frame (its own SAMPLES) takes seconds: fewer runs, and
-    // no recorded-ray rows (the recorder replays the Whitted integrator).
-    const bool path = scene.integrator == rt::Integrator::path;
-    // So does a frame of a mesh past 200k triangles (its World build alone
-    // takes seconds): 3 runs of the renderer and of the builds.
-    const bool big = scene_triangles(scene) > kBigMesh;
-    const int render_runs = path || big ? std::min(runs, 3) : runs;
-    if (samples_only) {
-      if (bs.name != "practice2") continue;
-      bench_samples(bs.name, scene, runs, 1, results, notes);
-      if (all_threads > 1) bench_samples(bs.name, scene, runs, all_threads, results, notes);
-      continue;
-    }
-
-    // The full renderer.
-    rt::HdrImage last;
-    std::uint64_t frame_rays = 0;
-    std::vector<int> thread_counts = {1};
-    if (all_threads > 1) thread_counts.push_back(all_threads);
-    for (const int threads : thread_counts) {
-      if (trace_only) break;
-      rt::RenderOptions options;
-      options.threads = threads;
-      rt::RenderStats stats;
-      const double ms = median_ms(render_runs, [&] { last = rt::render(scene, options, {.stats = &stats}); });
-      results.push_back(Result{bs.name, "ours", threads, ms, stats.rays, {}});
-      print_result(results.back());
-      frame_rays = stats.rays;
-    }
-    if (bs.name == "practice2" && !trace_only) bench_samples(bs.name, scene, runs, all_threads, results, notes);
-    if (bs.name == "practice2" && !trace_only) {
-      // The output path of a finished frame, on one thread: tone mapping to
-      // 8 bits, then the PNG (rays=0: no rays in these rows).
-      rt::Image8 img;
-      const double to8_ms = median_ms(runs, [&] { img = rt::to_8bit(last, scene.integrator); });
-      results.push_back(Result{bs.name, "to-8bit", 1, to8_ms, 0, {}});
-      print_result(results.back());
-      std::size_t bytes = 0;
-      const double ms = median_ms(runs, [&] { bytes = rt::encode_png(img).size(); });
-      results.push_back(Result{bs.name, "png-encode", 1, ms, 0, {}});
-      print_result(results.back());
-      std::printf("PNG scene=%s width=%d height=%d ms=%.3f bytes=%zu\n", bs.name.c_str(), img.width, img.height,
-                  ms, bytes);
-      notes.push_back("PNG encode of " + bs.name + " " + std::to_string(img.width) + "x" +
-                      std::to_string(img.height) + ": " + std::to_string(ms) + " ms");
-    }
-
-    if (bs.mesh() && !trace_only) bench_builds(bs.name, scene, runs, all_threads, embree_rows, results, notes);
-
-    if (!trace || path) continue;
-
-    // The recorded ray set of one frame, through each tracer on one thread.
-    const rt::World world(scene);
-    const rt::bench::RaySet rays = rt::bench::record_rays(world, rt::RenderOptions{});
-    if (!trace_only && rays.size() != frame_rays) {
-      std::fprintf(stderr, "rt-bench: %s: recorded %llu rays but the renderer traced %llu\n", bs.name.c_str(),
-                   static_cast<unsigned long long>(rays.size()),
-                   static_cast<unsigned long long>(frame_rays));
-    }
-    rt::bench::TraceAnswers ours;
-    ours.resize_for(rays);
-    const double ours_ms = median_ms(runs, [&] { rt::bench::trace_ours(world, rays, ours); });
-    results.push_back(Result{bs.name, "ours-trace", 1, ours_ms, rays.size(), {}});
+  void add(Result r) {
+    results.push_back(std::move(r));
     print_result(results.back());
+  }
+};
+
+// The full renderer on 1 and all threads; the rays of a frame and its last image.
+std::uint64_t bench_renderer(Bench& b, const std::string& name, const rt::Scene& scene, int render_runs,
+                             rt::HdrImage& last) {
+  std::uint64_t frame_rays = 0;
+  std::vector<int> thread_counts = {1};
+  if (b.all_threads > 1) thread_counts.push_back(b.all_threads);
+  for (const int threads : thread_counts) {
+    rt::RenderOptions options;
+    options.threads = threads;
+    rt::RenderStats stats;
+    const double ms = median_ms(render_runs, [&] { last = rt::render(scene, options, {.stats = &stats}); });
+    b.add(Result{name, "ours", threads, ms, stats.rays, {}});
+    frame_rays = stats.rays;
+  }
+  return frame_rays;
+}
+
+// The output path of a finished frame, on one thread: tone mapping to 8
+// bits, then the PNG (rays=0: no rays in these rows).
+void bench_output(Bench& b, const std::string& name, const rt::Scene& scene, const rt::HdrImage& last) {
+  rt::Image8 img;
+  const double to8_ms = median_ms(b.flags.runs, [&] { img = rt::to_8bit(last, scene.integrator); });
+  b.add(Result{name, "to-8bit", 1, to8_ms, 0, {}});
+  std::size_t bytes = 0;
+  const double ms = median_ms(b.flags.runs, [&] { bytes = rt::encode_png(img).size(); });
+  b.add(Result{name, "png-encode", 1, ms, 0, {}});
+  std::printf("PNG scene=%s width=%d height=%d ms=%.3f bytes=%zu\n", name.c_str(), img.width, img.height, ms, bytes);
+  b.notes.push_back("PNG encode of " + name + " " + std::to_string(img.width) + "x" + std::to_string(img.height) +
+                    ": " + std::to_string(ms) + " ms");
+}
 
 #ifdef RT_BENCH_EMBREE
-    if (!embree_rows) continue;
-    const rt::bench::EmbreeTracer embree(scene, 1, clock_ms);
-    rt::bench::TraceAnswers theirs;
-    theirs.resize_for(rays);
-    struct EmbreeImpl {
-      const char* name;
-      void (rt::bench::EmbreeTracer::*fn)(const rt::bench::RaySet&, rt::bench::TraceAnswers&) const;
-    };
-    std::vector<EmbreeImpl> impls = {EmbreeImpl{"embree-trace", &rt::bench::EmbreeTracer::trace1},
-                                     EmbreeImpl{"embree-trace8", &rt::bench::EmbreeTracer::trace8}};
-    if (embree.native16()) impls.push_back(EmbreeImpl{"embree-trace16", &rt::bench::EmbreeTracer::trace16});
-    for (const EmbreeImpl& e : impls) {
-      const double ms = median_ms(runs, [&] { (embree.*e.fn)(rays, theirs); });
-      results.push_back(Result{bs.name, e.name, 1, ms, rays.size(), {}});
-      print_result(results.back());
-      const double share = agreement(ours, theirs);
-      std::printf("AGREEMENT scene=%s impl=%s share=%.4f%%\n", bs.name.c_str(), e.name, 100.0 * share);
-      char note[160];
-      std::snprintf(note, sizeof note, "%s: %s agrees with ours on %.4f%% of %llu rays", bs.name.c_str(), e.name,
-                    100.0 * share, static_cast<unsigned long long>(rays.size()));
-      notes.emplace_back(note);
-    }
-#endif
+// Embree's tracers over the same recorded rays, and their agreement with ours.
+void bench_embree(Bench& b, const std::string& name, const rt::Scene& scene, const rt::bench::RaySet& rays,
+                  const rt::bench::TraceAnswers& ours) {
+  const rt::bench::EmbreeTracer embree(scene, 1, clock_ms);
+  rt::bench::TraceAnswers theirs;
+  theirs.resize_for(rays);
+  struct EmbreeImpl {
+    const char* name;
+    void (rt::bench::EmbreeTracer::*fn)(const rt::bench::RaySet&, rt::bench::TraceAnswers&) const;
+  };
+  std::vector<EmbreeImpl> impls = {EmbreeImpl{"embree-trace", &rt::bench::EmbreeTracer::trace1},
+                                   EmbreeImpl{"embree-trace8", &rt::bench::EmbreeTracer::trace8}};
+  if (embree.native16()) impls.push_back(EmbreeImpl{"embree-trace16", &rt::bench::EmbreeTracer::trace16});
+  for (const EmbreeImpl& e : impls) {
+    const double ms = median_ms(b.flags.runs, [&] { (embree.*e.fn)(rays, theirs); });
+    b.add(Result{name, e.name, 1, ms, rays.size(), {}});
+    const double share = agreement(ours, theirs);
+    std::printf("AGREEMENT scene=%s impl=%s share=%.4f%%\n", name.c_str(), e.name, 100.0 * share);
+    char note[160];
+    std::snprintf(note, sizeof note, "%s: %s agrees with ours on %.4f%% of %llu rays", name.c_str(), e.name,
+                  100.0 * share, static_cast<unsigned long long>(rays.size()));
+    b.notes.emplace_back(note);
   }
+}
+#endif
 
+// The recorded ray set of one frame, through each tracer on one thread.
+void bench_traces(Bench& b, const std::string& name, const rt::Scene& scene, std::uint64_t frame_rays) {
+  const rt::World world(scene);
+  const rt::bench::RaySet rays = rt::bench::record_rays(world, rt::RenderOptions{});
+  if (!b.flags.trace_only && rays.size() != frame_rays) {
+    std::fprintf(stderr, "rt-bench: %s: recorded %llu rays but the renderer traced %llu\n", name.c_str(),
+                 static_cast<unsigned long long>(rays.size()), static_cast<unsigned long long>(frame_rays));
+  }
+  rt::bench::TraceAnswers ours;
+  ours.resize_for(rays);
+  const double ours_ms = median_ms(b.flags.runs, [&] { rt::bench::trace_ours(world, rays, ours); });
+  b.add(Result{name, "ours-trace", 1, ours_ms, rays.size(), {}});
+#ifdef RT_BENCH_EMBREE
+  if (b.flags.embree_rows) bench_embree(b, name, scene, rays, ours);
+#endif
+}
+
+// Every row a scene has under the flags.
+void bench_scene(Bench& b, const BenchScene& bs, const rt::Scene& scene) {
+  const Flags& f = b.flags;
+  // A path-traced frame (its own SAMPLES) takes seconds: fewer runs, and
+  // no recorded-ray rows (the recorder replays the Whitted integrator).
+  const bool path = scene.integrator == rt::Integrator::path;
+  // So does a frame of a mesh past 200k triangles (its World build alone
+  // takes seconds): 3 runs of the renderer and of the builds.
+  const bool big = scene_triangles(scene) > kBigMesh;
+  const int render_runs = path || big ? std::min(f.runs, 3) : f.runs;
+  if (f.samples_only) {
+    if (bs.name != "practice2") return;
+    bench_samples(bs.name, scene, f.runs, 1, b.results, b.notes);
+    if (b.all_threads > 1) bench_samples(bs.name, scene, f.runs, b.all_threads, b.results, b.notes);
+    return;
+  }
+  rt::HdrImage last;
+  std::uint64_t frame_rays = 0;
+  if (!f.trace_only) {
+    frame_rays = bench_renderer(b, bs.name, scene, render_runs, last);
+    if (bs.name == "practice2") {
+      bench_samples(bs.name, scene, f.runs, b.all_threads, b.results, b.notes);
+      bench_output(b, bs.name, scene, last);
+    }
+    if (bs.mesh()) bench_builds(bs.name, scene, f.runs, b.all_threads, f.embree_rows, b.results, b.notes);
+  }
+  if (f.trace && !path) bench_traces(b, bs.name, scene, frame_rays);
+}
+
+void print_summary(const Bench& b) {
   std::printf("\n%-15s %-14s %7s %10s %11s %9s %13s\n", "scene", "impl", "threads", "ms", "rays", "Mrays/s",
               "Mrays/s/thr");
-  for (const Result& r : results) {
+  for (const Result& r : b.results) {
     std::printf("%-15s %-14s %7d %10.2f %11llu %9.2f %13.2f\n", r.scene.c_str(), r.impl.c_str(), r.threads, r.ms,
                 static_cast<unsigned long long>(r.rays), r.mrays_s(), r.mrays_s() / r.threads);
   }
   std::printf("\n");
-  for (const std::string& n : notes) std::printf("%s\n", n.c_str());
+  for (const std::string& n : b.notes) std::printf("%s\n", n.c_str());
 #ifndef RT_BENCH_EMBREE
   std::printf("embree-trace, embree-trace8, embree-build: not built (Embree 3 was not found when configuring)\n");
 #endif
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::variant<Flags, int> parsed = parse_flags(argc, argv);
+  if (const int* code = std::get_if<int>(&parsed)) return *code;
+  const Flags& flags = std::get<Flags>(parsed);
+  Bench b{flags, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())), {}, {}};
+  for (const BenchScene& bs : bench_scenes()) {
+    if (!flags.only.empty() && std::find(flags.only.begin(), flags.only.end(), bs.name) == flags.only.end()) continue;
+    if (flags.only.empty() && bs.mesh() && !flags.meshes) continue;
+    bool fatal = false;
+    const std::optional<rt::Scene> scene = load_scene(bs, flags.data, fatal);
+    if (fatal) return 1;
+    if (scene) bench_scene(b, bs, *scene);
+  }
+  print_summary(b);
   return 0;
 }

@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
-"""Lists the functions longer than N lines in core/, api/ and server/.
+"""Lists the functions longer than N lines in core/, api/, server/ and bench/.
 
 Usage: scripts/function_lengths.py [--max N] [PATH ...]
 
-PATHs are files or folders (default: core api server, from the repository
+PATHs are files or folders (default: core api server bench, from the repository
 root); every *.cpp and *.h under them is scanned. Prints one line per
 function longer than N (default 90) lines,
 
@@ -36,7 +36,7 @@ import re
 import sys
 
 DEFAULT_MAX = 90
-DEFAULT_ROOTS = ("core", "api", "server")
+DEFAULT_ROOTS = ("core", "api", "server", "bench")
 EXTENSIONS = (".cpp", ".h")
 
 

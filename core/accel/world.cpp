@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <thread>
+#include <utility>
 
 #include <glm/geometric.hpp>
 
@@ -13,10 +14,10 @@ World::World(const Scene& scene, Mode mode, TriangleBvh::Layout layout, int buil
       isa_(isa_for(mode)),
       objects_(scene, mode != Mode::tree && AnalyticObjects::packet_cost(scene) <= AnalyticObjects::kPacketMaxCost,
                isa_),
-      triangles_(scene, layout, resolve_threads(build_threads), mode != Mode::tree, isa_),
-      lights_(scene.lights) {
-  for (Light& l : lights_) l.direction = glm::normalize(l.direction);
-  light_set_ = std::make_unique<const LightSet>(scene, lights_);
+      triangles_(scene, layout, resolve_threads(build_threads), mode != Mode::tree, isa_) {
+  std::vector<Light> lights = scene.lights;
+  for (Light& l : lights) l.direction = glm::normalize(l.direction);
+  light_set_ = std::make_unique<const LightSet>(scene, std::move(lights));
 }
 
 // `best` runs the widest the CPU has; `packets8` stops at AVX2, `packets4`

@@ -98,7 +98,7 @@ class World {
 
   [[nodiscard]] const Scene& scene() const { return scene_; }
   // The scene's lights with unit directions.
-  [[nodiscard]] const std::vector<Light>& lights() const { return lights_; }
+  [[nodiscard]] const std::vector<Light>& lights() const { return light_set_->punctual(); }
   // Every light of the scene behind the light seam (core/lights/light_set.h),
   // built once with the World and shared by every render thread.
   [[nodiscard]] const LightSet& light_set() const { return *light_set_; }
@@ -112,8 +112,7 @@ class World {
   IsaStrategy isa_;                // chosen once; the parts keep copies
   AnalyticObjects objects_;        // the analytic shapes
   TriangleInstances triangles_;    // the meshes and triangle runs
-  std::vector<Light> lights_;      // scene_.lights, directions normalised
-  std::unique_ptr<const LightSet> light_set_;  // built from lights_, last
+  std::unique_ptr<const LightSet> light_set_;  // the scene's lights, directions normalised
 };
 
 }  // namespace rt
